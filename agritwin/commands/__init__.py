@@ -1,0 +1,1 @@
+"""Sub-commands of the `agritwin` CLI, one module each (see agritwin/cli.py)."""

@@ -1,0 +1,38 @@
+"""Frozen dataclasses shared by every stage. Units are in the field names."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """A pose on the field plane: x/y in local metres, yaw counter-clockwise from +x."""
+
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One camera image: H×W×3 uint8 RGB, stamped with simulated (or real) time."""
+
+    rgb: np.ndarray
+    stamp_s: float
+    camera_id: str = "front"
+
+
+@dataclass(frozen=True)
+class RowGuidance:
+    """The robot's pose relative to the row it straddles, from the navigation unit.
+
+    lateral_offset_m > 0: the row centre-line lies to the robot's left (the robot is right of its row).
+    heading_error_rad > 0: the row points to the left of the robot's heading (turn left to align).
+    """
+
+    lateral_offset_m: float
+    heading_error_rad: float
+    confidence: float
