@@ -1,0 +1,124 @@
+"""Scenario files: which field, the lighting, the robots, the camera, the run. Validated when loaded."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Optional
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from agritwin.camera_model import CameraModel
+from agritwin.config import FIELDS_DIR, deep_merge, read_yaml, validate
+from agritwin.errors import ScenarioError
+from agritwin.sim.field import rows_outside_perimeter
+from agritwin.sim.field_spec import FieldSpec
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class FieldRef(_Strict):
+    file: str
+    overrides: dict[str, Any] = Field(default_factory=dict)
+
+
+class LightingSpec(_Strict):
+    sun_elevation_deg: float = Field(55.0, ge=5, le=90)
+    sun_azimuth_deg: float = Field(135.0, ge=0, lt=360)
+    intensity: float = Field(1.0, ge=0.2, le=2.0)
+    colour_cast_rgb: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    ambient: float = Field(0.45, ge=0, le=1)
+    shadows: bool = True
+
+    @model_validator(mode="after")
+    def _cast(self) -> "LightingSpec":
+        if any(not 0.5 <= c <= 1.5 for c in self.colour_cast_rgb):
+            raise ValueError("colour_cast_rgb components must be in 0.5..1.5")
+        return self
+
+
+class CameraSpec(_Strict):
+    width_px: int = Field(400, ge=16, le=4096)
+    height_px: int = Field(300, ge=16, le=4096)
+    fps: float = Field(15.0, gt=0, le=120)
+    vfov_deg: float = Field(45.0, gt=5, lt=150)
+    height_m: float = Field(1.10, gt=0.2, le=5)
+    tilt_from_vertical_deg: float = Field(30.0, ge=0, lt=80)
+    forward_m: float = Field(0.30, ge=-1, le=2)
+    noise_std: float = Field(2.0, ge=0, le=50)
+    auto_exposure: bool = True
+
+    def model(self) -> CameraModel:
+        return CameraModel(
+            width_px=self.width_px, height_px=self.height_px, vfov_deg=self.vfov_deg, height_m=self.height_m,
+            tilt_from_vertical_deg=self.tilt_from_vertical_deg, forward_m=self.forward_m, fps=self.fps,
+        )
+
+
+class RobotSpec(_Strict):
+    id: str = Field(pattern=r"^[A-Za-z0-9_-]{1,32}$")
+    start_row: int = Field(0, ge=0)
+    start_along_m: float = Field(0.0, ge=-10)
+    start_offset_m: float = Field(0.0, ge=-1, le=1)
+    start_heading_deg: float = Field(0.0, ge=-45, le=45)
+    speed_mps: float = Field(0.5, gt=0, le=2.0)
+
+
+class Scenario(_Strict):
+    name: str
+    seed: int = 0
+    duration_s: float = Field(30.0, gt=0, le=36000)
+    field: FieldRef
+    lighting: LightingSpec = LightingSpec()
+    camera: CameraSpec = CameraSpec()
+    robots: list[RobotSpec] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _unique_ids(self) -> "Scenario":
+        ids = [r.id for r in self.robots]
+        dup = sorted({i for i in ids if ids.count(i) > 1})
+        if dup:
+            raise ValueError(f"robot ids must be unique, repeated: {', '.join(dup)}")
+        return self
+
+
+def resolve_field_path(name: str, *, relative_to: Path | None = None) -> Path:
+    """A field file is found as given, next to the scenario, or in assets/fields/."""
+    candidates = [Path(name)]
+    if relative_to is not None:
+        candidates.append(relative_to / name)
+    candidates.append(FIELDS_DIR / name)
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise ScenarioError(f"field file '{name}' not found (looked in {', '.join(str(c.parent) for c in candidates)})")
+
+
+def load_field_spec(path: Path | str, overrides: Optional[dict] = None, *, source: Path | str | None = None) -> FieldSpec:
+    """Read a field file, apply scenario overrides, validate. Errors name the file and the key path."""
+    path = Path(path)
+    data = read_yaml(path)
+    if overrides:
+        data = deep_merge(data, overrides)
+    where = f"{source} (field.overrides on {path.name})" if (source and overrides) else str(path)
+    spec = validate(FieldSpec, data, source=where)
+    outside = rows_outside_perimeter(spec)
+    if outside:
+        shown = ", ".join(str(i) for i in outside[:5]) + (" …" if len(outside) > 5 else "")
+        raise ScenarioError(f"{where}: rows: rows {shown} leave the field perimeter")
+    return spec
+
+
+def load_scenario(path: Path | str) -> tuple[Scenario, FieldSpec]:
+    path = Path(path)
+    data = read_yaml(path)
+    scenario = validate(Scenario, data, source=path)
+    field_path = resolve_field_path(scenario.field.file, relative_to=path.parent)
+    field = load_field_spec(field_path, scenario.field.overrides, source=path)
+    for i, robot in enumerate(scenario.robots):
+        if robot.start_row >= field.rows.count:
+            raise ScenarioError(
+                f"{path}: robots[{i}].start_row: row {robot.start_row} does not exist (the field has {field.rows.count} rows)"
+            )
+    return scenario, field

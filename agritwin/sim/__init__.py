@@ -1,0 +1,1 @@
+"""The simulation: the only package (with the simulated HAL backends) that imports PyBullet."""

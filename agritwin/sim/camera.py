@@ -1,0 +1,163 @@
+"""The robot camera: plants and robots by PyBullet's TinyRenderer, the ground by GroundRenderer, merged by the
+segmentation mask; then exposure, colour cast and sensor noise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from agritwin.camera_model import CameraModel
+from agritwin.sim.world import World
+
+BORDER_SAMPLES = 24
+
+
+@dataclass(frozen=True)
+class CameraParams:
+    noise_std: float = 2.0
+    auto_exposure: bool = True
+    exposure_target_luma: float = 105.0
+    exposure_gain_range: tuple[float, float] = (0.6, 2.5)
+    exposure_smoothing: float = 0.5  # share of the new measurement per frame
+    cull_margin_px: float = 60.0
+    cull_margin_m: float = 0.4
+    max_ground_range_m: float = 15.0
+    tiny_shadows: bool = False
+
+
+class SimCamera:
+    def __init__(self, world: World, model: CameraModel, *, params: CameraParams = CameraParams(),
+                 rng: np.random.Generator | None = None) -> None:
+        self.world = world
+        self.model = model
+        self.params = params
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._exposure = 1.0
+        proj = list(p.computeProjectionMatrixFOV(model.vfov_deg, model.width_px / model.height_px,
+                                                 model.near_m, model.far_m))
+        # TinyRenderer puts NDC (0, 0) at pixel (W/2, H/2 - 1) + ½; shift half a pixel so rendered images
+        # follow CameraModel's convention (pixel centres at integers, cx = (W-1)/2) exactly.
+        proj[8] += 1.0 / model.width_px
+        proj[9] += 1.0 / model.height_px
+        self._proj = proj
+        self._footprint_robot = self._footprint()
+        self._sky = self._sky_mask()
+
+    def _border_pixels(self) -> np.ndarray:
+        w, h = self.model.width_px - 1, self.model.height_px - 1
+        s = np.linspace(0, 1, BORDER_SAMPLES)
+        return np.concatenate([
+            np.stack([s * w, np.zeros_like(s)], 1), np.stack([np.full_like(s, w), s * h], 1),
+            np.stack([s[::-1] * w, np.full_like(s, h)], 1), np.stack([np.zeros_like(s), s[::-1] * h], 1),
+        ])
+
+    def _footprint(self) -> np.ndarray:
+        """Ground seen by the camera (robot frame), with rays past the horizon cut at max range."""
+        m = self.model
+        uv = self._border_pixels()
+        g = m.pixels_to_ground(uv)
+        origin = m.position_robot[:2]
+        far = self.params.max_ground_range_m
+        d = g - origin
+        dist = np.linalg.norm(d, axis=1)
+        bad = ~np.isfinite(dist) | (dist > far)
+        if bad.any():
+            rays = np.stack([(uv[:, 0] - m.cx) / m.fx, (uv[:, 1] - m.cy) / m.fy, np.ones(len(uv))], 1)
+            dirs = (rays @ m.rotation_cam_to_robot.T)[:, :2]
+            dirs /= np.maximum(np.linalg.norm(dirs, axis=1, keepdims=True), 1e-9)
+            g[bad] = origin + dirs[bad] * far
+        return g
+
+    def _sky_mask(self) -> np.ndarray | None:
+        m = self.model
+        vv, uu = np.mgrid[0:m.height_px, 0:m.width_px]
+        g = m.pixels_to_ground(np.stack([uu.ravel(), vv.ravel()], 1))
+        dist = np.linalg.norm(g - m.position_robot[:2], axis=1)
+        sky = (~np.isfinite(dist) | (dist > self.params.max_ground_range_m)).reshape(m.height_px, m.width_px)
+        return sky if sky.any() else None
+
+    def pose_world(self, t_world_robot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Camera optical centre and camera-to-world rotation for a robot ground-frame transform."""
+        r = t_world_robot[:3, :3]
+        eye = t_world_robot[:3, :3] @ self.model.position_robot + t_world_robot[:3, 3]
+        return eye, r @ self.model.rotation_cam_to_robot
+
+    def ground_homography(self, eye: np.ndarray, r_world_cam: np.ndarray) -> np.ndarray:
+        r_cam_world = r_world_cam.T
+        t = -r_cam_world @ eye
+        h = self.model.K @ np.stack([r_cam_world[:, 0], r_cam_world[:, 1], t], axis=1)
+        return h / h[2, 2]
+
+    def visible_plants(self, t_world_robot: np.ndarray, eye: np.ndarray, r_world_cam: np.ndarray) -> np.ndarray:
+        prm, m = self.params, self.model
+        fp = self._footprint_robot @ t_world_robot[:2, :2].T + t_world_robot[:2, 3]
+        field = self.world.field
+        cand = field.index.query_box(fp.min(0) - prm.cull_margin_m, fp.max(0) + prm.cull_margin_m)
+        if len(cand) == 0:
+            return cand
+        pl = field.plants
+        pts = np.concatenate([pl.xy[cand], np.zeros((len(cand), 1))], axis=1)
+        tops = pts.copy()
+        tops[:, 2] = pl.height_m[cand]
+        keep = np.zeros(len(cand), dtype=bool)
+        for q in (pts, tops):
+            cam = (q - eye) @ r_world_cam
+            z = cam[:, 2]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                u = m.fx * cam[:, 0] / z + m.cx
+                v = m.fy * cam[:, 1] / z + m.cy
+            mg = prm.cull_margin_px
+            keep |= (z > 0) & (u > -mg) & (u < m.width_px + mg) & (v > -mg) & (v < m.height_px + mg)
+        return cand[keep]
+
+    def render(self, t_world_robot: np.ndarray) -> np.ndarray:
+        """One H×W×3 uint8 RGB frame for the robot ground-frame transform `t_world_robot` (4×4)."""
+        m, prm, world = self.model, self.params, self.world
+        eye, r_wc = self.pose_world(t_world_robot)
+        world.plants.show(self.visible_plants(t_world_robot, eye, r_wc))
+        view = p.computeViewMatrix(eye.tolist(), (eye + r_wc[:, 2]).tolist(), (-r_wc[:, 1]).tolist())
+        lt = world.lighting
+        _, _, rgba, _, seg = p.getCameraImage(
+            m.width_px, m.height_px, viewMatrix=view, projectionMatrix=self._proj,
+            lightDirection=(lt.sun_vector() * 100.0).tolist(), lightColor=[1, 1, 1], lightDistance=100.0,
+            shadow=1 if (prm.tiny_shadows and lt.shadows) else 0, lightAmbientCoeff=lt.ambient,
+            lightDiffuseCoeff=1.0 - lt.ambient, lightSpecularCoeff=0.05,
+            renderer=p.ER_TINY_RENDERER, physicsClientId=world.client,
+        )
+        rgba = np.asarray(rgba, dtype=np.uint8).reshape(m.height_px, m.width_px, 4)
+        seg = np.asarray(seg).reshape(m.height_px, m.width_px)
+        out = np.empty((m.height_px, m.width_px, 3), dtype=np.uint8)
+        if self._sky is not None:
+            out[self._sky] = world.ground.params.sky_rgb
+        fp = self._footprint_robot @ t_world_robot[:2, :2].T + t_world_robot[:2, 3]
+        world.ground.draw(out, self.ground_homography(eye, r_wc), fp)
+        objects = seg >= 0
+        out[objects] = rgba[..., :3][objects]
+        return self._expose(out)
+
+    def _expose(self, img: np.ndarray) -> np.ndarray:
+        prm = self.params
+        gain = self.world.lighting.gain_rgb()
+        f = img.astype(np.float32) * gain
+        if prm.auto_exposure:
+            luma = float(f.mean()) + 1e-3
+            lo, hi = prm.exposure_gain_range
+            target = float(np.clip(prm.exposure_target_luma / luma, lo, hi))
+            self._exposure += prm.exposure_smoothing * (target - self._exposure)
+            f *= self._exposure
+        if prm.noise_std > 0:
+            f += self.rng.standard_normal(f.shape, dtype=np.float32) * prm.noise_std
+        return np.clip(f, 0, 255).astype(np.uint8)
+
+
+def look_transform(x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:
+    """A level robot ground frame at (x, y) facing yaw: for rendering without a robot body."""
+    t = np.eye(4)
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    t[:2, :2] = [[c, -s], [s, c]]
+    t[0, 3], t[1, 3] = x_m, y_m
+    return t

@@ -1,0 +1,99 @@
+"""Validated description of a field: what a file in assets/fields/ holds. Pure data, no YAML, no PyBullet.
+
+Rows are laid out in a row frame (u along the rows, v across, to the left) and placed in the field's local
+metric frame by `rows.start` and `rows.direction_deg`. Row 0 is the right-most row; row i lies i·spacing to its left.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Optional
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+CropType = Literal["maize", "soybean", "sunflower", "sugar_beet"]
+RowShape = Literal["straight", "arc", "sine"]
+
+MIN_ARC_RADIUS_M = 3.0
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Wgs84Origin(_Strict):
+    lat_deg: float = Field(ge=-90, le=90)
+    lon_deg: float = Field(ge=-180, le=180)
+    alt_m: float = 0.0
+
+
+class RowsSpec(_Strict):
+    direction_deg: float = 0.0
+    start: tuple[float, float] = (0.0, 0.0)
+    spacing_m: float = Field(0.75, gt=0.2, le=3.0)
+    count: int = Field(6, ge=1, le=1000)
+    length_m: float = Field(20.0, gt=0.5, le=2000.0)
+    shape: RowShape = "straight"
+    radius_m: Optional[float] = Field(None, gt=0)
+    amplitude_m: float = Field(0.3, ge=0)
+    period_m: float = Field(10.0, gt=0)
+    phase_deg: float = 0.0
+
+    @model_validator(mode="after")
+    def _shape_parameters(self) -> "RowsSpec":
+        if self.shape == "arc":
+            if self.radius_m is None:
+                raise ValueError("shape 'arc' needs radius_m")
+            inner = self.radius_m - (self.count - 1) * self.spacing_m
+            if inner < MIN_ARC_RADIUS_M:
+                raise ValueError(
+                    f"arc radius_m {self.radius_m} leaves the innermost row at {inner:.2f} m; "
+                    f"every row needs a radius >= {MIN_ARC_RADIUS_M} m"
+                )
+        return self
+
+
+class PlantsSpec(_Strict):
+    spacing_m: float = Field(0.25, ge=0.15, le=0.35)
+    jitter_along_m: float = Field(0.02, ge=0, le=0.1)
+    jitter_across_m: float = Field(0.01, ge=0, le=0.1)
+    gap_fraction: float = Field(0.05, ge=0, lt=1)
+    radius_m: float = Field(0.09, gt=0.01, le=0.3)
+    radius_variation: float = Field(0.2, ge=0, lt=1)
+    height_m: float = Field(0.25, gt=0.01, le=0.4)
+
+
+class WeedsSpec(_Strict):
+    density_per_m2: float = Field(1.0, ge=0, le=50)
+    broad_fraction: float = Field(0.5, ge=0, le=1)
+    patch_fraction: float = Field(0.5, ge=0, le=1)
+    patch_radius_m: float = Field(0.4, gt=0, le=5)
+    weeds_per_patch: float = Field(8.0, ge=1, le=200)
+    radius_m: float = Field(0.05, gt=0.005, le=0.2)
+    radius_variation: float = Field(0.3, ge=0, lt=1)
+
+
+class SoilSpec(_Strict):
+    colour_rgb: tuple[int, int, int] = (120, 92, 68)
+    texture: float = Field(0.15, ge=0, le=1)
+    clod_density_per_m2: float = Field(150.0, ge=0, le=5000)
+    residue_fraction: float = Field(0.05, ge=0, le=0.8)
+    residue_colour_rgb: tuple[int, int, int] = (186, 168, 130)
+
+    @model_validator(mode="after")
+    def _colours(self) -> "SoilSpec":
+        for name in ("colour_rgb", "residue_colour_rgb"):
+            if any(not 0 <= c <= 255 for c in getattr(self, name)):
+                raise ValueError(f"{name} components must be in 0..255")
+        return self
+
+
+class FieldSpec(_Strict):
+    name: str
+    perimeter: list[tuple[float, float]] = Field(min_length=3)
+    origin_wgs84: Optional[Wgs84Origin] = None
+    crop: CropType = "maize"
+    headland_width_m: float = Field(3.0, ge=0.5, le=50)
+    rows: RowsSpec = RowsSpec()
+    plants: PlantsSpec = PlantsSpec()
+    weeds: WeedsSpec = WeedsSpec()
+    soil: SoilSpec = SoilSpec()

@@ -1,0 +1,206 @@
+"""The ground, drawn without PyBullet: procedural soil tiles (texture, clods, crop residue, plant shadows)
+warped into the camera image by the ground-plane homography.
+
+Drawing the large textured ground is most of a TinyRenderer frame (PERF-NOTES); a perspective warp of a
+top-down tile costs well under a millisecond. Tiles are generated on demand, deterministically from the
+field seed and the tile's integer coordinates, and kept in a small LRU cache.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from agritwin.sim.field import FieldModel
+from agritwin.sim.lighting import LightingSpec
+
+TILE_PAD_PX = 1
+
+
+@dataclass(frozen=True)
+class GroundParams:
+    tile_m: float = 2.0
+    resolution_m_per_px: float = 0.004
+    lattice_coarse_m: float = 0.5
+    lattice_fine_m: float = 0.1
+    grain_std: float = 6.0
+    clod_radius_m: tuple[float, float] = (0.004, 0.02)
+    residue_length_m: tuple[float, float] = (0.04, 0.22)
+    residue_width_px: tuple[int, int] = (1, 3)
+    shadow_margin_m: float = 0.6
+    cache_tiles: int = 96
+    sky_rgb: tuple[int, int, int] = (170, 190, 215)
+
+
+def _hash_uniform(seed: int, ix: np.ndarray, iy: np.ndarray, salt: int) -> np.ndarray:
+    """Uniform [0,1) values from integer lattice coordinates: the same point gives the same value in every
+    tile, so value noise is seamless across tile borders."""
+    with np.errstate(over="ignore"):
+        h = (ix.astype(np.uint64) * np.uint64(0x9E3779B97F4A7C15)) ^ (iy.astype(np.uint64) * np.uint64(0xC2B2AE3D27D4EB4F))
+        h ^= np.uint64((seed * 0x165667B19E3779F9 + salt * 0x27D4EB2F165667C5) & 0xFFFFFFFFFFFFFFFF)
+        h ^= h >> np.uint64(33)
+        h *= np.uint64(0xFF51AFD7ED558CCD)
+        h ^= h >> np.uint64(33)
+        h *= np.uint64(0xC4CEB9FE1A85EC53)
+        h ^= h >> np.uint64(33)
+    return (h >> np.uint64(11)).astype(np.float64) / float(1 << 53)
+
+
+def _value_noise(seed: int, x0: float, y0: float, n_px: int, res: float, lattice_m: float, salt: int) -> np.ndarray:
+    """Bilinear value noise in [-1, 1] over an n_px square whose lower-left corner is (x0, y0)."""
+    coords = (np.arange(n_px) + 0.5) * res
+    gx = (x0 + coords) / lattice_m
+    gy = (y0 + coords) / lattice_m
+    ix0, iy0 = np.floor(gx).astype(np.int64), np.floor(gy).astype(np.int64)
+    fx, fy = gx - ix0, gy - iy0
+    fx, fy = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy)
+    lx = np.arange(ix0.min(), ix0.max() + 2)
+    ly = np.arange(iy0.min(), iy0.max() + 2)
+    lat = _hash_uniform(seed, lx[None, :], ly[:, None], salt) * 2 - 1  # rows: y, cols: x
+    ax, ay = ix0 - lx[0], iy0 - ly[0]
+    v00 = lat[np.ix_(ay, ax)]
+    v10 = lat[np.ix_(ay, ax + 1)]
+    v01 = lat[np.ix_(ay + 1, ax)]
+    v11 = lat[np.ix_(ay + 1, ax + 1)]
+    top = v00 + (v10 - v00) * fx[None, :]
+    bot = v01 + (v11 - v01) * fx[None, :]
+    return (top + (bot - top) * fy[:, None]).astype(np.float32)
+
+
+class GroundRenderer:
+    """Draws the ground of one field under one lighting into camera images."""
+
+    def __init__(self, field: FieldModel, lighting: LightingSpec, *, params: GroundParams = GroundParams()) -> None:
+        self.field = field
+        self.lighting = lighting
+        self.params = params
+        # One pixel of overlap on each side: without it BORDER_TRANSPARENT leaves a seam between tiles.
+        self._n_px = int(round(params.tile_m / params.resolution_m_per_px)) + 2 * TILE_PAD_PX
+        self._cache: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
+
+    # --- tiles -----------------------------------------------------------------------------------------
+    def tile(self, tx: int, ty: int) -> np.ndarray:
+        """RGB uint8 tile; texture row i is y = ty·tile + (i-pad+½)·res, column j likewise in x."""
+        key = (tx, ty)
+        cached = self._cache.get(key)
+        if cached is not None:
+            self._cache.move_to_end(key)
+            return cached
+        img = self._make_tile(tx, ty)
+        self._cache[key] = img
+        if len(self._cache) > self.params.cache_tiles:
+            self._cache.popitem(last=False)
+        return img
+
+    def _objects_rng(self, tx: int, ty: int) -> np.random.Generator:
+        return np.random.default_rng([self.field.seed & 0xFFFFFFFF, 0x50117, tx & 0xFFFFFFFF, ty & 0xFFFFFFFF])
+
+    def _make_tile(self, tx: int, ty: int) -> np.ndarray:
+        p, soil, n = self.params, self.field.spec.soil, self._n_px
+        res, tile_m = p.resolution_m_per_px, p.tile_m
+        x0, y0 = tx * tile_m - TILE_PAD_PX * res, ty * tile_m - TILE_PAD_PX * res
+        seed = self.field.seed
+        shade = 1.0 + soil.texture * (
+            0.7 * _value_noise(seed, x0, y0, n, res, p.lattice_coarse_m, 1)
+            + 0.3 * _value_noise(seed, x0, y0, n, res, p.lattice_fine_m, 2)
+        )
+        base = np.asarray(soil.colour_rgb, dtype=np.float32)
+        img = shade[:, :, None] * base[None, None, :]
+        grain = self._objects_rng(tx, ty).normal(0.0, p.grain_std, (n, n, 1)).astype(np.float32)
+        img += grain
+        # Clods and residue straws of this tile and its neighbours, so objects cross tile borders seamlessly.
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                self._draw_objects(img, tx + dx, ty + dy, x0, y0)
+        light = self._light_map(x0, y0)
+        img *= light[:, :, None]
+        return np.clip(img, 0, 255).astype(np.uint8)
+
+    def _draw_objects(self, img: np.ndarray, ox: int, oy: int, x0: float, y0: float) -> None:
+        p, soil = self.params, self.field.spec.soil
+        rng = self._objects_rng(ox, oy)
+        rng.normal(size=0)  # keep the stream layout independent of the grain draw size
+        tile_area = p.tile_m**2
+        scale = 1.0 / p.resolution_m_per_px
+        n_clods = rng.poisson(soil.clod_density_per_m2 * tile_area)
+        cx = ox * p.tile_m + rng.uniform(0, p.tile_m, n_clods)
+        cy = oy * p.tile_m + rng.uniform(0, p.tile_m, n_clods)
+        cr = rng.uniform(*p.clod_radius_m, n_clods)
+        tone = rng.uniform(0.65, 1.25, n_clods)
+        base = np.asarray(soil.colour_rgb, dtype=np.float32)
+        near = self._near_tile(cx, cy, x0, y0, p.clod_radius_m[1])
+        for x, y, r, t in zip(cx[near], cy[near], cr[near], tone[near]):
+            c = (int((x - x0) * scale), int((y - y0) * scale))
+            cv2.circle(img, c, max(1, int(r * scale)), tuple(float(v) for v in base * t), -1, cv2.LINE_AA)
+        mean_len = float(np.mean(p.residue_length_m))
+        mean_w = float(np.mean(p.residue_width_px)) * p.resolution_m_per_px
+        n_straws = rng.poisson(soil.residue_fraction * tile_area / (mean_len * mean_w))
+        sx = ox * p.tile_m + rng.uniform(0, p.tile_m, n_straws)
+        sy = oy * p.tile_m + rng.uniform(0, p.tile_m, n_straws)
+        length = rng.uniform(*p.residue_length_m, n_straws)
+        ang = rng.uniform(0, math.pi, n_straws)
+        width = rng.integers(p.residue_width_px[0], p.residue_width_px[1] + 1, n_straws)
+        tone = rng.uniform(0.8, 1.1, n_straws)
+        straw = np.asarray(soil.residue_colour_rgb, dtype=np.float32)
+        near = self._near_tile(sx, sy, x0, y0, p.residue_length_m[1])
+        for x, y, ln, a, w, t in zip(sx[near], sy[near], length[near], ang[near], width[near], tone[near]):
+            dx, dy = 0.5 * ln * math.cos(a), 0.5 * ln * math.sin(a)
+            p1 = (int((x - dx - x0) * scale), int((y - dy - y0) * scale))
+            p2 = (int((x + dx - x0) * scale), int((y + dy - y0) * scale))
+            cv2.line(img, p1, p2, tuple(float(v) for v in straw * t), int(w), cv2.LINE_AA)
+
+    def _near_tile(self, x: np.ndarray, y: np.ndarray, x0: float, y0: float, reach_m: float) -> np.ndarray:
+        t = self.params.tile_m
+        return (x > x0 - reach_m) & (x < x0 + t + reach_m) & (y > y0 - reach_m) & (y < y0 + t + reach_m)
+
+    def _light_map(self, x0: float, y0: float) -> np.ndarray:
+        """Per-pixel brightness of the tile: ambient plus direct sun, minus where plants cast shadows."""
+        lt, p, n = self.lighting, self.params, self._n_px
+        direct = lt.direct_fraction()
+        light = np.full((n, n), lt.ambient + direct, dtype=np.float32)
+        if not lt.shadows or direct <= 0:
+            return light
+        field = self.field
+        m = p.shadow_margin_m
+        idx = field.index.query_box(np.array([x0 - m, y0 - m]), np.array([x0 + p.tile_m + m, y0 + p.tile_m + m]))
+        if len(idx) == 0:
+            return light
+        sun = lt.sun_vector()
+        horiz = math.hypot(sun[0], sun[1])
+        away = -sun[:2] / horiz if horiz > 1e-6 else np.zeros(2)
+        per_height = horiz / sun[2]  # shadow length per metre of plant height
+        mask = np.zeros((n, n), dtype=np.uint8)
+        scale = 1.0 / p.resolution_m_per_px
+        pl = field.plants
+        for i in idx:
+            c = pl.xy[i]
+            r = pl.radius_m[i] * 0.5
+            tip = c + away * pl.height_m[i] * per_height
+            a = ((c + away * r * 0.3) - (x0, y0)) * scale
+            b = (tip - (x0, y0)) * scale
+            rad = max(1, int(r * scale))
+            cv2.line(mask, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), 255, 2 * rad, cv2.LINE_AA)
+        # Penumbra: the sun is not a point, and sparse leaves let light through.
+        mask = cv2.GaussianBlur(mask, (0, 0), 2.0)
+        return light - (mask.astype(np.float32) / 255.0) * (0.6 * direct)
+
+    # --- drawing into an image ------------------------------------------------------------------------
+    def draw(self, out: np.ndarray, h_world_to_img: np.ndarray, footprint_xy: np.ndarray) -> None:
+        """Warp every tile under the camera footprint (N×2 world points) into `out` (H×W×3 uint8)."""
+        p = self.params
+        lo = np.floor(footprint_xy.min(axis=0) / p.tile_m).astype(int)
+        hi = np.floor(footprint_xy.max(axis=0) / p.tile_m).astype(int)
+        res = p.resolution_m_per_px
+        h, w = out.shape[:2]
+        for tx in range(lo[0], hi[0] + 1):
+            for ty in range(lo[1], hi[1] + 1):
+                # texture pixel (j, i) -> world (x, y): centre of the pixel
+                off = (0.5 - TILE_PAD_PX) * res
+                a = np.array([[res, 0, tx * p.tile_m + off], [0, res, ty * p.tile_m + off], [0, 0, 1]])
+                m = h_world_to_img @ a
+                cv2.warpPerspective(self.tile(tx, ty), m, (w, h), dst=out, flags=cv2.INTER_LINEAR,
+                                    borderMode=cv2.BORDER_TRANSPARENT)

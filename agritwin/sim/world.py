@@ -1,0 +1,92 @@
+"""The PyBullet world: a flat field with its plants (visual only), robots, and one simulated clock."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from agritwin.sim.field import FieldModel
+from agritwin.sim.ground import GroundParams, GroundRenderer
+from agritwin.sim.lighting import LightingSpec
+from agritwin.sim.plant_pool import PlantPool
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    physics_rate_hz: float = 240.0
+    solver_iterations: int = 10
+    gravity_mps2: float = 9.81
+    ground_friction: float = 1.0
+    gui: bool = False
+
+
+class World:
+    """Owns one PyBullet client. Headless (p.DIRECT) unless params.gui."""
+
+    def __init__(self, field: FieldModel, lighting: LightingSpec, *, params: WorldParams = WorldParams(),
+                 ground: GroundParams = GroundParams()) -> None:
+        self.field = field
+        self.lighting = lighting
+        self.params = params
+        self.client = p.connect(p.GUI if params.gui else p.DIRECT)
+        p.setGravity(0, 0, -params.gravity_mps2, physicsClientId=self.client)
+        p.setPhysicsEngineParameter(fixedTimeStep=1.0 / params.physics_rate_hz,
+                                    numSolverIterations=params.solver_iterations, physicsClientId=self.client)
+        # Collision only: the ground is drawn by GroundRenderer, never by PyBullet's renderer.
+        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
+        self.ground_body = p.createMultiBody(0, plane, -1, physicsClientId=self.client)
+        p.changeDynamics(self.ground_body, -1, lateralFriction=params.ground_friction, physicsClientId=self.client)
+        # PyBullet draws a body without a visual shape from its collision shape; a transparent colour hides it.
+        p.changeVisualShape(self.ground_body, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=self.client)
+        self.plants = PlantPool(self.client, field)
+        self.ground = GroundRenderer(field, lighting, params=ground)
+        self.robots: dict = {}
+        self.steps = 0
+
+    @property
+    def dt_s(self) -> float:
+        return 1.0 / self.params.physics_rate_hz
+
+    @property
+    def time_s(self) -> float:
+        return self.steps * self.dt_s
+
+    def add_robot(self, robot_id: str, pose, *, params=None):
+        from agritwin.sim.robot import RobotParams, SimRobot
+
+        robot = SimRobot(self.client, pose, params=params or RobotParams(), robot_id=robot_id)
+        self.robots[robot_id] = robot
+        return robot
+
+    def add_marker(self, xy: tuple[float, float], *, radius_m: float = 0.02, rgba=(1.0, 0.0, 0.0, 1.0)) -> int:
+        """A flat visual disc on the ground, for checking camera geometry."""
+        vs = p.createVisualShape(p.GEOM_CYLINDER, radius=radius_m, length=0.002, rgbaColor=list(rgba),
+                                 specularColor=[0, 0, 0], physicsClientId=self.client)
+        return p.createMultiBody(0, -1, vs, basePosition=[xy[0], xy[1], 0.001], physicsClientId=self.client)
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            p.stepSimulation(physicsClientId=self.client)
+            self.steps += 1
+
+    def close(self) -> None:
+        if self.client is not None and p.isConnected(self.client):
+            p.disconnect(self.client)
+        self.client = None
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def ground_frame_transform(position, orientation_quat) -> np.ndarray:
+    """4×4 world transform of a robot's ground frame: under the base, on the ground, with the base's attitude."""
+    rot = np.asarray(p.getMatrixFromQuaternion(orientation_quat)).reshape(3, 3)
+    t = np.eye(4)
+    t[:3, :3] = rot
+    t[:2, 3] = position[:2]
+    return t
