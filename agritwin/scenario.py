@@ -12,6 +12,7 @@ from agritwin.config import FIELDS_DIR, deep_merge, read_yaml, validate
 from agritwin.errors import ScenarioError
 from agritwin.sim.field import rows_outside_perimeter
 from agritwin.sim.field_spec import FieldSpec
+from agritwin.sim.lighting import LightingSpec
 
 
 class _Strict(BaseModel):
@@ -21,21 +22,6 @@ class _Strict(BaseModel):
 class FieldRef(_Strict):
     file: str
     overrides: dict[str, Any] = Field(default_factory=dict)
-
-
-class LightingSpec(_Strict):
-    sun_elevation_deg: float = Field(55.0, ge=5, le=90)
-    sun_azimuth_deg: float = Field(135.0, ge=0, lt=360)
-    intensity: float = Field(1.0, ge=0.2, le=2.0)
-    colour_cast_rgb: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    ambient: float = Field(0.45, ge=0, le=1)
-    shadows: bool = True
-
-    @model_validator(mode="after")
-    def _cast(self) -> "LightingSpec":
-        if any(not 0.5 <= c <= 1.5 for c in self.colour_cast_rgb):
-            raise ValueError("colour_cast_rgb components must be in 0.5..1.5")
-        return self
 
 
 class CameraSpec(_Strict):
@@ -83,7 +69,7 @@ class Scenario(_Strict):
         return self
 
 
-def resolve_field_path(name: str, *, relative_to: Path | None = None) -> Path:
+def resolve_field_path(name: str, *, relative_to: Path | None = None, source: Path | str | None = None) -> Path:
     """A field file is found as given, next to the scenario, or in assets/fields/."""
     candidates = [Path(name)]
     if relative_to is not None:
@@ -92,7 +78,9 @@ def resolve_field_path(name: str, *, relative_to: Path | None = None) -> Path:
     for c in candidates:
         if c.is_file():
             return c
-    raise ScenarioError(f"field file '{name}' not found (looked in {', '.join(str(c.parent) for c in candidates)})")
+    where = f"{source}: field.file: " if source else ""
+    looked = ", ".join(str(c.parent) for c in candidates)
+    raise ScenarioError(f"{where}field file '{name}' not found (looked in {looked})")
 
 
 def load_field_spec(path: Path | str, overrides: Optional[dict] = None, *, source: Path | str | None = None) -> FieldSpec:
@@ -114,7 +102,7 @@ def load_scenario(path: Path | str) -> tuple[Scenario, FieldSpec]:
     path = Path(path)
     data = read_yaml(path)
     scenario = validate(Scenario, data, source=path)
-    field_path = resolve_field_path(scenario.field.file, relative_to=path.parent)
+    field_path = resolve_field_path(scenario.field.file, relative_to=path.parent, source=path)
     field = load_field_spec(field_path, scenario.field.overrides, source=path)
     for i, robot in enumerate(scenario.robots):
         if robot.start_row >= field.rows.count:

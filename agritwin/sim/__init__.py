@@ -1,1 +1,28 @@
 """The simulation: the only package (with the simulated HAL backends) that imports PyBullet."""
+
+import os
+import sys
+
+
+def _import_pybullet_quietly() -> None:
+    """PyBullet's C module prints its build date on stderr at import; a CLI error must stay one line."""
+    if "pybullet" in sys.modules:
+        return
+    try:
+        saved = os.dup(2)
+    except OSError:
+        import pybullet  # noqa: F401
+
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        sys.stderr.flush()
+        os.dup2(devnull, 2)
+        import pybullet  # noqa: F401
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+
+
+_import_pybullet_quietly()

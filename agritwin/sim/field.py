@@ -221,3 +221,20 @@ def build_field(spec: FieldSpec, *, rng: np.random.Generator, seed: int = 0) -> 
     merged["xy"] = merged["xy"].reshape(-1, 2)
     plants = Plants(**merged)
     return FieldModel(spec=spec, seed=seed, rows=tuple(rows), plants=plants, index=GridIndex.build(plants.xy))
+
+
+def row_pose(row: RowTruth, along_m: float, *, offset_m: float = 0.0, heading_offset_rad: float = 0.0):
+    """Pose on row `row`, `along_m` from its start (negative: before it, on the start tangent), `offset_m` to
+    the left of the centre-line, heading along the row plus `heading_offset_rad`."""
+    from agritwin.types import Pose2D
+
+    line = row.centerline
+    seg = np.linalg.norm(np.diff(line, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    k = int(np.clip(np.searchsorted(s, along_m) - 1, 0, len(line) - 2))
+    tangent = (line[k + 1] - line[k]) / max(seg[k], 1e-12)
+    point = line[k] + tangent * (along_m - s[k])
+    normal = np.array([-tangent[1], tangent[0]])
+    point = point + normal * offset_m
+    yaw = math.atan2(tangent[1], tangent[0]) + heading_offset_rad
+    return Pose2D(float(point[0]), float(point[1]), float(yaw))

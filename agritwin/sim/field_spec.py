@@ -57,9 +57,9 @@ class PlantsSpec(_Strict):
     jitter_along_m: float = Field(0.02, ge=0, le=0.1)
     jitter_across_m: float = Field(0.01, ge=0, le=0.1)
     gap_fraction: float = Field(0.05, ge=0, lt=1)
-    radius_m: float = Field(0.09, gt=0.01, le=0.3)
+    radius_m: float = Field(0.13, gt=0.01, le=0.3)
     radius_variation: float = Field(0.2, ge=0, lt=1)
-    height_m: float = Field(0.25, gt=0.01, le=0.4)
+    height_m: float = Field(0.30, gt=0.01, le=0.4)
 
 
 class WeedsSpec(_Strict):

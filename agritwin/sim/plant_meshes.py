@@ -31,7 +31,7 @@ class MeshParams:
     narrow_blade_count_range: tuple[int, int] = (6, 11)
     narrow_blade_width: float = 0.05  # of the plant radius
     maize_leaf_count_range: tuple[int, int] = (5, 8)
-    maize_leaf_width: float = 0.09
+    maize_leaf_width: float = 0.13
     maize_leaf_segments: int = 4
 
 

@@ -11,6 +11,7 @@ from agritwin.sim.field import FieldModel
 from agritwin.sim.ground import GroundParams, GroundRenderer
 from agritwin.sim.lighting import LightingSpec
 from agritwin.sim.plant_pool import PlantPool
+from agritwin.sim.robot import RobotParams, SimRobot, SolverSettings
 
 
 @dataclass(frozen=True)
@@ -32,8 +33,9 @@ class World:
         self.params = params
         self.client = p.connect(p.GUI if params.gui else p.DIRECT)
         p.setGravity(0, 0, -params.gravity_mps2, physicsClientId=self.client)
-        p.setPhysicsEngineParameter(fixedTimeStep=1.0 / params.physics_rate_hz,
-                                    numSolverIterations=params.solver_iterations, physicsClientId=self.client)
+        solver = SolverSettings(time_step_s=1.0 / params.physics_rate_hz, solver_iterations=params.solver_iterations)
+        # The robot's skid-steer tuning assumes the friction pyramid (cone friction off): see RobotParams.
+        p.setPhysicsEngineParameter(**solver.engine_kwargs(), physicsClientId=self.client)
         # Collision only: the ground is drawn by GroundRenderer, never by PyBullet's renderer.
         plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
         self.ground_body = p.createMultiBody(0, plane, -1, physicsClientId=self.client)
@@ -54,8 +56,6 @@ class World:
         return self.steps * self.dt_s
 
     def add_robot(self, robot_id: str, pose, *, params=None):
-        from agritwin.sim.robot import RobotParams, SimRobot
-
         robot = SimRobot(self.client, pose, params=params or RobotParams(), robot_id=robot_id)
         self.robots[robot_id] = robot
         return robot
@@ -69,6 +69,8 @@ class World:
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             p.stepSimulation(physicsClientId=self.client)
+            for robot in self.robots.values():
+                robot.update_odometry()
             self.steps += 1
 
     def close(self) -> None:
@@ -90,3 +92,8 @@ def ground_frame_transform(position, orientation_quat) -> np.ndarray:
     t[:3, :3] = rot
     t[:2, 3] = position[:2]
     return t
+
+
+def robot_ground_transform(world: World, robot) -> np.ndarray:
+    pos, orn = p.getBasePositionAndOrientation(robot.body_id, physicsClientId=world.client)
+    return ground_frame_transform(pos, orn)

@@ -1,0 +1,60 @@
+"""Milliseconds per rendered camera frame and field load time, for a 6-row field and a 1 ha field."""
+
+from __future__ import annotations
+
+import platform
+import resource
+import time
+
+import numpy as np
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--frames", type=int, default=150, help="frames rendered per field (default 150)")
+    parser.add_argument("--speed", type=float, default=0.5, help="robot speed between frames, m/s (default 0.5)")
+
+
+def _bench_field(path: str, row: int, frames: int, speed_mps: float) -> dict:
+    from agritwin.camera_model import CameraModel
+    from agritwin.scenario import load_field_spec
+    from agritwin.sim.camera import SimCamera, look_transform
+    from agritwin.sim.field import build_field
+    from agritwin.sim.lighting import LightingSpec
+    from agritwin.sim.world import World
+
+    t0 = time.perf_counter()
+    spec = load_field_spec(path)
+    field = build_field(spec, rng=np.random.default_rng(0), seed=0)
+    world = World(field, LightingSpec())
+    load_s = time.perf_counter() - t0
+    cam = SimCamera(world, CameraModel())
+    y = row * spec.rows.spacing_m
+    step = speed_mps / cam.model.fps
+    times = []
+    try:
+        for k in range(frames):
+            t = time.perf_counter()
+            cam.render(look_transform(1.0 + k * step, y, 0.0))
+            times.append(time.perf_counter() - t)
+        shown, created = world.plants.shown, world.plants.bodies_created
+    finally:
+        world.close()
+    ms = np.asarray(times[5:] or times) * 1000.0  # the first frames build the ground tiles
+    return {"name": spec.name, "plants": len(field.plants), "load_s": load_s, "median_ms": float(np.median(ms)),
+            "p95_ms": float(np.percentile(ms, 95)), "shown": shown, "bodies": created}
+
+
+def run(args) -> int:
+    import cv2
+
+    cv2.setNumThreads(1)
+    print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
+          f"one process, TinyRenderer, 400x300")
+    print(f"{'field':<12} {'plants':>8} {'load s':>7} {'ms/frame':>9} {'p95 ms':>7} {'drawn':>6} {'bodies':>7}")
+    for path, row in (("assets/fields/demo-6rows.yaml", 2), ("assets/fields/hectare.yaml", 64)):
+        r = _bench_field(path, row, args.frames, args.speed)
+        print(f"{r['name']:<12} {r['plants']:>8} {r['load_s']:>7.2f} {r['median_ms']:>9.2f} {r['p95_ms']:>7.2f} "
+              f"{r['shown']:>6} {r['bodies']:>7}")
+    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f"peak memory: {rss_mb:.0f} MB (whole process)")
+    return 0

@@ -1,0 +1,51 @@
+"""Build a world, its robots and their cameras from a validated scenario: the one place that joins the two."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agritwin.scenario import Scenario
+from agritwin.sim.camera import CameraParams, SimCamera
+from agritwin.sim.field import FieldModel, build_field, row_pose
+from agritwin.sim.field_spec import FieldSpec
+from agritwin.sim.robot import RobotParams
+from agritwin.sim.world import World, WorldParams
+from agritwin.types import Pose2D
+
+
+@dataclass
+class SimSetup:
+    scenario: Scenario
+    field: FieldModel
+    world: World
+    robots: dict = field(default_factory=dict)
+    cameras: dict = field(default_factory=dict)
+    start_poses: dict[str, Pose2D] = field(default_factory=dict)
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def build_sim(scenario: Scenario, field_spec: FieldSpec, *, seed: int | None = None, gui: bool = False,
+              settle_steps: int = 60) -> SimSetup:
+    """One root generator per run; the field and every camera get their own child streams."""
+    seed = scenario.seed if seed is None else seed
+    root = np.random.default_rng(seed)
+    field_rng, camera_rng = root.spawn(2)
+    field_model = build_field(field_spec, rng=field_rng, seed=seed)
+    world = World(field_model, scenario.lighting, params=WorldParams(gui=gui))
+    setup = SimSetup(scenario=scenario, field=field_model, world=world)
+    cam_spec = scenario.camera
+    cam_params = CameraParams(noise_std=cam_spec.noise_std, auto_exposure=cam_spec.auto_exposure)
+    robot_params = RobotParams(track_width_m=field_spec.rows.spacing_m)
+    for spec, rng in zip(scenario.robots, camera_rng.spawn(len(scenario.robots))):
+        pose = row_pose(field_model.rows[spec.start_row], spec.start_along_m, offset_m=spec.start_offset_m,
+                        heading_offset_rad=math.radians(spec.start_heading_deg))
+        setup.start_poses[spec.id] = pose
+        setup.robots[spec.id] = world.add_robot(spec.id, pose, params=robot_params)
+        setup.cameras[spec.id] = SimCamera(world, cam_spec.model(), params=cam_params, rng=rng)
+    world.step(settle_steps)  # let the robots settle on their wheels before anything is measured
+    return setup

@@ -1,0 +1,1 @@
+"""Pictures for people: field maps, run reports. OpenCV drawing only."""

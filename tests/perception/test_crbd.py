@@ -1,0 +1,43 @@
+"""Regression floor of the mean CRDA on the CRBD training photos (skipped when the data set is absent)."""
+
+import importlib.util
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+DATASETS = Path(os.environ.get("AGRITWIN_DATASETS", REPO.parent / "shared" / "datasets"))
+CRBD = DATASETS / "crbd-train"
+# Measured 0.686 overall (see docs/navigation.md); a little slack for platform differences.
+CRDA_FLOOR = 0.66
+
+pytestmark = pytest.mark.skipif(not (CRBD / "split.txt").is_file(), reason=f"no CRBD at {CRBD}")
+
+
+def _eval_module():
+    spec = importlib.util.spec_from_file_location("crbd_eval", REPO / "benchmarks" / "crbd_eval.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_mean_crda_above_floor():
+    result = _eval_module().evaluate(DATASETS)
+    assert len(result["images"]) == 56
+    assert result["means"]["overall"] >= CRDA_FLOOR
+
+
+def test_crda_matches_the_shared_tool():
+    tool_path = DATASETS.parent / "tools" / "crda.py"
+    if not tool_path.is_file():
+        pytest.skip("shared tools/crda.py not present")
+    spec = importlib.util.spec_from_file_location("crda_tool", tool_path)
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    gt = tool.load_crp(next((CRBD / "gt").glob("*.crp")))
+    rng = np.random.default_rng(0)
+    v = np.arange(240)[:, None]
+    det = 160 + gt[-1, 0] + np.array([-1, 0, 1])[None, :] * gt[-1, 1] + rng.normal(0, 2, (240, 3)) + 0 * v
+    assert _eval_module().crda(det, gt, width_px=320, height_px=240) == pytest.approx(tool.crda(det, gt))
