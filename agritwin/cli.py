@@ -20,6 +20,7 @@ COMMANDS: dict[str, str] = {
     "run": "agritwin.commands.run",
     "regress": "agritwin.commands.regress",
     "bench": "agritwin.commands.bench",
+    "schema": "agritwin.commands.schema",
 }
 
 

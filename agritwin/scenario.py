@@ -45,10 +45,16 @@ class CameraSpec(_Strict):
 class RobotSpec(_Strict):
     id: str = Field(pattern=r"^[A-Za-z0-9_-]{1,32}$")
     start_row: int = Field(0, ge=0)
+    rows: Optional[list[int]] = Field(None, min_length=1, description="rows in the order to do them; default [start_row]")
     start_along_m: float = Field(0.0, ge=-10)
     start_offset_m: float = Field(0.0, ge=-1, le=1)
     start_heading_deg: float = Field(0.0, ge=-45, le=45)
     speed_mps: float = Field(0.5, gt=0, le=2.0)
+
+
+class OutputsSpec(_Strict):
+    trajectory: bool = True
+    report: bool = True
 
 
 class Scenario(_Strict):
@@ -59,6 +65,8 @@ class Scenario(_Strict):
     lighting: LightingSpec = LightingSpec()
     camera: CameraSpec = CameraSpec()
     robots: list[RobotSpec] = Field(min_length=1)
+    control: dict[str, Any] = Field(default_factory=dict, description="overrides of agritwin.robot ControlParams")
+    outputs: OutputsSpec = OutputsSpec()
 
     @model_validator(mode="after")
     def _unique_ids(self) -> "Scenario":
@@ -109,4 +117,37 @@ def load_scenario(path: Path | str) -> tuple[Scenario, FieldSpec]:
             raise ScenarioError(
                 f"{path}: robots[{i}].start_row: row {robot.start_row} does not exist (the field has {field.rows.count} rows)"
             )
+        for j, row in enumerate(robot.rows or []):
+            if not 0 <= row < field.rows.count:
+                raise ScenarioError(
+                    f"{path}: robots[{i}].rows[{j}]: row {row} does not exist (the field has {field.rows.count} rows)"
+                )
+    control_params(scenario, source=path)
     return scenario, field
+
+
+def control_params(scenario: Scenario, *, source: Path | str = "scenario"):
+    """The scenario's `control:` mapping applied to the on-board ControlParams, unknown keys rejected."""
+    import dataclasses
+
+    from agritwin.robot.control import ControlParams
+
+    known = {f.name: f for f in dataclasses.fields(ControlParams)}
+    defaults = ControlParams()
+    values = {}
+    for key, value in scenario.control.items():
+        if key not in known:
+            raise ScenarioError(f"{source}: control.{key}: unknown key (known: {', '.join(sorted(known))})")
+        default = getattr(defaults, key)
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, (int, float)):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, type(default))
+        if not ok:
+            raise ScenarioError(f"{source}: control.{key}: expected {type(default).__name__}, got {value!r}")
+        if isinstance(default, (int, float)) and not isinstance(default, bool) and value < 0:
+            raise ScenarioError(f"{source}: control.{key}: must be >= 0, got {value}")
+        values[key] = type(default)(value) if isinstance(default, float) else value
+    return dataclasses.replace(defaults, **values)

@@ -1,7 +1,8 @@
-# The quick-start scenario run by `make demo`: one robot follows the middle of six maize rows for 8 m.
+# The quick-start scenario run by `make demo`: one robot follows a 10 m maize row, turns in the headland
+# and follows the next row back.
 name: quickstart
 seed: 7
-duration_s: 30
+duration_s: 60
 field:
   file: demo-6rows.yaml
   overrides:
@@ -20,4 +21,5 @@ camera:
 robots:
   - id: r1
     start_row: 2
+    rows: [2, 3]
     speed_mps: 0.5

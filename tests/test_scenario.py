@@ -80,3 +80,12 @@ def test_cli_field_on_broken_field_file(tmp_path):
     out = subprocess.run([sys.executable, "-m", "agritwin.cli", "field", str(field), "--out", str(tmp_path / "m.png")],
                          capture_output=True, text=True)
     assert out.returncode == 2 and out.stderr.count("\n") == 1 and "rows.spacing_m" in out.stderr
+
+
+def test_published_json_schema_is_current():
+    import json
+
+    from agritwin.commands.schema import scenario_schema
+
+    shipped = json.loads(Path("scenarios/scenario.schema.json").read_text())
+    assert shipped == json.loads(json.dumps(scenario_schema())), "run: agritwin schema --out scenarios/scenario.schema.json"

@@ -85,49 +85,90 @@ def _untangle(curves, indices, y_px: np.ndarray, *, params: FitParams) -> list[i
     return keep
 
 
-def _lstsq_poly(y: np.ndarray, x: np.ndarray, w: np.ndarray, degree: int) -> np.ndarray:
-    """Weighted least-squares polynomial (np.polyval order) by the normal equations: a few points, so this is
-    much cheaper than np.polyfit. y is scaled to about ±1 first, which keeps the equations well conditioned."""
-    scale = max(float(np.abs(y).max()), 1.0)
-    vander = (y / scale)[:, None] ** np.arange(degree, -1, -1)[None, :]
-    weighted = vander * w[:, None]
-    coeffs = np.linalg.solve(weighted.T @ vander, weighted.T @ x)
-    return coeffs / scale ** np.arange(degree, -1, -1)
+def _vander(y_px: np.ndarray, degree: int) -> tuple[np.ndarray, float]:
+    """Vandermonde matrix (points × degree+1, np.polyval order) of y scaled to about ±1 (well-conditioned normal
+    equations), and the scale."""
+    scale = max(float(np.abs(y_px).max()), 1.0) if len(y_px) else 1.0
+    return (y_px / scale)[:, None] ** np.arange(degree, -1, -1)[None, :], scale
 
 
-def _polyfit(y: np.ndarray, x: np.ndarray, w: np.ndarray, *, params: FitParams) -> np.ndarray:
-    """Weighted fit, straight unless the bend term clearly explains the data."""
-    n_heights = len(np.unique(y))
-    if n_heights < 2:
-        return np.array([0.0, float(np.average(x, weights=w))])
-    line = _lstsq_poly(y, x, w, 1)
-    if params.max_degree < 2 or n_heights < params.min_points_curve:
-        return line
-    curve = _lstsq_poly(y, x, w, params.max_degree)
-    sq_line = float(w @ (np.polyval(line, y) - x) ** 2)
-    sq_curve = float(w @ (np.polyval(curve, y) - x) ** 2)
-    return curve if sq_curve < params.curve_rms_ratio**2 * sq_line else line
+def _solve_batch(vander: np.ndarray, x: np.ndarray, weight: np.ndarray, *, params: FitParams) -> np.ndarray:
+    """Weighted least-squares polynomials of every row at once (rows × degree+1, scaled y, np.polyval order).
+
+    weight is points × rows (0: not the row's point). All rows' normal equations are built in one einsum and
+    solved in one batched np.linalg.solve; each row is straight unless its bend term shrinks the straight fit's
+    squared residual below curve_rms_ratio² (and it has min_points_curve heights); a row seen at one height only
+    is a vertical line through its weighted mean."""
+    n_coef = vander.shape[1]
+    n_rows = weight.shape[1]
+    normal = np.einsum("pr,pi,pj->rij", weight, vander, vander)
+    rhs = np.einsum("pr,pi,p->ri", weight, vander, x)
+    n_heights = np.count_nonzero(weight > 0, axis=0)
+    eye = np.eye(n_coef)
+    out = np.zeros((n_rows, n_coef))
+    # Straight fits: the last two columns (y¹, y⁰). Rows with fewer than two heights get a ridge, then a constant.
+    lin = normal[:, -2:, -2:] + (n_heights < 2)[:, None, None] * eye[:2, :2]
+    out[:, -2:] = np.linalg.solve(lin, rhs[:, -2:, None])[..., 0]
+    total_w = weight.sum(axis=0)
+    flat = n_heights < 2
+    if flat.any():
+        out[flat, -2] = 0.0
+        out[flat, -1] = rhs[flat, -1] / np.maximum(total_w[flat], 1e-12)
+    if n_coef > 2:
+        bend = n_heights >= max(params.min_points_curve, n_coef)
+        if bend.any():
+            curve = np.zeros((n_rows, n_coef))
+            full = normal + (~bend)[:, None, None] * eye
+            curve = np.linalg.solve(full, rhs[..., None])[..., 0]
+            res_line = vander @ out.T - x[:, None]
+            res_curve = vander @ curve.T - x[:, None]
+            sq_line = np.einsum("pr,pr->r", weight, res_line**2)
+            sq_curve = np.einsum("pr,pr->r", weight, res_curve**2)
+            better = bend & (sq_curve < params.curve_rms_ratio**2 * sq_line)
+            out[better] = curve[better]
+    return out
 
 
-def _robust_fit(y, x, w, *, tol_px: float, params: FitParams):
-    """Fit, drop points beyond the outlier threshold, refit. Returns (coeffs, kept mask)."""
-    keep = np.ones(len(y), bool)
-    coeffs = _polyfit(y, x, w, params=params)
+def _robust_batch(vander, x, member, *, tol_px: float, params: FitParams):
+    """Fit every row through its member points (points × rows, bool), drop points beyond the outlier threshold
+    max(tol_px, outlier_mad_scale · median residual) and refit, all rows at once. Returns (coeffs, kept)."""
+    keep = member.copy()
+    coeffs = _solve_batch(vander, x, keep.astype(float), params=params)
+    active = np.ones(member.shape[1], bool)
     for _ in range(params.n_passes):
-        resid = np.abs(np.polyval(coeffs, y) - x)
-        limit = max(tol_px, params.outlier_mad_scale * float(np.median(resid[keep])))
-        new_keep = resid <= limit
-        if new_keep.sum() < 2 or np.array_equal(new_keep, keep):
+        resid = np.abs(vander @ coeffs.T - x[:, None])
+        limit = np.maximum(tol_px, params.outlier_mad_scale * _masked_median(resid, keep))
+        new_keep = member & (resid <= limit[None, :])
+        changed = active & (new_keep.sum(axis=0) >= 2) & (new_keep != keep).any(axis=0)
+        if not changed.any():
             break
-        keep = new_keep
-        coeffs = _polyfit(y[keep], x[keep], w[keep], params=params)
+        active = changed
+        keep[:, changed] = new_keep[:, changed]
+        refit = _solve_batch(vander, x, keep.astype(float), params=params)
+        coeffs[changed] = refit[changed]
     return coeffs, keep
 
 
-def _associate(points: LocalizationPoints, curves: list[np.ndarray], *, width_px: int,
-               params: FitParams) -> np.ndarray:
-    """Row index of every point (−1: none), at most one point per row and strip (the closest)."""
-    xs = np.stack([np.polyval(c, points.y_px) for c in curves], axis=1)  # points × rows
+def _masked_median(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Median of each column of values over its masked entries (0 for an empty column), by one sort."""
+    ordered = np.sort(np.where(mask, values, np.inf), axis=0)
+    n = mask.sum(axis=0)
+    cols = np.arange(values.shape[1])
+    lo = ordered[np.maximum((n - 1) // 2, 0), cols]
+    hi = ordered[np.maximum(n // 2, 0), cols]
+    return np.where(n > 0, 0.5 * (lo + hi), 0.0)
+
+
+def _unscale(coeffs: np.ndarray, scale: float) -> np.ndarray:
+    """Coefficients in scaled y back to pixels, trailing to a straight 2-vector when the bend term is zero."""
+    c = coeffs / scale ** np.arange(len(coeffs) - 1, -1, -1)
+    nz = np.flatnonzero(c[:-2] != 0)
+    return c[nz[0]:] if len(nz) else c[-2:]
+
+
+def _associate(points: LocalizationPoints, xs: np.ndarray, *, width_px: int, params: FitParams) -> np.ndarray:
+    """Row index of every point (−1: none), at most one point per row and strip (the closest); xs (points × rows)
+    holds every row's column at every point's height."""
     order = np.argsort(xs, axis=1)
     sorted_x = np.take_along_axis(xs, order, axis=1)
     gaps = np.diff(sorted_x, axis=1)
@@ -174,55 +215,70 @@ def fill_from_spacing(x_by_strip: np.ndarray) -> np.ndarray:
 
 def fit_rows(points: LocalizationPoints, lines: list[HoughLine], *, n_strips: int, width_px: int,
              params: FitParams) -> list[RowCurve]:
-    """Curves through the points seeded by the Hough lines, ordered left to right at the image bottom."""
-    if not lines:
+    """Curves through the points seeded by the Hough lines, ordered left to right at the image bottom.
+    All rows are fitted together (one batched solve per round), no per-row Python loop."""
+    if not lines or len(points) == 0:
         return []
     min_points = max(2, int(np.ceil(params.min_points_strip_frac * n_strips)))
     tol_px = params.outlier_width_frac * width_px
-    curves = [np.array([np.cos(l.theta_rad) / np.sin(l.theta_rad), l.rho_px / np.sin(l.theta_rad)]) for l in lines]
-    seeds = list(lines)
-    ones = np.ones(len(points))
+    vander, scale = _vander(points.y_px, max(1, params.max_degree))
+    n_coef = vander.shape[1]
+    theta = np.array([l.theta_rad for l in lines])
+    rho = np.array([l.rho_px for l in lines])
+    coeffs = np.zeros((len(lines), n_coef))
+    coeffs[:, -2] = np.cos(theta) / np.sin(theta) * scale
+    coeffs[:, -1] = rho / np.sin(theta)
+    seeds = np.arange(len(lines))
+    rows_idx = np.arange(len(points))
+    keep = None
     for _ in range(params.n_passes):
-        label = _associate(points, curves, width_px=width_px, params=params)
-        kept_curves, kept_seeds, kept_index = [], [], []
-        for j, coeffs in enumerate(curves):
-            idx = np.flatnonzero(label == j)
-            if len(idx) < min_points:
-                continue
-            coeffs, keep = _robust_fit(points.y_px[idx], points.x_px[idx], ones[idx], tol_px=tol_px, params=params)
-            if keep.sum() < min_points:
-                continue
-            kept_curves.append(coeffs)
-            kept_seeds.append(seeds[j])
-            kept_index.append(idx[keep])
-        curves, seeds = kept_curves, kept_seeds
-        if not curves:
+        label = _associate(points, vander @ coeffs.T, width_px=width_px, params=params)
+        member = label[:, None] == np.arange(len(coeffs))[None, :]
+        enough = member.sum(axis=0) >= min_points
+        coeffs, seeds, member = coeffs[enough], seeds[enough], member[:, enough]
+        if not len(coeffs):
             return []
+        coeffs, keep = _robust_batch(vander, points.x_px, member, tol_px=tol_px, params=params)
+        enough = keep.sum(axis=0) >= min_points
+        coeffs, seeds, keep = coeffs[enough], seeds[enough], keep[:, enough]
+        if not len(coeffs):
+            return []
+    curves = [_unscale(c, scale) for c in coeffs]
+    indices = [rows_idx[keep[:, j]] for j in range(keep.shape[1])]
     strip_y = np.unique(points.y_px)
-    keep = _untangle(curves, kept_index, strip_y, params=params)
-    return _fill_gaps(points, [curves[j] for j in keep], [seeds[j] for j in keep],
-                      [kept_index[j] for j in keep], n_strips=n_strips, tol_px=tol_px, params=params)
+    order = _untangle(curves, indices, strip_y, params=params)
+    return _fill_gaps(points, vander, scale, coeffs[order], [lines[seeds[j]] for j in order],
+                      [indices[j] for j in order], n_strips=n_strips, params=params)
 
 
-def _fill_gaps(points, curves, seeds, indices, *, n_strips, tol_px, params) -> list[RowCurve]:
-    """Refit every row that misses strips, with gap points placed from its neighbours' spacing."""
-    n_rows = len(curves)
+def _fill_gaps(points, vander, scale, coeffs, seeds, indices, *, n_strips, params) -> list[RowCurve]:
+    """Refit (all at once) every row that misses strips, with gap points placed from its neighbours' spacing."""
+    n_rows = len(indices)
     strip_y = np.full(n_strips, np.nan)
     strip_y[points.strip] = points.y_px
     table = np.full((n_strips, n_rows), np.nan)
     for j, idx in enumerate(indices):
         table[points.strip[idx], j] = points.x_px[idx]
     filled = fill_from_spacing(table)
+    gap = np.isnan(table) & ~np.isnan(filled) & ~np.isnan(strip_y)[:, None]
+    has_gap = gap.any(axis=0)
+    if has_gap.any():
+        # Gap points are extra rows of the same least-squares system: their own Vandermonde rows, fill_weight each.
+        g_strip, g_row = np.nonzero(gap)
+        fy = strip_y[g_strip]
+        fill_v = (fy / scale)[:, None] ** np.arange(vander.shape[1] - 1, -1, -1)[None, :]
+        n_pts = len(points)
+        weight = np.zeros((n_pts + len(fy), n_rows))
+        for j, idx in enumerate(indices):
+            weight[idx, j] = 1.0
+        weight[n_pts + np.arange(len(fy)), g_row] = params.fill_weight
+        refit = _solve_batch(np.vstack([vander, fill_v]), np.concatenate([points.x_px, filled[g_strip, g_row]]),
+                             weight, params=params)
+        coeffs = np.where(has_gap[:, None], refit, coeffs)
     rows = []
     for j, idx in enumerate(indices):
-        gap = np.isnan(table[:, j]) & ~np.isnan(filled[:, j]) & ~np.isnan(strip_y)
-        fy, fx = strip_y[gap], filled[gap, j]
-        coeffs = curves[j]
-        if gap.any():
-            y = np.concatenate([points.y_px[idx], fy])
-            x = np.concatenate([points.x_px[idx], fx])
-            w = np.concatenate([np.ones(len(idx)), np.full(len(fy), params.fill_weight)])
-            coeffs = _polyfit(y, x, w, params=params)
+        fy, fx = strip_y[gap[:, j]], filled[gap[:, j], j]
         y_all = np.concatenate([points.y_px[idx], fy])
-        rows.append(RowCurve(coeffs, (float(y_all.min()), float(y_all.max())), idx, fy, fx, seeds[j]))
+        rows.append(RowCurve(_unscale(coeffs[j], scale), (float(y_all.min()), float(y_all.max())), idx, fy, fx,
+                             seeds[j]))
     return rows

@@ -48,3 +48,46 @@ def test_marker_appears_where_the_pinhole_model_predicts(bare_world, ground_xy):
     vv, uu = np.nonzero(blue)
     (u_pred, v_pred), = model.ground_to_pixels(np.array([ground_xy]))[0]
     assert abs(uu.mean() - u_pred) < 2.0 and abs(vv.mean() - v_pred) < 2.0
+
+
+def test_crop_pixels_dominate_excess_green_where_rows_are():
+    from agritwin.perception.greenness import excess_green
+
+    spec = load_field_spec("assets/fields/demo-6rows.yaml", {"weeds": {"density_per_m2": 0}, "plants": {"gap_fraction": 0}})
+    field = build_field(spec, rng=np.random.default_rng(2))
+    model = CameraModel()
+    with World(field, LightingSpec()) as world:
+        img = SimCamera(world, model, params=CameraParams()).render(look_transform(4.0, 1.5, 0.0))
+    exg = excess_green(img).astype(float)
+    # Columns where the pinhole model puts the robot's row (y=0 in the robot frame) vs. the furrows (±0.375 m).
+    xs = np.linspace(0.6, 1.5, 12)
+    row_uv, _ = model.ground_to_pixels(np.stack([xs, np.zeros_like(xs)], 1))
+    furrow_uv, _ = model.ground_to_pixels(np.stack([xs, np.full_like(xs, 0.375)], 1))
+
+    def band_mean(uv):
+        vals = [exg[int(v), max(0, int(u) - 6):int(u) + 7].mean() for u, v in uv]
+        return float(np.mean(vals))
+
+    assert band_mean(row_uv) > 4 * max(band_mean(furrow_uv), 1.0)
+
+
+def test_same_pose_and_seed_render_the_same_frame():
+    spec = load_field_spec("assets/fields/demo-6rows.yaml")
+    frames = []
+    for _ in range(2):
+        field = build_field(spec, rng=np.random.default_rng(4), seed=4)
+        with World(field, LightingSpec()) as world:
+            cam = SimCamera(world, CameraModel(), rng=np.random.default_rng(9))
+            frames.append(cam.render(look_transform(3.0, 0.75, 0.1)))
+    assert np.array_equal(frames[0], frames[1])
+
+
+def test_hectare_world_draws_only_what_the_camera_sees():
+    spec = load_field_spec("assets/fields/hectare.yaml")
+    field = build_field(spec, rng=np.random.default_rng(0))
+    with World(field, LightingSpec()) as world:
+        cam = SimCamera(world, CameraModel(), params=NO_NOISE)
+        for k in range(5):
+            cam.render(look_transform(50.0 + 0.5 * k, 48.0, 0.0))
+        assert len(field.plants) > 50000
+        assert world.plants.shown < 200 and world.plants.bodies_created < 400

@@ -1,0 +1,62 @@
+"""`agritwin run SCENARIO.yaml [--out DIR] [--seed N] [--duration S]`: a headless run with its report."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from agritwin.errors import ScenarioError
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run a scenario headless and write metrics, trajectory and report")
+    p.add_argument("scenario", type=Path)
+    p.add_argument("--out", type=Path, help="output folder (default runs/<scenario>-<timestamp>/)")
+    p.add_argument("--seed", type=int, help="override the scenario's seed")
+    p.add_argument("--duration", type=float, help="override the scenario's duration (s of simulated time)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+class ProgressBar:
+    WIDTH = 30
+
+    def __init__(self, stream=sys.stderr) -> None:
+        self.stream = stream
+        self.tty = stream.isatty()
+        self._last = -1.0
+
+    def __call__(self, t: float, total: float, wall: float) -> None:
+        frac = min(t / total, 1.0) if total > 0 else 1.0
+        step = 0.002 if self.tty else 0.1
+        if frac - self._last < step:
+            return
+        self._last = frac
+        bar = "#" * int(frac * self.WIDTH)
+        rtf = t / wall if wall > 0 else 0.0
+        line = f"[{bar:<{self.WIDTH}}] {t:6.1f}/{total:.1f} s simulated, {rtf:4.2f}x real time"
+        self.stream.write(("\r" + line) if self.tty else (line + "\n"))
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty and self._last >= 0:
+            self.stream.write("\n")
+
+
+def run(args) -> int:
+    from agritwin.runner.outputs import summary, write_all
+    from agritwin.runner.simrun import run_scenario
+    from agritwin.scenario import load_scenario
+
+    scenario, field_spec = load_scenario(args.scenario)
+    if args.duration is not None and args.duration <= 0:
+        raise ScenarioError(f"--duration: must be > 0, got {args.duration}")
+    out = args.out or Path("runs") / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    bar = None if args.quiet else ProgressBar()
+    result = run_scenario(scenario, field_spec, seed=args.seed, duration_s=args.duration, progress=bar)
+    if bar is not None:
+        bar.close()
+    metrics = write_all(result, out)
+    print(summary(metrics, out))
+    return 130 if result.interrupted else 0

@@ -1,0 +1,1 @@
+"""Runs scenarios headless: drives the simulation clock, the on-board loops, and writes metrics and reports."""

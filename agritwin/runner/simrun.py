@@ -1,0 +1,188 @@
+"""One headless run: physics, cameras and on-board loops on one simulated clock.
+
+Physics steps at its own rate (240 Hz); each camera ticks at its fps and each on-board loop at its control rate.
+A camera frame is a pure function of the pose at its tick, so the runner keeps the pose of every tick and
+renders a frame only when a loop consumes it: at 15 fps and 10 Hz a third of the frames are never looked at.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from agritwin.robot.loop import OnboardLoop
+from agritwin.robot.mission import Mission, RowLeg
+from agritwin.runner.metrics import follow_stats, project_onto_polyline, wrap_angle
+from agritwin.scenario import Scenario, control_params
+from agritwin.sim.damage import count_new_damage
+from agritwin.sim.field import FieldModel
+from agritwin.sim.field_spec import FieldSpec
+from agritwin.sim.setup import build_sim
+from agritwin.sim.world import robot_ground_transform
+from agritwin.types import Frame
+
+DAMAGE_QUERY_RADIUS_M = 1.2
+ROW_DONE_MARGIN_M = 0.25
+
+TRAJECTORY_COLUMNS = (
+    "time_s", "robot", "x_m", "y_m", "yaw_rad", "est_offset_m", "est_heading_rad", "confidence",
+    "cmd_speed_mps", "cmd_yaw_rate_radps", "mode", "row_id", "cte_m", "heading_err_rad",
+)
+
+
+@dataclass
+class RobotRecord:
+    robot_id: str
+    samples: list[tuple] = field(default_factory=list)
+    damaged: set[int] = field(default_factory=set)
+    distance_m: float = 0.0
+    max_along: dict[int, float] = field(default_factory=dict)
+
+
+@dataclass
+class RunResult:
+    scenario: Scenario
+    field: FieldModel
+    seed: int
+    records: dict[str, RobotRecord]
+    missions: dict[str, Mission]
+    sim_time_s: float
+    wall_time_s: float
+    interrupted: bool
+    all_done: bool
+
+    def metrics(self) -> dict:
+        robots = {}
+        for rid, rec in self.records.items():
+            ctes, heads = [], []
+            for s in rec.samples:
+                if s[11] is not None and s[12] is not None:
+                    ctes.append(s[12])
+                    heads.append(s[13])
+            stats = follow_stats(np.asarray(ctes), np.asarray(heads)).as_dict()
+            rows_done = sum(1 for leg in self.missions[rid].legs
+                            if rec.max_along.get(leg.row_id, 0.0) >= _leg_length(leg) - ROW_DONE_MARGIN_M)
+            robots[rid] = {**stats, "distance_m": round(rec.distance_m, 4), "rows_completed": rows_done,
+                           "rows_assigned": len(self.missions[rid].legs), "plants_damaged": len(rec.damaged)}
+        rtf = self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("nan")
+        return {
+            "scenario": self.scenario.name, "seed": self.seed, "robots": robots,
+            "sim": {"sim_time_s": round(self.sim_time_s, 4), "wall_time_s": round(self.wall_time_s, 3),
+                    "real_time_factor": round(rtf, 3), "interrupted": self.interrupted, "all_done": self.all_done},
+        }
+
+
+def _leg_length(leg: RowLeg) -> float:
+    return float(np.linalg.norm(np.diff(leg.centerline, axis=0), axis=1).sum())
+
+
+def build_missions(scenario: Scenario, fm: FieldModel) -> dict[str, Mission]:
+    """Each robot's rows, alternating direction from its start so consecutive rows join in the headlands."""
+    missions = {}
+    for spec in scenario.robots:
+        legs = []
+        for k, row in enumerate(spec.rows or [spec.start_row]):
+            line = fm.rows[row].centerline
+            legs.append(RowLeg(row_id=row, centerline=line if k % 2 == 0 else line[::-1].copy()))
+        missions[spec.id] = Mission(robot_id=spec.id, legs=tuple(legs), speed_mps=spec.speed_mps,
+                                    headland_width_m=fm.spec.headland_width_m)
+    return missions
+
+
+def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[int] = None,
+                 duration_s: Optional[float] = None,
+                 progress: Optional[Callable[[float, float, float], None]] = None) -> RunResult:
+    seed = scenario.seed if seed is None else seed
+    duration = scenario.duration_s if duration_s is None else duration_s
+    params = control_params(scenario)
+    setup = build_sim(scenario, field_spec, seed=seed)
+    world, fm = setup.world, setup.field
+    missions = build_missions(scenario, fm)
+    loops = {rid: OnboardLoop(missions[rid], setup.cameras[rid].model, setup.start_poses[rid], params=params)
+             for rid in setup.robots}
+    records = {rid: RobotRecord(rid) for rid in setup.robots}
+    row_lines = {r.index: r.centerline for r in fm.rows}
+    t0_sim = world.time_s
+    cam_period = 1.0 / scenario.camera.fps
+    ctl_period = 1.0 / params.rate_hz
+    next_cam, next_ctl = 0.0, 0.0
+    tick_pose: dict[str, tuple[float, np.ndarray]] = {}
+    rendered: dict[str, Frame] = {}
+    last_xy = {rid: np.array([r.pose().x_m, r.pose().y_m]) for rid, r in setup.robots.items()}
+    last_wheels = {rid: r.wheel_contact_points() for rid, r in setup.robots.items()}
+    wall0 = time.perf_counter()
+    interrupted = False
+    t = 0.0
+    try:
+        while t < duration - 1e-9:
+            if t >= next_cam - 1e-9:
+                for rid, robot in setup.robots.items():
+                    tick_pose[rid] = (t, robot_ground_transform(world, robot))
+                next_cam += cam_period
+            if t >= next_ctl - 1e-9:
+                for rid, robot in setup.robots.items():
+                    stamp, pose_t = tick_pose[rid]
+                    frame = rendered.get(rid)
+                    if frame is None or frame.stamp_s != stamp:
+                        frame = Frame(rgb=setup.cameras[rid].render(pose_t), stamp_s=stamp, camera_id=rid)
+                        rendered[rid] = frame
+                    cmd = loops[rid].step(t, frame, robot.wheel_odometry().pose)
+                    robot.set_velocity_command(cmd.speed_mps, cmd.yaw_rate_radps)
+                    _record(records[rid], t, robot, cmd, row_lines, fm, last_xy, last_wheels)
+                next_ctl += ctl_period
+                if all(loop.done for loop in loops.values()):
+                    break
+                if progress is not None:
+                    progress(t, duration, time.perf_counter() - wall0)
+            world.step()
+            t = world.time_s - t0_sim
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        wall = time.perf_counter() - wall0
+        setup.close()
+    return RunResult(scenario=scenario, field=fm, seed=seed, records=records, missions=missions, sim_time_s=t,
+                     wall_time_s=wall, interrupted=interrupted, all_done=all(l.done for l in loops.values()))
+
+
+def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, fm: FieldModel, last_xy, last_wheels) -> None:
+    pose = robot.pose()
+    xy = np.array([pose.x_m, pose.y_m])
+    rec.distance_m += float(np.linalg.norm(xy - last_xy[rec.robot_id]))
+    last_xy[rec.robot_id] = xy
+    wheels = robot.wheel_contact_points()
+    near = fm.index.query_radius(fm.plants.xy, xy, DAMAGE_QUERY_RADIUS_M)
+    if len(near):
+        already = np.array([i in rec.damaged for i in near], dtype=bool)
+        hit = count_new_damage(wheels, fm.plants.xy[near], fm.plants.radius_m[near], already,
+                               previous_wheel_xy=last_wheels[rec.robot_id])
+        rec.damaged.update(int(near[i]) for i in hit)
+    last_wheels[rec.robot_id] = wheels
+    cte = head = None
+    row_id = cmd.row_id if cmd.mode == "row" else None
+    if row_id is not None:
+        proj = project_onto_polyline(xy[None], row_lines[row_id])
+        if proj.inside[0]:
+            cte = float(proj.signed_m[0])
+            # Either driving direction is "along the row".
+            d = float(wrap_angle(pose.yaw_rad - proj.tangent_rad[0]))
+            head = d if abs(d) <= math.pi / 2 else float(wrap_angle(d + math.pi))
+            rec.max_along[row_id] = max(rec.max_along.get(row_id, 0.0), _progress(proj, row_lines[row_id], pose.yaw_rad))
+    g = cmd.guidance
+    rec.samples.append((
+        round(t, 4), rec.robot_id, pose.x_m, pose.y_m, pose.yaw_rad,
+        g.lateral_offset_m if g else None, g.heading_error_rad if g else None, g.confidence if g else None,
+        cmd.speed_mps, cmd.yaw_rate_radps, cmd.mode, row_id, cte, head,
+    ))
+
+
+def _progress(proj, line: np.ndarray, yaw: float) -> float:
+    """Distance done along the row in the robot's driving direction."""
+    length = float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
+    forward = abs(float(wrap_angle(yaw - proj.tangent_rad[0]))) <= math.pi / 2
+    s = float(proj.along_m[0])
+    return s if forward else length - s

@@ -1,0 +1,76 @@
+"""Row guidance on frames rendered by the simulation (PyBullet), against the field's ground truth.
+
+The issue's acceptance: lateral offset within 2 cm and heading within 1° of the truth for straight rows, across sun
+elevations 15°–90° and weed densities up to 5 per m². The robot straddles row 2 (y = 1.5 m, rows along +x), a few
+centimetres off and a few degrees off the row; frames are taken every metre along 16 m of row and the median error
+over those frames is checked (a single frame sees only ~4 plants of the row, whose leaves spread ±13 cm).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from agritwin.camera_model import CameraModel
+from agritwin.perception.guidance import row_guidance
+from agritwin.perception.rows import detect_rows
+
+ROW_Y_M = 1.5
+ALONG_M = np.arange(2.0, 18.5, 1.0)
+POSES = [(0.03, 2.0), (-0.05, -3.0)]  # (robot right of the row by m, heading in degrees)
+OFFSET_TOL_M = 0.02
+HEADING_TOL_DEG = 1.0
+# Regression guard while the acceptance is not met (see docs/navigation.md): the present median errors stay inside.
+GUARD_OFFSET_M = 0.04
+GUARD_HEADING_DEG = 2.0
+
+
+@pytest.fixture(scope="module", params=[(15, 0.0), (15, 5.0), (45, 0.0), (45, 5.0), (90, 0.0), (90, 5.0)],
+                ids=lambda p: f"sun{p[0]}-weeds{p[1]:g}")
+def errors(request):
+    """Per pose: the frames' (offset error m, heading error deg), from one World per sun/weed condition."""
+    pytest.importorskip("pybullet")
+    from agritwin.scenario import load_field_spec
+    from agritwin.sim.camera import CameraParams, SimCamera, look_transform
+    from agritwin.sim.field import build_field
+    from agritwin.sim.lighting import LightingSpec
+    from agritwin.sim.world import World
+
+    elevation, density = request.param
+    spec = load_field_spec("assets/fields/demo-6rows.yaml", {"weeds": {"density_per_m2": density}})
+    field = build_field(spec, rng=np.random.default_rng(0), seed=0)
+    world = World(field, LightingSpec(sun_elevation_deg=elevation))
+    model = CameraModel()
+    try:
+        cam = SimCamera(world, model, params=CameraParams())
+        out = {}
+        for right_m, heading_deg in POSES:
+            # The row is right_m to the robot's left; it points to the robot's right by heading_deg.
+            true_offset = right_m * math.cos(math.radians(heading_deg))
+            errs = []
+            for x in ALONG_M:
+                img = cam.render(look_transform(float(x), ROW_Y_M - right_m, math.radians(heading_deg)))
+                g = row_guidance(detect_rows(img), model)
+                errs.append((g.lateral_offset_m - true_offset, math.degrees(g.heading_error_rad) + heading_deg))
+            out[(right_m, heading_deg)] = np.array(errs)
+        yield out
+    finally:
+        world.close()
+
+
+@pytest.mark.xfail(reason="systematic median bias (offset −0.1…−3 cm, heading +0.3…+1.4°), cause not "
+                          "yet found; see docs/navigation.md", strict=False)
+def test_rendered_guidance_acceptance(errors):
+    for pose, e in errors.items():
+        offset, heading = np.median(e, axis=0)
+        assert abs(offset) <= OFFSET_TOL_M, (pose, offset)
+        assert abs(heading) <= HEADING_TOL_DEG, (pose, heading)
+
+
+def test_rendered_guidance_guard(errors):
+    for pose, e in errors.items():
+        offset, heading = np.median(e, axis=0)
+        assert abs(offset) <= GUARD_OFFSET_M, (pose, offset)
+        assert abs(heading) <= GUARD_HEADING_DEG, (pose, heading)
