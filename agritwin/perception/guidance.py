@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agritwin.camera_model import CameraModel
+from agritwin.perception.ground_fit import GroundFitParams, GroundLine, fit_row_on_ground
 from agritwin.perception.rows import RowDetection
 from agritwin.types import RowGuidance
 
@@ -26,6 +27,8 @@ class GuidanceParams:
     n_samples: int = 24
     max_forward_m: float = 10.0
     min_ground_points: int = 3
+    refine_on_ground: bool = True
+    ground: GroundFitParams = GroundFitParams()
 
 
 NO_GUIDANCE = RowGuidance(lateral_offset_m=0.0, heading_error_rad=0.0, confidence=0.0)
@@ -51,5 +54,13 @@ def row_guidance(detection: RowDetection, camera: CameraModel, *, params: Guidan
     if ok.sum() < p.min_ground_points or np.ptp(ground[ok, 0]) <= 0:
         return NO_GUIDANCE
     slope, intercept = np.polyfit(ground[ok, 0], ground[ok, 1], 1)
+    confidence = float(detection.confidence)
+    if p.refine_on_ground and detection.excess_green is not None:
+        # The robot straddles its row, so "straight ahead" is always worth a try beside the detected row.
+        starts = [GroundLine(float(intercept), float(slope), 0.0), GroundLine(0.0, 0.0, 0.0)]
+        refined = fit_row_on_ground(detection.excess_green, camera, starts, params=p.ground)
+        if refined is not None:
+            intercept, slope = refined.offset_m, refined.slope
+            confidence = max(confidence, refined.coverage) if refined.coverage > 0 else confidence
     return RowGuidance(lateral_offset_m=float(intercept), heading_error_rad=float(math.atan(slope)),
-                       confidence=float(detection.confidence))
+                       confidence=confidence)

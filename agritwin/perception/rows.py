@@ -62,6 +62,7 @@ class RowDetection:
     height_px: int
     strip_bounds_px: np.ndarray
     points: LocalizationPoints
+    excess_green: np.ndarray | None = None  # the eq. 1 greyscale the rows were found in (for guidance refinement)
 
     @property
     def center_index(self) -> int | None:
@@ -108,7 +109,8 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None) -> RowDetectio
     p = params or RowParams()
     rgb = _check_rgb(rgb)
     height, width = rgb.shape[:2]
-    mask = binarize(excess_green(rgb), params=p.greenness)
+    exg = excess_green(rgb)
+    mask = binarize(exg, params=p.greenness)
     bounds = strip_bounds(height, n_strips=p.strips.n_strips)
     n_strips = len(bounds) - 1
     points = localization_points(mask, params=p.strips)
@@ -125,4 +127,4 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None) -> RowDetectio
         bottom = np.array([r.x_at(height - 1) for r in rows])
         center = rows[int(np.argmin(np.abs(bottom - (width - 1) / 2)))]
         confidence = min(1.0, len(np.unique(center.points_xy[:, 1])) / n_strips)
-    return RowDetection(rows, center, confidence, width, height, bounds, points)
+    return RowDetection(rows, center, confidence, width, height, bounds, points, exg)

@@ -3,7 +3,7 @@
 The issue's acceptance: lateral offset within 2 cm and heading within 1° of the truth for straight rows, across sun
 elevations 15°–90° and weed densities up to 5 per m². The robot straddles row 2 (y = 1.5 m, rows along +x), a few
 centimetres off and a few degrees off the row; frames are taken every metre along 16 m of row and the median error
-over those frames is checked (a single frame sees only ~4 plants of the row, whose leaves spread ±13 cm).
+of single frames within the tolerance and the median error over those frames are checked.
 """
 
 from __future__ import annotations
@@ -22,9 +22,7 @@ ALONG_M = np.arange(2.0, 18.5, 1.0)
 POSES = [(0.03, 2.0), (-0.05, -3.0)]  # (robot right of the row by m, heading in degrees)
 OFFSET_TOL_M = 0.02
 HEADING_TOL_DEG = 1.0
-# Regression guard while the acceptance is not met (see docs/navigation.md): the present median errors stay inside.
-GUARD_OFFSET_M = 0.04
-GUARD_HEADING_DEG = 2.0
+FRAME_SHARE = 0.8  # share of single frames that must be within both tolerances (p90 is ~2 cm, ~1.2°)
 
 
 @pytest.fixture(scope="module", params=[(15, 0.0), (15, 5.0), (45, 0.0), (45, 5.0), (90, 0.0), (90, 5.0)],
@@ -46,7 +44,7 @@ def errors(request):
     try:
         cam = SimCamera(world, model, params=CameraParams())
         out = {}
-        for right_m, heading_deg in POSES:
+        for right_m, heading_deg in POSES:  # noqa: B007
             # The row is right_m to the robot's left; it points to the robot's right by heading_deg.
             true_offset = right_m * math.cos(math.radians(heading_deg))
             errs = []
@@ -60,17 +58,11 @@ def errors(request):
         world.close()
 
 
-@pytest.mark.xfail(reason="systematic median bias (offset −0.1…−3 cm, heading +0.3…+1.4°), cause not "
-                          "yet found; see docs/navigation.md", strict=False)
 def test_rendered_guidance_acceptance(errors):
+    """Single frames, not only their median: the controller acts on every frame."""
     for pose, e in errors.items():
-        offset, heading = np.median(e, axis=0)
-        assert abs(offset) <= OFFSET_TOL_M, (pose, offset)
-        assert abs(heading) <= HEADING_TOL_DEG, (pose, heading)
-
-
-def test_rendered_guidance_guard(errors):
-    for pose, e in errors.items():
-        offset, heading = np.median(e, axis=0)
-        assert abs(offset) <= GUARD_OFFSET_M, (pose, offset)
-        assert abs(heading) <= GUARD_HEADING_DEG, (pose, heading)
+        abs_off, abs_head = np.abs(e[:, 0]), np.abs(e[:, 1])
+        assert abs(np.median(e[:, 0])) <= OFFSET_TOL_M / 2, (pose, np.median(e[:, 0]))
+        assert abs(np.median(e[:, 1])) <= HEADING_TOL_DEG / 2, (pose, np.median(e[:, 1]))
+        assert np.mean(abs_off <= OFFSET_TOL_M) >= FRAME_SHARE, (pose, np.round(e[:, 0], 3))
+        assert np.mean(abs_head <= HEADING_TOL_DEG) >= FRAME_SHARE, (pose, np.round(e[:, 1], 2))
