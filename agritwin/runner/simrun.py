@@ -19,7 +19,7 @@ from agritwin.robot.mission import Mission, RowLeg
 from agritwin.runner.metrics import follow_stats, project_onto_polyline, wrap_angle
 from agritwin.scenario import Scenario, control_params
 from agritwin.sim.damage import count_new_damage
-from agritwin.sim.field import FieldModel
+from agritwin.sim.field import KIND_CROP, FieldModel
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.setup import build_sim
 from agritwin.sim.world import robot_ground_transform
@@ -67,7 +67,8 @@ class RunResult:
             rows_done = sum(1 for leg in self.missions[rid].legs
                             if rec.max_along.get(leg.row_id, 0.0) >= _leg_length(leg) - ROW_DONE_MARGIN_M)
             robots[rid] = {**stats, "distance_m": round(rec.distance_m, 4), "rows_completed": rows_done,
-                           "rows_assigned": len(self.missions[rid].legs), "plants_damaged": len(rec.damaged)}
+                           "rows_assigned": len(self.missions[rid].legs), "plants_damaged": len(rec.damaged),
+                           "damaged_plant_ids": sorted(rec.damaged)}
         rtf = self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("nan")
         return {
             "scenario": self.scenario.name, "seed": self.seed, "robots": robots,
@@ -156,6 +157,7 @@ def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, fm: FieldModel, l
     last_xy[rec.robot_id] = xy
     wheels = robot.wheel_contact_points()
     near = fm.index.query_radius(fm.plants.xy, xy, DAMAGE_QUERY_RADIUS_M)
+    near = near[fm.plants.kind[near] == KIND_CROP]  # running over a weed is no harm to the crop
     if len(near):
         already = np.array([i in rec.damaged for i in near], dtype=bool)
         hit = count_new_damage(wheels, fm.plants.xy[near], fm.plants.radius_m[near], already,

@@ -1,0 +1,247 @@
+"""The on-board loop: at rate_hz it takes the latest frame and the odometry pose and returns a drive command.
+
+Modes: "row" → (row end) "exit" → "turn" → "row" on the next leg … → "done"; "lost" stops the robot inside a row.
+
+Where the lateral and heading errors on a row come from. Odometry places the robot against the mission's
+centre-line; vision says where the row really is. Each new frame gives a correction = guidance − what the guidance
+would be if odometry and map were exact (`expected_guidance`, evaluated at the odometry pose of the frame's
+timestamp, so the camera's and the loop's latency are taken out by odometry). The law steers on
+odometry-vs-map errors plus that correction, smoothed over frames. While vision is good the correction follows it
+frame by frame, so the robot goes where vision says (a vision bug shows up as a robot off its row, it is not
+masked); when vision is lost (a gap, low confidence, or a guidance that jumps more than the gate, e.g. to a
+neighbour row) the last correction is held and the robot keeps to the map by odometry — for at most max_blind_m,
+then it stops in mode "lost" until vision returns. The last stretch of a row (end_window_m) is exempt: the crop is
+expected to leave the camera's view there.
+
+End of row: odometry progress reaching the leg's length, confirmed by end_lost_frames frames without crop; if vision
+still sees crop the row is followed up to max_overrun_m further. The robot then drives exit_clearance_m straight
+on (mode "exit", wheels clearing the last plants) and plans the headland turn from there to entry_approach_m before
+the next leg's start, inside headland_width_m − robot_half_length_m of the row end; the turn is tracked on
+odometry with the same law. The correction is reset at each new leg: it belongs to one row.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from agritwin.camera_model import CameraModel
+from agritwin.robot.control import Command, ControlParams, tracking_yaw_rate
+from agritwin.robot.mission import Mission, MissionError
+from agritwin.robot.path import Path, PathPoint, wrap_angle
+from agritwin.robot.turns import TurnParams, TurnPlan, plan_turn
+from agritwin.robot.vision import GuidanceFn, camera_guidance, expected_guidance, view_window_x
+from agritwin.types import Frame, Pose2D, RowGuidance
+
+# Odometry kept to place late frames: two seconds is far more than any camera latency.
+_HISTORY_S = 2.0
+# Behind the last progress, the projection looks back this far (the robot never reverses on a path).
+_PROJECTION_BACK_M = 0.3
+
+
+class OnboardLoop:
+    def __init__(self, mission: Mission, camera: CameraModel, start_pose: Pose2D, *,
+                 params: ControlParams = ControlParams(), guidance_fn: GuidanceFn = camera_guidance):
+        self.mission = mission
+        self.camera = camera
+        self.params = params
+        self._guidance_fn = guidance_fn
+        self._paths = [Path.from_polyline(leg.centerline, extend_m=params.leg_extension_m) for leg in mission.legs]
+        self._lengths = [leg.length_m for leg in mission.legs]
+        self._window_x = view_window_x(camera)
+        self._turn_params = TurnParams(turn_radius_m=params.turn_radius_m, min_turn_radius_m=params.min_turn_radius_m,
+                                       tight_turn_radius_m=params.tight_turn_radius_m, step_m=params.turn_path_step_m,
+                                       antiparallel_tolerance_rad=params.antiparallel_tolerance_rad)
+        self._history: deque[tuple[float, Pose2D]] = deque(maxlen=max(2, int(math.ceil(_HISTORY_S * params.rate_hz))))
+        self._leg = 0
+        self._mode = "row"
+        self._turn: TurnPlan | None = None
+        self._turn_s = 0.0
+        self._s_end = 0.0
+        self._last_stamp: float | None = None
+        self.turn_plans: list[TurnPlan] = []
+        # Fail now, not in the headland: every turn of the mission must fit from its nominal exit point.
+        for k in range(len(self._paths) - 1):
+            self._plan_turn_after(k, self._lengths[k] + params.exit_clearance_m)
+        self._s = self._paths[0].project((start_pose.x_m, start_pose.y_m)).s_m
+        self._reset_vision()
+
+    @property
+    def done(self) -> bool:
+        return self._mode == "done"
+
+    @property
+    def mode(self) -> str:
+        return self._mode
+
+    @property
+    def leg_index(self) -> int:
+        return self._leg
+
+    @property
+    def vision_correction(self) -> tuple[float, float]:
+        """The current correction vision makes to odometry + map: (lateral m, heading rad)."""
+        return (self._bias_m, self._bias_rad)
+
+    def step(self, t_s: float, frame: Frame | None, odom_pose: Pose2D) -> Command:
+        p = self.params
+        self._history.append((t_s, odom_pose))
+        xy = (odom_pose.x_m, odom_pose.y_m)
+        if self._mode == "done":
+            return Command(0.0, 0.0, "done", None, None)
+        if self._mode == "turn":
+            cmd = self._turn_step(odom_pose)
+            if cmd is not None:
+                return cmd
+        path = self._paths[self._leg]
+        foot = path.project(xy, s_hint_m=self._s, window_back_m=_PROJECTION_BACK_M,
+                            window_ahead_m=p.projection_window_m)
+        prev_s, self._s = self._s, foot.s_m
+        guidance = None
+        if self._mode in ("row", "lost") and frame is not None and frame.stamp_s != self._last_stamp:
+            self._last_stamp = frame.stamp_s
+            guidance = self._guidance_fn(frame, self.camera)
+            self._update_vision(guidance, frame.stamp_s)
+        length = self._lengths[self._leg]
+        blind_m = self._s - self._last_good_s
+        if self._mode == "row":
+            if self._s >= length and (self._lost_frames >= p.end_lost_frames or self._s >= length + p.max_overrun_m):
+                # Crop already gone on reaching the mapped end: the row ends there; else where vision lost it.
+                self._mode = "exit"
+                self._s_end = length if prev_s < length else self._s
+            elif self._s < length - p.end_window_m and blind_m > p.max_blind_m:
+                self._mode = "lost"
+        elif self._mode == "lost" and self._lost_frames == 0:
+            self._mode = "row"
+        if self._mode == "exit" and self._s >= self._s_end + p.exit_clearance_m:
+            if self._leg == len(self._paths) - 1:
+                self._mode = "done"
+                return Command(0.0, 0.0, "done", None, guidance)
+            # Planned from the nominal exit point, not from where this tick found the robot (up to one tick's travel
+            # further): the headland budget then does not depend on the loop's timing.
+            self._turn = self._plan_turn_after(self._leg, self._s_end + p.exit_clearance_m)
+            self._turn_s = 0.0
+            self._mode = "turn"
+            return self._turn_step(odom_pose) or self.step(t_s, frame, odom_pose)
+        return self._row_command(odom_pose, foot, guidance)
+
+    # --- rows -------------------------------------------------------------------------------------------------
+
+    def _row_command(self, pose: Pose2D, foot: PathPoint, guidance: RowGuidance | None) -> Command:
+        p = self.params
+        row_id = self.mission.legs[self._leg].row_id
+        lateral = -foot.offset_m + self._bias_m
+        heading = wrap_angle(foot.heading_rad - pose.yaw_rad) + self._bias_rad
+        source = "vision" if self._bias_valid and self._lost_frames == 0 else "odometry"
+        if self._mode == "lost":
+            return Command(0.0, 0.0, "lost", row_id, guidance, "none", self._leg, self._s, lateral, heading)
+        v = self.mission.speed_mps
+        if self._mode == "exit":
+            # Arrive at the turn at the speed it will be driven, so the first arc is not overshot.
+            v = min(v, self._turn_entry_speed(self._leg))
+        kappa = self._paths[self._leg].curvature(self._s + v * p.curvature_preview_s)
+        yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=kappa, speed_mps=v, gains=p.row_gains)
+        return Command(v, yaw_rate, self._mode, row_id, guidance, source, self._leg, self._s, lateral, heading)
+
+    def _reset_vision(self) -> None:
+        self._bias_m, self._bias_rad, self._bias_valid = 0.0, 0.0, False
+        self._lost_frames = 0
+        self._last_good_s = self._s
+
+    def _update_vision(self, g: RowGuidance, stamp_s: float) -> None:
+        p = self.params
+        pose_f = self._pose_at(stamp_s)
+        path = self._paths[self._leg]
+        foot_f = path.project((pose_f.x_m, pose_f.y_m), s_hint_m=self._s, window_back_m=p.projection_window_m,
+                              window_ahead_m=p.projection_window_m)
+        expected = expected_guidance(path, pose_f, foot_f.s_m, self._window_x)
+        d_m = g.lateral_offset_m - expected.lateral_offset_m
+        d_rad = wrap_angle(g.heading_error_rad - expected.heading_error_rad)
+        ok = g.confidence >= p.min_confidence
+        if ok:
+            ref_m, ref_rad = (self._bias_m, self._bias_rad) if self._bias_valid else (0.0, 0.0)
+            ok = abs(d_m - ref_m) <= p.vision_gate_m and abs(d_rad - ref_rad) <= p.vision_gate_rad
+        if not ok:
+            self._lost_frames += 1
+            return
+        if self._bias_valid:
+            self._bias_m += p.vision_smoothing * (d_m - self._bias_m)
+            self._bias_rad += p.vision_smoothing * (d_rad - self._bias_rad)
+        else:
+            self._bias_m, self._bias_rad, self._bias_valid = d_m, d_rad, True
+        self._lost_frames = 0
+        self._last_good_s = max(self._last_good_s, foot_f.s_m)
+
+    def _pose_at(self, t_s: float) -> Pose2D:
+        """Odometry pose at t_s, interpolated in the history (clamped to its ends)."""
+        hist = self._history
+        if t_s >= hist[-1][0]:
+            return hist[-1][1]
+        if t_s <= hist[0][0]:
+            return hist[0][1]
+        for (t0, a), (t1, b) in zip(list(hist)[:-1], list(hist)[1:]):
+            if t0 <= t_s <= t1:
+                w = (t_s - t0) / (t1 - t0) if t1 > t0 else 1.0
+                return Pose2D(a.x_m + w * (b.x_m - a.x_m), a.y_m + w * (b.y_m - a.y_m),
+                              a.yaw_rad + w * wrap_angle(b.yaw_rad - a.yaw_rad))
+        return hist[-1][1]
+
+    # --- headland turns ---------------------------------------------------------------------------------------
+
+    def _turn_entry_speed(self, leg: int) -> float:
+        p = self.params
+        v = p.turn_speed_mps
+        if leg < len(self.turn_plans):
+            v = min(v, p.turn_yaw_rate_share * p.max_yaw_rate_radps * self.turn_plans[leg].radius_m)
+        return v
+
+    def _plan_turn_after(self, leg: int, s_m: float) -> TurnPlan:
+        p = self.params
+        start = self._paths[leg].pose(s_m)
+        goal = self._paths[leg + 1].pose(-p.entry_approach_m)
+        overrun = s_m - self._lengths[leg]
+        budget = self.mission.headland_width_m - p.robot_half_length_m - p.turn_overshoot_margin_m - overrun
+        try:
+            plan = plan_turn(start, goal, max_forward_m=budget, params=self._turn_params)
+        except MissionError as exc:
+            raise MissionError(f"robot {self.mission.robot_id}: turn from row {self.mission.legs[leg].row_id} to row "
+                               f"{self.mission.legs[leg + 1].row_id}: {exc}") from exc
+        if len(self.turn_plans) <= leg:
+            self.turn_plans.append(plan)
+        else:
+            self.turn_plans[leg] = plan
+        return plan
+
+    def _turn_step(self, pose: Pose2D) -> Command | None:
+        """Track the turn path; at its end switch to the next leg and return None (the row branch takes over)."""
+        p = self.params
+        path = self._turn.path
+        foot = path.project((pose.x_m, pose.y_m), s_hint_m=self._turn_s, window_back_m=_PROJECTION_BACK_M,
+                            window_ahead_m=p.projection_window_m / 4)
+        self._turn_s = foot.s_m
+        if self._turn_s >= path.end_s_m - p.turn_end_tolerance_m:
+            self._leg += 1
+            self._mode = "row"
+            self._s = self._paths[self._leg].project((pose.x_m, pose.y_m), s_hint_m=-p.entry_approach_m,
+                                                     window_back_m=p.projection_window_m,
+                                                     window_ahead_m=p.projection_window_m).s_m
+            self._reset_vision()
+            self._last_stamp = None
+            return None
+        lateral = -foot.offset_m
+        heading = wrap_angle(foot.heading_rad - pose.yaw_rad)
+        if abs(heading) > p.pivot_heading_rad:
+            # Far off the path's direction: turn on the spot first (a skid-steer can), then drive on.
+            yaw_rate = math.copysign(p.turn_yaw_rate_share * p.max_yaw_rate_radps, heading)
+            return Command(0.0, yaw_rate, "turn", None, None, "odometry", self._leg, None, lateral, heading)
+        v = min(p.turn_speed_mps, self.mission.speed_mps)
+        ahead = path.curvature(np.linspace(self._turn_s, self._turn_s + v * p.curvature_preview_s + p.turn_path_step_m,
+                                           4))
+        kappa_max = float(np.max(np.abs(ahead)))
+        if kappa_max > 0:
+            v = min(v, p.turn_yaw_rate_share * p.max_yaw_rate_radps / kappa_max)
+        kappa = path.curvature(self._turn_s + v * p.curvature_preview_s)
+        yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=kappa, speed_mps=v, gains=p.turn_gains)
+        return Command(v, yaw_rate, "turn", None, None, "odometry", self._leg, None, lateral, heading)

@@ -1,0 +1,85 @@
+"""The whole loop in PyBullet: camera → navigation unit → controller → wheels, on one simulated clock."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from agritwin.runner.outputs import write_all
+from agritwin.runner.simrun import run_scenario
+from agritwin.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def quickstart(tmp_path_factory):
+    scenario, field = load_scenario("scenarios/quickstart.yaml")
+    result = run_scenario(scenario, field)
+    out = tmp_path_factory.mktemp("quickstart")
+    return result, write_all(result, out), out
+
+
+def test_robot_completes_a_row_turns_in_the_headland_and_follows_the_next(quickstart):
+    result, metrics, _ = quickstart
+    r1 = metrics["robots"]["r1"]
+    assert result.all_done and r1["rows_completed"] == 2
+    modes = [s[10] for s in result.records["r1"].samples]
+    assert "turn" in modes and modes.index("turn") < len(modes) - 1 - modes[::-1].index("row")
+    # The turn stays inside the headland: beyond the row ends by less than the field's headland width.
+    spec = result.field.spec
+    xs = [s[2] for s in result.records["r1"].samples]
+    assert max(xs) < spec.rows.length_m + spec.headland_width_m - 0.3
+
+
+def test_row_following_accuracy_and_no_crop_damage(quickstart):
+    r1 = quickstart[1]["robots"]["r1"]
+    assert r1["cte_rms_m"] <= 0.02 and r1["cte_p95_m"] <= 0.04
+    assert r1["plants_damaged"] == 0
+
+
+def test_outputs_are_written(quickstart):
+    _, metrics, out = quickstart
+    assert json.loads((out / "metrics.json").read_text())["robots"]["r1"]["rows_completed"] == 2
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[:5] == ["time_s", "robot", "x_m", "y_m", "yaw_rad"] and "cte_m" in header
+    assert (out / "report.png").stat().st_size > 10000
+    assert metrics["sim"]["real_time_factor"] > 0
+
+
+def _strip_wall(m):
+    m = json.loads(json.dumps(m))
+    del m["sim"]["wall_time_s"], m["sim"]["real_time_factor"]
+    return m
+
+
+def test_same_scenario_and_seed_give_identical_metrics():
+    scenario, field = load_scenario("scenarios/weedy.yaml")
+    a = run_scenario(scenario, field, duration_s=4.0).metrics()
+    b = run_scenario(scenario, field, duration_s=4.0).metrics()
+    assert _strip_wall(a) == _strip_wall(b)
+    c = run_scenario(scenario, field, duration_s=4.0, seed=scenario.seed + 1).metrics()
+    assert _strip_wall(a) != _strip_wall(c)
+
+
+def test_interrupted_run_keeps_what_it_recorded(tmp_path):
+    scenario, field = load_scenario("scenarios/straight.yaml")
+
+    def interrupt(t, total, wall):
+        if t > 2.0:
+            raise KeyboardInterrupt
+
+    result = run_scenario(scenario, field, progress=interrupt)
+    metrics = write_all(result, tmp_path)
+    assert result.interrupted and metrics["sim"]["interrupted"]
+    assert 2.0 < metrics["sim"]["sim_time_s"] < 3.0
+    rows = (tmp_path / "trajectory.csv").read_text().splitlines()
+    assert len(rows) > 20
+
+
+def test_cli_run_on_a_bad_scenario_exits_2_with_one_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(open("scenarios/quickstart.yaml").read().replace("speed_mps: 0.5", "speed_mps: 0.5\n    colour: red"))
+    out = subprocess.run([sys.executable, "-m", "agritwin.cli", "run", str(bad), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True)
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0 and "robots[0].colour: unknown key" in out.stderr
