@@ -27,9 +27,12 @@ def run(args) -> int:
         found = compare(name, m, baseline)
         problems += found
         base = baseline.get(name)
-        ref = f"{base['cte_rms_m'] * 100:.2f} rms" if base else "none"
+        if base:
+            verdict = f"{base['cte_rms_m'] * 100:.2f} rms{'  WORSE' if found else ''}"
+        else:
+            verdict = "no baseline yet"
         print(f"{name:<12} {m['cte_rms_m'] * 100:>7.2f} {m['cte_p95_m'] * 100:>7.2f} {m['cte_max_m'] * 100:>7.2f} "
-              f"{m['plants_damaged']:>8}  {ref}{'  WORSE' if found else ''}")
+              f"{m['plants_damaged']:>8}  {verdict}")
     if args.update:
         write_baseline({**baseline, **results})
         print(f"baseline rewritten: {BASELINE_PATH}")

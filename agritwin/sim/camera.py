@@ -44,8 +44,13 @@ class SimCamera:
         proj[8] += 1.0 / model.width_px
         proj[9] += 1.0 / model.height_px
         self._proj = proj
-        self._footprint_robot = self._footprint()
-        self._sky = self._sky_mask()
+        m = model
+        uv = self._border_pixels()
+        # Border rays in the camera frame; the footprint is cast from the actual camera pose each frame, since
+        # the robot pitches and rolls as it accelerates and turns.
+        self._border_rays_cam = np.stack([(uv[:, 0] - m.cx) / m.fx, (uv[:, 1] - m.cy) / m.fy, np.ones(len(uv))], 1)
+        vv, uu = np.mgrid[0:m.height_px, 0:m.width_px]
+        self._pixel_rays_cam = np.stack([(uu - m.cx) / m.fx, (vv - m.cy) / m.fy, np.ones_like(uu, dtype=float)], -1)
 
     def _border_pixels(self) -> np.ndarray:
         w, h = self.model.width_px - 1, self.model.height_px - 1
@@ -55,30 +60,26 @@ class SimCamera:
             np.stack([s[::-1] * w, np.full_like(s, h)], 1), np.stack([np.zeros_like(s), s[::-1] * h], 1),
         ])
 
-    def _footprint(self) -> np.ndarray:
-        """Ground seen by the camera (robot frame), with rays past the horizon cut at max range."""
-        m = self.model
-        uv = self._border_pixels()
-        g = m.pixels_to_ground(uv)
-        origin = m.position_robot[:2]
+    def footprint_world(self, eye: np.ndarray, r_world_cam: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Ground points (N×2, world) seen along the image border, cut at max range; and whether any border ray
+        misses the ground within that range (then part of the image is sky)."""
+        rays = self._border_rays_cam @ r_world_cam.T
         far = self.params.max_ground_range_m
-        d = g - origin
-        dist = np.linalg.norm(d, axis=1)
-        bad = ~np.isfinite(dist) | (dist > far)
-        if bad.any():
-            rays = np.stack([(uv[:, 0] - m.cx) / m.fx, (uv[:, 1] - m.cy) / m.fy, np.ones(len(uv))], 1)
-            dirs = (rays @ m.rotation_cam_to_robot.T)[:, :2]
-            dirs /= np.maximum(np.linalg.norm(dirs, axis=1, keepdims=True), 1e-9)
-            g[bad] = origin + dirs[bad] * far
-        return g
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.where(rays[:, 2] < -1e-9, -eye[2] / rays[:, 2], np.inf)
+        horiz = np.linalg.norm(rays[:, :2], axis=1)
+        reach = s * horiz
+        miss = ~np.isfinite(reach) | (reach > far)
+        dirs = rays[:, :2] / np.maximum(horiz, 1e-9)[:, None]
+        dist = np.where(miss, far, reach)
+        return eye[:2] + dirs * dist[:, None], bool(miss.any())
 
-    def _sky_mask(self) -> np.ndarray | None:
-        m = self.model
-        vv, uu = np.mgrid[0:m.height_px, 0:m.width_px]
-        g = m.pixels_to_ground(np.stack([uu.ravel(), vv.ravel()], 1))
-        dist = np.linalg.norm(g - m.position_robot[:2], axis=1)
-        sky = (~np.isfinite(dist) | (dist > self.params.max_ground_range_m)).reshape(m.height_px, m.width_px)
-        return sky if sky.any() else None
+    def _sky_mask(self, eye: np.ndarray, r_world_cam: np.ndarray) -> np.ndarray:
+        rays = self._pixel_rays_cam @ r_world_cam.T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.where(rays[..., 2] < -1e-9, -eye[2] / rays[..., 2], np.inf)
+        reach = s * np.linalg.norm(rays[..., :2], axis=-1)
+        return ~np.isfinite(reach) | (reach > self.params.max_ground_range_m)
 
     def pose_world(self, t_world_robot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Camera optical centre and camera-to-world rotation for a robot ground-frame transform."""
@@ -94,7 +95,7 @@ class SimCamera:
 
     def visible_plants(self, t_world_robot: np.ndarray, eye: np.ndarray, r_world_cam: np.ndarray) -> np.ndarray:
         prm, m = self.params, self.model
-        fp = self._footprint_robot @ t_world_robot[:2, :2].T + t_world_robot[:2, 3]
+        fp, _ = self.footprint_world(eye, r_world_cam)
         field = self.world.field
         cand = field.index.query_box(fp.min(0) - prm.cull_margin_m, fp.max(0) + prm.cull_margin_m)
         if len(cand) == 0:
@@ -130,10 +131,12 @@ class SimCamera:
         )
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(m.height_px, m.width_px, 4)
         seg = np.asarray(seg).reshape(m.height_px, m.width_px)
+        fp, sees_sky = self.footprint_world(eye, r_wc)
+        # Every pixel gets a defined value even if no tile reaches it: frames must be a function of the pose only.
         out = np.empty((m.height_px, m.width_px, 3), dtype=np.uint8)
-        if self._sky is not None:
-            out[self._sky] = world.ground.params.sky_rgb
-        fp = self._footprint_robot @ t_world_robot[:2, :2].T + t_world_robot[:2, 3]
+        out[:] = world.field.spec.soil.colour_rgb
+        if sees_sky:
+            out[self._sky_mask(eye, r_wc)] = world.ground.params.sky_rgb
         world.ground.draw(out, self.ground_homography(eye, r_wc), fp)
         objects = seg >= 0
         out[objects] = rgba[..., :3][objects]

@@ -54,10 +54,12 @@ def _strip_wall(m):
 
 def test_same_scenario_and_seed_give_identical_metrics():
     scenario, field = load_scenario("scenarios/weedy.yaml")
-    a = run_scenario(scenario, field, duration_s=4.0).metrics()
-    b = run_scenario(scenario, field, duration_s=4.0).metrics()
+    # A hard start at 1 m/s pitches the robot, so the camera sees ground beyond its level footprint.
+    scenario = scenario.model_copy(update={"robots": [r.model_copy(update={"speed_mps": 1.0}) for r in scenario.robots]})
+    a = run_scenario(scenario, field, duration_s=5.0).metrics()
+    b = run_scenario(scenario, field, duration_s=5.0).metrics()
     assert _strip_wall(a) == _strip_wall(b)
-    c = run_scenario(scenario, field, duration_s=4.0, seed=scenario.seed + 1).metrics()
+    c = run_scenario(scenario, field, duration_s=5.0, seed=scenario.seed + 1).metrics()
     assert _strip_wall(a) != _strip_wall(c)
 
 
