@@ -36,3 +36,6 @@ class RowGuidance:
     lateral_offset_m: float
     heading_error_rad: float
     confidence: float
+    # Forward distance from the robot centre to the last crop seen in its row, when the row ends inside the view
+    # (inf: the crop reaches the far edge of the view).
+    crop_ahead_m: float = float("inf")

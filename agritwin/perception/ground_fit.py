@@ -26,6 +26,8 @@ class GroundFitParams:
     min_forward_m: float = 0.0
     max_forward_m: float = 3.0
     coverage_bin_m: float = 0.1  # confidence: share of bins along the seen stretch of row that hold leaf
+    end_quantile: float = 0.99  # of the in-band leaf pixels' forward distance: where the crop ends
+    end_margin_m: float = 0.15  # crop ending this close to the far edge of the view is not a row end
     min_weight: float = 1e-6
 
 
@@ -36,6 +38,7 @@ class GroundLine:
     offset_m: float
     slope: float
     coverage: float  # 0..1
+    crop_ahead_m: float = float("inf")
 
 
 @functools.lru_cache(maxsize=8)
@@ -113,4 +116,10 @@ def _fit_from(exg: np.ndarray, camera: CameraModel, initial: GroundLine,
     hi = min(params.max_forward_m, float(seen))
     n_bins = max(1, int((hi - lo) / params.coverage_bin_m))
     bins = np.unique(np.clip(((xs - lo) / params.coverage_bin_m).astype(int), 0, n_bins - 1))
-    return GroundLine(offset_m=float(a), slope=float(b), coverage=float(len(bins) / n_bins)), support
+    # Where the view along this line ends, from every pixel's ground point (leaf or not) inside the band.
+    valid = np.isfinite(gx) & np.isfinite(gy)
+    in_band = valid & (np.abs(np.where(valid, gy, 0.0) - (a + b * np.where(valid, gx, 0.0))) < params.band_half_widths_m[-1])
+    view_far = float(np.nanmax(np.where(in_band, gx, np.nan))) if in_band.any() else float("inf")
+    crop_far = float(np.quantile(xs, params.end_quantile))
+    ahead = crop_far if crop_far < min(view_far, params.max_forward_m) - params.end_margin_m else float("inf")
+    return GroundLine(offset_m=float(a), slope=float(b), coverage=float(len(bins) / n_bins), crop_ahead_m=ahead), support

@@ -55,12 +55,14 @@ def row_guidance(detection: RowDetection, camera: CameraModel, *, params: Guidan
         return NO_GUIDANCE
     slope, intercept = np.polyfit(ground[ok, 0], ground[ok, 1], 1)
     confidence = float(detection.confidence)
+    crop_ahead = float("inf")
     if p.refine_on_ground and detection.excess_green is not None:
         # The robot straddles its row, so "straight ahead" is always worth a try beside the detected row.
         starts = [GroundLine(float(intercept), float(slope), 0.0), GroundLine(0.0, 0.0, 0.0)]
         refined = fit_row_on_ground(detection.excess_green, camera, starts, params=p.ground)
         if refined is not None:
             intercept, slope = refined.offset_m, refined.slope
+            crop_ahead = refined.crop_ahead_m
             confidence = max(confidence, refined.coverage) if refined.coverage > 0 else confidence
     return RowGuidance(lateral_offset_m=float(intercept), heading_error_rad=float(math.atan(slope)),
-                       confidence=confidence)
+                       confidence=confidence, crop_ahead_m=crop_ahead)

@@ -32,7 +32,11 @@ class ControlParams:
     the odometry prediction by more (a neighbour row is 0.75 m away); vision_smoothing is the per-frame gain of
     the vision-vs-odometry correction (1 = take each frame as is); max_blind_m is how far the robot drives on
     odometry alone inside a row before it stops in mode "lost"; end_window_m is the stretch before a row end where
-    losing the crop is expected (the camera sees up to ~1.7 m ahead).
+    losing the crop is expected (the camera sees up to ~1.7 m ahead). Re-anchoring: at a row end odometry is moved
+    across the row by the median vision correction of the frames taken over reanchor_window_m of row ending
+    reanchor_end_margin_m before the row end (later frames see the crop leave the view). The row end is where the
+    camera saw the crop end (RowGuidance.crop_ahead_m) near the mapped end; crop seen end_reseen_m past that point
+    again cancels it (it was a gap).
     Row end: end_lost_frames consecutive frames without crop confirm the end; max_overrun_m is how far past the
     mapped end the robot follows a row vision still sees; exit_clearance_m is driven past the end before turning
     (half the robot length plus a margin, so the rear wheels clear the last plants); robot_half_length_m is kept
@@ -50,7 +54,7 @@ class ControlParams:
     """
 
     rate_hz: float = 10.0
-    row_settle_distance_m: float = 0.8
+    row_settle_distance_m: float = 0.5
     row_damping_ratio: float = 0.9
     row_max_approach_rad: float = 0.5
     curvature_preview_s: float = 0.15
@@ -62,6 +66,9 @@ class ControlParams:
     vision_smoothing: float = 0.5
     max_blind_m: float = 3.0
     end_window_m: float = 2.0
+    reanchor_window_m: float = 3.0
+    reanchor_end_margin_m: float = 1.0
+    end_reseen_m: float = 0.3
     end_lost_frames: int = 3
     max_overrun_m: float = 1.0
     exit_clearance_m: float = 0.5

@@ -37,6 +37,8 @@ from agritwin.types import Frame, Pose2D, RowGuidance
 
 # Odometry kept to place late frames: two seconds is far more than any camera latency.
 _HISTORY_S = 2.0
+# Vision corrections kept for re-anchoring odometry at the row end (a few seconds of frames).
+REANCHOR_FRAMES = 64
 # Behind the last progress, the projection looks back this far (the robot never reverses on a path).
 _PROJECTION_BACK_M = 0.3
 
@@ -66,6 +68,9 @@ class OnboardLoop:
         for k in range(len(self._paths) - 1):
             self._plan_turn_after(k, self._lengths[k] + params.exit_clearance_m)
         self._s = self._paths[0].project((start_pose.x_m, start_pose.y_m)).s_m
+        # Rigid correction applied to odometry (rotation, translation): re-anchored on the row at each row end, so
+        # the headland turn and the next row start from where vision says the robot is, not from drifted odometry.
+        self._corr_rad, self._corr_xy = 0.0, np.zeros(2)
         self._reset_vision()
 
     @property
@@ -85,8 +90,36 @@ class OnboardLoop:
         """The current correction vision makes to odometry + map: (lateral m, heading rad)."""
         return (self._bias_m, self._bias_rad)
 
+    def _corrected(self, odom: Pose2D) -> Pose2D:
+        c, s_ = math.cos(self._corr_rad), math.sin(self._corr_rad)
+        x = c * odom.x_m - s_ * odom.y_m + self._corr_xy[0]
+        y = s_ * odom.x_m + c * odom.y_m + self._corr_xy[1]
+        return Pose2D(x, y, wrap_angle(odom.yaw_rad + self._corr_rad))
+
+    def _reanchor(self, odom: Pose2D, pose: Pose2D, foot: PathPoint) -> None:
+        """Fold the row's vision correction into the odometry correction: the robot is really `lateral` further
+        right of the row than odometry placed it. `lateral` is the median correction of the last good frames
+        taken while the crop still filled the view (near the row end it leaves the view and readings degrade)."""
+        p = self.params
+        length = self._lengths[self._leg]
+        recent = [d for s_m, d in self._corrections if length - p.reanchor_window_m - p.reanchor_end_margin_m <= s_m
+                  <= length - p.reanchor_end_margin_m]
+        if not recent:
+            return
+        lateral = float(np.median(recent))
+        normal = np.array([-math.sin(foot.heading_rad), math.cos(foot.heading_rad)])
+        target = np.array([pose.x_m, pose.y_m]) - lateral * normal
+        # Heading is left to odometry: over the short stretch vision sees, its heading correction mixes in the
+        # row's curvature and is far noisier than the wheels' heading.
+        c, s_ = math.cos(self._corr_rad), math.sin(self._corr_rad)
+        self._corr_xy = target - np.array([c * odom.x_m - s_ * odom.y_m, s_ * odom.x_m + c * odom.y_m])
+        self._history.clear()
+        self._bias_m -= lateral
+
     def step(self, t_s: float, frame: Frame | None, odom_pose: Pose2D) -> Command:
         p = self.params
+        raw_odom = odom_pose
+        odom_pose = self._corrected(odom_pose)
         self._history.append((t_s, odom_pose))
         xy = (odom_pose.x_m, odom_pose.y_m)
         if self._mode == "done":
@@ -107,10 +140,19 @@ class OnboardLoop:
         length = self._lengths[self._leg]
         blind_m = self._s - self._last_good_s
         if self._mode == "row":
-            if self._s >= length and (self._lost_frames >= p.end_lost_frames or self._s >= length + p.max_overrun_m):
+            near_end = self._s >= length - p.end_window_m
+            if near_end and self._s_end_seen is not None:
+                # The camera saw where the crop ends: that places the row end, not odometry, which slips in turns.
+                if self._s >= self._s_end_seen:
+                    self._mode = "exit"
+                    self._s_end = self._s_end_seen
+            elif self._s >= length and (self._lost_frames >= p.end_lost_frames or self._s >= length + p.max_overrun_m):
                 # Crop already gone on reaching the mapped end: the row ends there; else where vision lost it.
                 self._mode = "exit"
                 self._s_end = length if prev_s < length else self._s
+            if self._mode == "row" and self._s >= length + p.max_overrun_m:
+                self._mode = "exit"
+                self._s_end = self._s
             elif self._s < length - p.end_window_m and blind_m > p.max_blind_m:
                 self._mode = "lost"
         elif self._mode == "lost" and self._lost_frames == 0:
@@ -121,6 +163,9 @@ class OnboardLoop:
                 return Command(0.0, 0.0, "done", None, guidance)
             # Planned from the nominal exit point, not from where this tick found the robot (up to one tick's travel
             # further): the headland budget then does not depend on the loop's timing.
+            self._reanchor(raw_odom, odom_pose, foot)
+            odom_pose = self._corrected(raw_odom)
+            self._history.append((t_s, odom_pose))
             self._turn = self._plan_turn_after(self._leg, self._s_end + p.exit_clearance_m)
             self._turn_s = 0.0
             self._mode = "turn"
@@ -147,7 +192,9 @@ class OnboardLoop:
 
     def _reset_vision(self) -> None:
         self._bias_m, self._bias_rad, self._bias_valid = 0.0, 0.0, False
+        self._corrections: deque[tuple[float, float]] = deque(maxlen=REANCHOR_FRAMES)
         self._lost_frames = 0
+        self._s_end_seen: float | None = None
         self._last_good_s = self._s
 
     def _update_vision(self, g: RowGuidance, stamp_s: float) -> None:
@@ -173,6 +220,27 @@ class OnboardLoop:
             self._bias_m, self._bias_rad, self._bias_valid = d_m, d_rad, True
         self._lost_frames = 0
         self._last_good_s = max(self._last_good_s, foot_f.s_m)
+        self._note_row_end(g, foot_f.s_m)
+        self._corrections.append((foot_f.s_m, d_m))
+
+    def _note_row_end(self, g: RowGuidance, s_frame_m: float) -> None:
+        """Where the camera sees the robot's own row end (accepted frames only: once past its end the robot's row
+        is gone and the guidance jumps to a neighbour, which the gate rejects)."""
+        p = self.params
+        length = self._lengths[self._leg]
+        if math.isfinite(g.crop_ahead_m):
+            end = s_frame_m + g.crop_ahead_m
+            # Only near the mapped end: a gap mid-row also ends the crop in view, for a while.
+            # The earliest sighting wins: as the end nears the bottom of the image the row's last plants fill
+            # less of the view and the fit may reach for weeds or a neighbour's leaves beyond it.
+            if abs(end - length) <= p.end_window_m:
+                self._s_end_seen = end if self._s_end_seen is None else min(self._s_end_seen, end)
+        elif (self._s_end_seen is not None
+              and s_frame_m + float(self._window_x[-1]) > self._s_end_seen + p.end_reseen_m
+              and self._s_end_seen - s_frame_m > float(self._window_x[0]) + p.end_reseen_m):
+            # Crop now reaches past the supposed end to the far edge of the view, while that end is still well in
+            # view: it was a gap. (Once the end nears the bottom of the image the row is too short to judge.)
+            self._s_end_seen = None
 
     def _pose_at(self, t_s: float) -> Pose2D:
         """Odometry pose at t_s, interpolated in the history (clamped to its ends)."""

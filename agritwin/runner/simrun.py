@@ -165,7 +165,8 @@ def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, fm: FieldModel, l
         rec.damaged.update(int(near[i]) for i in hit)
     last_wheels[rec.robot_id] = wheels
     cte = head = None
-    row_id = cmd.row_id if cmd.mode == "row" else None
+    # "exit" drives the last stretch of the row before the headland: still on the row while over it.
+    row_id = cmd.row_id if cmd.mode in ("row", "exit") else None
     if row_id is not None:
         proj = project_onto_polyline(xy[None], row_lines[row_id])
         if proj.inside[0]:
