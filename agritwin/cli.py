@@ -21,6 +21,8 @@ COMMANDS: dict[str, str] = {
     "regress": "agritwin.commands.regress",
     "bench": "agritwin.commands.bench",
     "schema": "agritwin.commands.schema",
+    "hal": "agritwin.commands.hal",
+    "plan": "agritwin.commands.plan",
 }
 
 

@@ -16,7 +16,7 @@ sys.path.insert(0, str(REPO))
 from agritwin.runner.simrun import run_scenario  # noqa: E402
 from agritwin.scenario import load_scenario  # noqa: E402
 
-DEFAULT = ["straight", "curved", "arc", "gappy", "weedy", "low-sun", "long-field"]
+DEFAULT = ["straight", "curved", "arc", "gappy", "weedy", "low-sun", "noon", "long-field"]
 
 
 def main() -> int:

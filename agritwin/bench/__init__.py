@@ -3,4 +3,5 @@
 BENCHMARKS: dict[str, str] = {
     "sim": "agritwin.bench.sim",
     "perception": "agritwin.bench.perception",
+    "env": "agritwin.bench.env",
 }

@@ -48,12 +48,17 @@ def _time(fn, frames: list[np.ndarray], n: int) -> float:
 def run(args) -> int:
     import cv2
 
+    from agritwin.camera_model import CameraModel
+    from agritwin.perception.guidance import row_guidance
     from agritwin.perception.rows import detect_rows
 
     cv2.setNumThreads(1)
     frames = _frames(np.random.default_rng(args.seed), 8)
-    # One line per unit; the weed unit's line goes here once it exists.
-    units = {"rows (detect_rows)": detect_rows}
+    camera = CameraModel(width_px=FRAME_WIDTH_PX, height_px=FRAME_HEIGHT_PX)
+    units = {
+        "rows (detect_rows)": detect_rows,
+        "rows + guidance": lambda f: row_guidance(detect_rows(f), camera),
+    }
     print(f"perception bench: {FRAME_WIDTH_PX}×{FRAME_HEIGHT_PX} frames, {args.frames} frames, 1 thread")
     for name, fn in units.items():
         per_frame_s = _time(fn, frames, args.frames)

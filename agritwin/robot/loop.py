@@ -203,6 +203,9 @@ class OnboardLoop:
         path = self._paths[self._leg]
         foot_f = path.project((pose_f.x_m, pose_f.y_m), s_hint_m=self._s, window_back_m=p.projection_window_m,
                               window_ahead_m=p.projection_window_m)
+        if self._s_end_seen is not None and foot_f.s_m + float(self._window_x[0]) > self._s_end_seen:
+            # The row's last plant has passed below the image: whatever the camera sees now is not this row.
+            return
         expected = expected_guidance(path, pose_f, foot_f.s_m, self._window_x)
         d_m = g.lateral_offset_m - expected.lateral_offset_m
         d_rad = wrap_angle(g.heading_error_rad - expected.heading_error_rad)

@@ -21,6 +21,7 @@ CASES: dict[str, float] = {
     "gappy": 20.0,
     "weedy": 20.0,
     "low-sun": 20.0,
+    "noon": 20.0,
     "long-field": 25.0,
 }
 GUARDED = ("cte_rms_m", "cte_p95_m", "cte_max_m")

@@ -1,28 +1,3 @@
-"""The simulation: the only package (with the simulated HAL backends) that imports PyBullet."""
+"""The simulation: the only package (with the simulated HAL backends) that imports PyBullet.
 
-import os
-import sys
-
-
-def _import_pybullet_quietly() -> None:
-    """PyBullet's C module prints its build date on stderr at import; a CLI error must stay one line."""
-    if "pybullet" in sys.modules:
-        return
-    try:
-        saved = os.dup(2)
-    except OSError:
-        import pybullet  # noqa: F401
-
-        return
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        sys.stderr.flush()
-        os.dup2(devnull, 2)
-        import pybullet  # noqa: F401
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(devnull)
-
-
-_import_pybullet_quietly()
+The field model (field_spec, field, spatial) is pure numpy; PyBullet is loaded only by the modules that use it."""

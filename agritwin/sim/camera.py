@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
+from agritwin.sim._pybullet import p
 
 from agritwin.camera_model import CameraModel
 from agritwin.sim.world import World

@@ -219,6 +219,11 @@ def build_field(spec: FieldSpec, *, rng: np.random.Generator, seed: int = 0) -> 
     parts.append(_weeds(spec, weed_rng))
     merged = {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
     merged["xy"] = merged["xy"].reshape(-1, 2)
+    # Nothing grows inside an obstacle (a pond, a pylon's footing); the rows' centre-lines still cross it.
+    in_obstacle = np.zeros(len(merged["xy"]), dtype=bool)
+    for polygon in spec.obstacles:
+        in_obstacle |= _inside_polygon(merged["xy"], np.asarray(polygon, dtype=float))
+    merged = {key: value[~in_obstacle] for key, value in merged.items()}
     plants = Plants(**merged)
     return FieldModel(spec=spec, seed=seed, rows=tuple(rows), plants=plants, index=GridIndex.build(plants.xy))
 

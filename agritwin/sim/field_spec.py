@@ -37,9 +37,15 @@ class RowsSpec(_Strict):
     amplitude_m: float = Field(0.3, ge=0)
     period_m: float = Field(10.0, gt=0)
     phase_deg: float = 0.0
+    # fill: the coverage planner lays straight rows over the whole field minus headlands and obstacles, on the
+    # lattice through `start` at `spacing_m` along `direction_deg`; `count` and `length_m` then only describe the
+    # band the simulator plants.
+    fill: bool = False
 
     @model_validator(mode="after")
     def _shape_parameters(self) -> "RowsSpec":
+        if self.fill and self.shape != "straight":
+            raise ValueError("fill: true needs shape 'straight' (the planner fills a field with straight rows)")
         if self.shape == "arc":
             if self.radius_m is None:
                 raise ValueError("shape 'arc' needs radius_m")
@@ -93,7 +99,16 @@ class FieldSpec(_Strict):
     origin_wgs84: Optional[Wgs84Origin] = None
     crop: CropType = "maize"
     headland_width_m: float = Field(3.0, ge=0.5, le=50)
+    # Areas no robot may enter and no plant grows in (a pond, a pylon): polygons in local metres.
+    obstacles: list[list[tuple[float, float]]] = Field(default_factory=list)
     rows: RowsSpec = RowsSpec()
     plants: PlantsSpec = PlantsSpec()
     weeds: WeedsSpec = WeedsSpec()
     soil: SoilSpec = SoilSpec()
+
+    @model_validator(mode="after")
+    def _obstacle_polygons(self) -> "FieldSpec":
+        for i, polygon in enumerate(self.obstacles):
+            if len(polygon) < 3:
+                raise ValueError(f"obstacles[{i}]: a polygon needs at least 3 vertices, got {len(polygon)}")
+        return self

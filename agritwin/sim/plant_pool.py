@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
+from agritwin.sim._pybullet import p
 
 from agritwin.sim.field import FieldModel
 from agritwin.sim.plant_meshes import plant_mesh

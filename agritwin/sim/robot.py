@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-import pybullet as p
+from agritwin.sim._pybullet import p
 
 from agritwin.sim.robot_urdf import WHEEL_LINKS, AgribotGeometry, agribot_urdf_path
 from agritwin.types import Pose2D

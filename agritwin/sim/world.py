@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
+from agritwin.sim._pybullet import p
 
 from agritwin.sim.field import FieldModel
 from agritwin.sim.ground import GroundParams, GroundRenderer

@@ -85,3 +85,23 @@ def test_cli_run_on_a_bad_scenario_exits_2_with_one_line(tmp_path):
                          capture_output=True, text=True)
     assert out.returncode == 2
     assert out.stderr.strip().count("\n") == 0 and "robots[0].colour: unknown key" in out.stderr
+
+
+def test_ctrl_c_on_the_cli_still_writes_the_outputs(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "agritwin.cli", "run", "scenarios/straight.yaml", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # The progress bar (not a TTY: one line per 10 %) shows the run has started stepping.
+    line = proc.stderr.readline()
+    while line and "simulated" not in line:
+        line = proc.stderr.readline()
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    stdout, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["sim"]["interrupted"] and metrics["sim"]["sim_time_s"] > 0
+    assert len((out / "trajectory.csv").read_text().splitlines()) > 2 and "INTERRUPTED" in stdout

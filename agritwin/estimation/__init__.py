@@ -1,0 +1,1 @@
+"""State estimation (pure numpy): the pose EKF fusing GPS, gyro and wheel odometry."""

@@ -1,0 +1,107 @@
+"""Simulated backends: the simulated devices write real bytes into an in-memory port read by the real drivers.
+
+The world-facing side is `feed(truth)` (call it every world step with the robot's TruthState); the robot-facing
+side is the usual interface (read/command/spray), implemented by the same driver classes that read serial ports.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, Optional
+
+import numpy as np
+
+from .board import ArduinoBoard, BoardDrive, BoardGps, BoardImu, BoardSprayer, DriveParams
+from .geodesy import GeoOrigin
+from .gps_serial import NmeaGps
+from .port import ReconnectingPort
+from .protocol import DRIVE_STRUCT, SPRAY_STRUCT, FrameDecoder, MsgType, Sequencer, encode_frame
+from .samples import TruthState
+from .sim_gps import SimGps, SimGpsParams
+from .sim_imu import SimImu, SimImuParams
+
+# The simulated UART carries at most one NMEA sentence per GPS_NMEA frame, like the sketch's line buffer.
+NMEA_CHUNK_BYTES = 82
+
+
+class LoopbackPort:
+    """Two in-memory byte queues with the pyserial surface the drivers use (read never blocks)."""
+
+    def __init__(self) -> None:
+        self.to_host = bytearray()
+        self.to_device = bytearray()
+
+    @property
+    def in_waiting(self) -> int:
+        return len(self.to_host)
+
+    def read(self, size: int) -> bytes:
+        data = bytes(self.to_host[:size])
+        del self.to_host[:size]
+        return data
+
+    def write(self, data: bytes) -> int:
+        self.to_device += data
+        return len(data)
+
+    def close(self) -> None:
+        pass
+
+
+class SimBoard:
+    """The board side in Python: IMU frames (and optional GPS pass-through) out, DRIVE/SPRAY frames applied to
+    sinks. `on_drive(left_permille, right_permille)` and `on_spray(valve_mask, open_ms)` are the world's hooks."""
+
+    def __init__(self, *, imu: SimImu, gps: Optional[SimGps] = None,
+                 on_drive: Optional[Callable[[int, int], None]] = None,
+                 on_spray: Optional[Callable[[int, int], None]] = None) -> None:
+        self.imu = imu
+        self.gps = gps
+        self.on_drive = on_drive
+        self.on_spray = on_spray
+        self.line = LoopbackPort()
+        self.seq = imu.seq
+        self.rx = FrameDecoder()
+
+    def feed(self, truth: TruthState) -> None:
+        self.line.to_host += self.imu.feed(truth)
+        if self.gps is not None:
+            nmea = self.gps.feed(truth)
+            for i in range(0, len(nmea), NMEA_CHUNK_BYTES):
+                self.line.to_host += encode_frame(MsgType.GPS_NMEA, self.seq.next(), nmea[i:i + NMEA_CHUNK_BYTES])
+        self._apply_commands()
+
+    def _apply_commands(self) -> None:
+        frames = self.rx.feed(bytes(self.line.to_device))
+        self.line.to_device.clear()
+        for f in frames:
+            if f.msg_type == MsgType.DRIVE and self.on_drive is not None:
+                self.on_drive(*DRIVE_STRUCT.unpack(f.payload))
+            elif f.msg_type == MsgType.SPRAY and self.on_spray is not None:
+                self.on_spray(*SPRAY_STRUCT.unpack(f.payload))
+
+
+class SimNmeaGps:
+    """A standalone simulated NMEA receiver read by the real NmeaGps driver."""
+
+    def __init__(self, sim: SimGps, *, clock: Callable[[], float]) -> None:
+        self.sim = sim
+        self.line = LoopbackPort()
+        self.driver = NmeaGps(ReconnectingPort(lambda: self.line, name="sim:gps"), clock=clock)
+
+    def feed(self, truth: TruthState) -> None:
+        self.line.to_host += self.sim.feed(truth)
+
+
+def sim_board_views(board: SimBoard, *, clock: Callable[[], float] = time.monotonic,
+                    drive: DriveParams = DriveParams()):
+    """The host driver on the simulated board's line: (ArduinoBoard, BoardImu, BoardGps, BoardDrive, BoardSprayer)."""
+    host = ArduinoBoard(ReconnectingPort(lambda: board.line, name="sim:board"), clock=clock)
+    return host, BoardImu(host), BoardGps(host), BoardDrive(host, drive), BoardSprayer(host)
+
+
+def make_sim_board(*, rng: np.random.Generator, imu: SimImuParams = SimImuParams(),
+                   gps: Optional[SimGpsParams] = None, origin: Optional[GeoOrigin] = None, **hooks) -> SimBoard:
+    seq = Sequencer()
+    sim_gps = SimGps(gps, origin=origin, rng=rng.spawn(1)[0]) if gps is not None else None
+    return SimBoard(imu=SimImu(imu, rng=rng.spawn(1)[0], sequencer=seq), gps=sim_gps, **hooks)
