@@ -74,11 +74,12 @@ def _loop(read, emit, args) -> None:
 
 
 def _open_port(args, default_baud: int):
-    from agritwin.hal.port import ReconnectingPort, serial_opener
-    from agritwin.hal.resolve import SERIAL_READ_TIMEOUT_S
+    from agritwin.hal import port
+
 
     baud = args.baud or default_baud
-    return ReconnectingPort(serial_opener(args.port, baud, read_timeout_s=SERIAL_READ_TIMEOUT_S), name=args.port)
+    opener = port.serial_opener(args.port, baud, read_timeout_s=port.SERIAL_READ_TIMEOUT_S)
+    return port.ReconnectingPort(opener, name=args.port)
 
 
 NMEA_DEFAULT_BAUD = 9600   # the NMEA 0183 standard rate; most USB receivers start there

@@ -11,7 +11,8 @@ import numpy as np
 
 from agritwin.config import SCENARIOS_DIR
 from agritwin.envs.params import OBS_MODES, ActionParams, EnvError, FeatureParams, RewardParams, StartParams
-from agritwin.envs.rowband import CropDamage, RowBand, RowBandParams, row_half_width_m
+from agritwin.envs.rowband import RowBand, RowBandParams, row_half_width_m
+from agritwin.sim.crop_damage import CropDamage
 from agritwin.perception.guidance import NO_GUIDANCE
 from agritwin.robot.mission import Mission
 from agritwin.robot.vision import camera_guidance

@@ -12,9 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agritwin.runner.metrics import project_onto_polyline, wrap_angle
-from agritwin.runner.simrun import DAMAGE_QUERY_RADIUS_M
-from agritwin.sim.damage import count_new_damage
-from agritwin.sim.field import KIND_CROP, FieldModel
+from agritwin.sim.field import FieldModel
 from agritwin.types import Pose2D
 
 
@@ -70,27 +68,4 @@ def row_half_width_m(field: FieldModel, params: RowBandParams) -> float:
     return field.spec.rows.spacing_m / 2.0 if params.half_width_m is None else params.half_width_m
 
 
-class CropDamage:
-    """Crop plants crushed by one robot's wheels, swept between calls (weeds run over are no harm to the crop),
-    counted as the runner counts them."""
-
-    def __init__(self, field: FieldModel, wheel_xy: np.ndarray):
-        self._field = field
-        self._last_wheels = np.asarray(wheel_xy, dtype=float)
-        self.damaged: set[int] = set()
-
-    def update(self, robot_xy: np.ndarray, wheel_xy: np.ndarray) -> int:
-        """Record the wheels' new positions; returns how many crop plants they crushed since the last call."""
-        fm = self._field
-        near = fm.index.query_radius(fm.plants.xy, np.asarray(robot_xy, dtype=float), DAMAGE_QUERY_RADIUS_M)
-        near = near[fm.plants.kind[near] == KIND_CROP]
-        new = 0
-        if len(near):
-            already = np.array([int(i) in self.damaged for i in near], dtype=bool)
-            hit = count_new_damage(wheel_xy, fm.plants.xy[near], fm.plants.radius_m[near], already,
-                                   previous_wheel_xy=self._last_wheels)
-            self.damaged.update(int(near[i]) for i in hit)
-            new = len(hit)
-        self._last_wheels = np.asarray(wheel_xy, dtype=float)
-        return new
 

@@ -14,6 +14,9 @@ from typing import Callable, Optional, Protocol
 from agritwin.errors import DeviceError
 
 
+SERIAL_READ_TIMEOUT_S = 0.01   # a poll waits at most this long on a quiet line
+
+
 class ByteDevice(Protocol):
     in_waiting: int
 

@@ -20,14 +20,11 @@ from .board import ArduinoBoard, BoardDrive, BoardGps, BoardImu, BoardSprayer, D
 from .config import HalConfig
 from .gps_serial import NmeaGps
 from .ip_camera import IpCamera, IpCameraParams
-from .port import ReconnectingPort, serial_opener
+from .port import SERIAL_READ_TIMEOUT_S, ReconnectingPort, serial_opener
 from .samples import TruthState
 from .sim_devices import SimBoard, SimNmeaGps, make_sim_board
 from .sim_gps import SimGps, SimGpsParams
 from .sim_imu import Adxl345Params, Itg3200Params, SimImuParams
-
-SERIAL_READ_TIMEOUT_S = 0.01   # a poll waits at most this long on a quiet line
-
 
 @dataclass
 class Hal:

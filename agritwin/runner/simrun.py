@@ -18,14 +18,13 @@ from agritwin.robot.loop import OnboardLoop
 from agritwin.robot.mission import Mission, RowLeg
 from agritwin.runner.metrics import follow_stats, project_onto_polyline, wrap_angle
 from agritwin.scenario import Scenario, control_params
-from agritwin.sim.damage import count_new_damage
-from agritwin.sim.field import KIND_CROP, FieldModel
+from agritwin.sim.crop_damage import CropDamage
+from agritwin.sim.field import FieldModel
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.setup import build_sim
 from agritwin.sim.world import robot_ground_transform
 from agritwin.types import Frame
 
-DAMAGE_QUERY_RADIUS_M = 1.2
 ROW_DONE_MARGIN_M = 0.25
 
 TRAJECTORY_COLUMNS = (
@@ -37,8 +36,8 @@ TRAJECTORY_COLUMNS = (
 @dataclass
 class RobotRecord:
     robot_id: str
+    damage: CropDamage
     samples: list[tuple] = field(default_factory=list)
-    damaged: set[int] = field(default_factory=set)
     distance_m: float = 0.0
     max_along: dict[int, float] = field(default_factory=dict)
 
@@ -67,8 +66,8 @@ class RunResult:
             rows_done = sum(1 for leg in self.missions[rid].legs
                             if rec.max_along.get(leg.row_id, 0.0) >= _leg_length(leg) - ROW_DONE_MARGIN_M)
             robots[rid] = {**stats, "distance_m": round(rec.distance_m, 4), "rows_completed": rows_done,
-                           "rows_assigned": len(self.missions[rid].legs), "plants_damaged": len(rec.damaged),
-                           "damaged_plant_ids": sorted(rec.damaged)}
+                           "rows_assigned": len(self.missions[rid].legs), "plants_damaged": len(rec.damage.damaged),
+                           "damaged_plant_ids": sorted(rec.damage.damaged)}
         rtf = self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("nan")
         return {
             "scenario": self.scenario.name, "seed": self.seed, "robots": robots,
@@ -105,7 +104,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     missions = build_missions(scenario, fm)
     loops = {rid: OnboardLoop(missions[rid], setup.cameras[rid].model, setup.start_poses[rid], params=params)
              for rid in setup.robots}
-    records = {rid: RobotRecord(rid) for rid in setup.robots}
+    records = {rid: RobotRecord(rid, CropDamage(fm, r.wheel_contact_points())) for rid, r in setup.robots.items()}
     row_lines = {r.index: r.centerline for r in fm.rows}
     t0_sim = world.time_s
     cam_period = 1.0 / scenario.camera.fps
@@ -114,7 +113,6 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     tick_pose: dict[str, tuple[float, np.ndarray]] = {}
     rendered: dict[str, Frame] = {}
     last_xy = {rid: np.array([r.pose().x_m, r.pose().y_m]) for rid, r in setup.robots.items()}
-    last_wheels = {rid: r.wheel_contact_points() for rid, r in setup.robots.items()}
     wall0 = time.perf_counter()
     interrupted = False
     t = 0.0
@@ -133,7 +131,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                         rendered[rid] = frame
                     cmd = loops[rid].step(t, frame, robot.wheel_odometry().pose)
                     robot.set_velocity_command(cmd.speed_mps, cmd.yaw_rate_radps)
-                    _record(records[rid], t, robot, cmd, row_lines, fm, last_xy, last_wheels)
+                    _record(records[rid], t, robot, cmd, row_lines, last_xy)
                 next_ctl += ctl_period
                 if all(loop.done for loop in loops.values()):
                     break
@@ -150,20 +148,12 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                      wall_time_s=wall, interrupted=interrupted, all_done=all(l.done for l in loops.values()))
 
 
-def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, fm: FieldModel, last_xy, last_wheels) -> None:
+def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, last_xy) -> None:
     pose = robot.pose()
     xy = np.array([pose.x_m, pose.y_m])
     rec.distance_m += float(np.linalg.norm(xy - last_xy[rec.robot_id]))
     last_xy[rec.robot_id] = xy
-    wheels = robot.wheel_contact_points()
-    near = fm.index.query_radius(fm.plants.xy, xy, DAMAGE_QUERY_RADIUS_M)
-    near = near[fm.plants.kind[near] == KIND_CROP]  # running over a weed is no harm to the crop
-    if len(near):
-        already = np.array([i in rec.damaged for i in near], dtype=bool)
-        hit = count_new_damage(wheels, fm.plants.xy[near], fm.plants.radius_m[near], already,
-                               previous_wheel_xy=last_wheels[rec.robot_id])
-        rec.damaged.update(int(near[i]) for i in hit)
-    last_wheels[rec.robot_id] = wheels
+    rec.damage.update(xy, robot.wheel_contact_points())
     cte = head = None
     # "exit" drives the last stretch of the row before the headland: still on the row while over it.
     row_id = cmd.row_id if cmd.mode in ("row", "exit") else None

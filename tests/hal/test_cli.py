@@ -1,6 +1,10 @@
 import json
+import threading
 import time
 
+import pytest
+
+import agritwin.hal.port
 from agritwin.cli import main
 from agritwin.hal.nmea import encode
 from agritwin.hal.protocol import IMU_STRUCT, STATUS_STRUCT, MsgType, encode_frame
@@ -12,11 +16,31 @@ GGA = "GPGGA,120001.00,4723.86200,N,00832.73600,E,1,08,0.9,410.0,M,47.0,M,,"
 RMC = "GPRMC,120001.00,A,4723.86200,N,00832.73600,E,0.972,45.00,010626,,,A"
 
 
-def test_hal_gps_prints_one_json_line_per_fix_and_the_counts(capsys):
+@pytest.fixture
+def opened(monkeypatch):
+    """Set once the CLI has opened its port: pyserial flushes the input on open, so the device waits for it."""
+    event = threading.Event()
+    real = agritwin.hal.port.serial_opener
+
+    def signalling_opener(*args, **kwargs):
+        open_port = real(*args, **kwargs)
+
+        def open_and_signal():
+            dev = open_port()
+            event.set()
+            return dev
+
+        return open_and_signal
+
+    monkeypatch.setattr(agritwin.hal.port, "serial_opener", signalling_opener)
+    return event
+
+
+def test_hal_gps_prints_one_json_line_per_fix_and_the_counts(capsys, opened):
     dev = PtyDevice()
 
     def device():
-        time.sleep(0.1)
+        assert opened.wait(JOIN_S)
         bad = bytearray(encode(GGA))
         bad[8] ^= 0x04
         dev.write(encode(RMC) + encode(GGA) + bytes(bad) + b"\x7f\x00garbage" + encode(GGA.replace("120001", "120002")))
@@ -35,11 +59,11 @@ def test_hal_gps_prints_one_json_line_per_fix_and_the_counts(capsys):
     dev.close()
 
 
-def test_hal_imu_json_over_a_pty(capsys):
+def test_hal_imu_json_over_a_pty(capsys, opened):
     dev = PtyDevice()
 
     def device():
-        time.sleep(0.1)
+        assert opened.wait(JOIN_S)
         dev.write(b"".join(encode_frame(MsgType.IMU, i, IMU_STRUCT.pack(i * 10_000, 0, 0, 1150, 0, 0, 256, -13200))
                            for i in range(3)))
 
