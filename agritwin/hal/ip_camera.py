@@ -1,11 +1,14 @@
 """An IP camera read with OpenCV (FFmpeg): an HTTP/MJPEG or RTSP URL, frames resized to the navigation size.
 
-A stream that stops (camera rebooted, Wi-Fi gone) is released and reopened with back-off; read() returns None
-meanwhile. The capture factory is injectable so tests (and odd cameras) can supply their own.
+A grabber thread reads the stream continuously and keeps only the newest frame: OpenCV buffers frames, and a
+control loop slower than the camera would otherwise see ever older images. read() hands the newest frame over
+once (None when nothing new came). A stream that stops (camera rebooted, Wi-Fi gone) is released and reopened
+with back-off inside the thread. The capture factory is injectable so tests (and odd cameras) can supply their own.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 from typing import Callable, Optional
@@ -38,7 +41,7 @@ def ffmpeg_capture(url: str, params: IpCameraParams):
 
 
 class IpCamera:
-    """Implements hal.interfaces.Camera."""
+    """Implements hal.interfaces.Camera. The first open happens in the constructor: a dead URL fails at start."""
 
     def __init__(self, url: str, *, params: IpCameraParams = IpCameraParams(), camera_id: str = "front",
                  clock: Callable[[], float] = time.monotonic, capture_factory=ffmpeg_capture) -> None:
@@ -50,11 +53,14 @@ class IpCamera:
         self.reconnects = 0
         self._clock = clock
         self._factory = capture_factory
-        self._retry_s = params.first_retry_s
-        self._next_try_s = 0.0
-        self._cap = self._open()
-        if self._cap is None:
+        self._latest: Optional[Frame] = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        cap = self._open()
+        if cap is None:
             raise DeviceError(f"camera {url}: cannot open the stream")
+        self._thread = threading.Thread(target=self._grab, args=(cap,), name=f"ip-camera {url}", daemon=True)
+        self._thread.start()
 
     def _open(self):
         cap = self._factory(self.url, self.params)
@@ -64,27 +70,35 @@ class IpCamera:
             cap.release()
         return None
 
+    def _grab(self, cap) -> None:
+        retry_s = self.params.first_retry_s
+        while not self._stop.is_set():
+            if cap is None:
+                if self._stop.wait(retry_s):
+                    break
+                cap = self._open()
+                if cap is None:
+                    retry_s = min(retry_s * self.params.backoff_factor, self.params.max_retry_s)
+                    continue
+                self.reconnects += 1
+                retry_s = self.params.first_retry_s
+            ok, bgr = cap.read()
+            if not ok or bgr is None:
+                self.failures += 1
+                cap.release()
+                cap = None
+                continue
+            frame = Frame(rgb=self.to_rgb(bgr), stamp_s=self._clock(), camera_id=self.camera_id)
+            with self._lock:
+                self._latest = frame
+                self.frames += 1
+        if cap is not None:
+            cap.release()
+
     def read(self) -> Optional[Frame]:
-        if self._cap is None:
-            now = self._clock()
-            if now < self._next_try_s:
-                return None
-            self._cap = self._open()
-            if self._cap is None:
-                self._next_try_s = now + self._retry_s
-                self._retry_s = min(self._retry_s * self.params.backoff_factor, self.params.max_retry_s)
-                return None
-            self.reconnects += 1
-            self._retry_s = self.params.first_retry_s
-        ok, bgr = self._cap.read()
-        if not ok or bgr is None:
-            self.failures += 1
-            self._cap.release()
-            self._cap = None
-            self._next_try_s = self._clock() + self._retry_s
-            return None
-        self.frames += 1
-        return Frame(rgb=self.to_rgb(bgr), stamp_s=self._clock(), camera_id=self.camera_id)
+        with self._lock:
+            frame, self._latest = self._latest, None
+        return frame
 
     def to_rgb(self, bgr: np.ndarray) -> np.ndarray:
         size = (self.params.width_px, self.params.height_px)
@@ -92,7 +106,11 @@ class IpCamera:
             bgr = cv2.resize(bgr, size, interpolation=cv2.INTER_AREA)
         return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
+    @property
+    def streaming(self) -> bool:
+        return self._thread.is_alive()
+
     def close(self) -> None:
-        if self._cap is not None:
-            self._cap.release()
-            self._cap = None
+        self._stop.set()
+        # A read in progress ends within read_timeout_s; the thread is a daemon if FFmpeg overstays.
+        self._thread.join(self.params.read_timeout_s + self.params.open_timeout_s)

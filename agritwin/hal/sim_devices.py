@@ -15,13 +15,17 @@ from .board import ArduinoBoard, BoardDrive, BoardGps, BoardImu, BoardSprayer, D
 from .geodesy import GeoOrigin
 from .gps_serial import NmeaGps
 from .port import ReconnectingPort
-from .protocol import DRIVE_STRUCT, SPRAY_STRUCT, FrameDecoder, MsgType, Sequencer, encode_frame
+from .protocol import (DRIVE_STRUCT, SPRAY_STRUCT, STATUS_GPS_SEEN, STATUS_IMU_OK, STATUS_STRUCT, STATUS_WATCHDOG,
+                       FrameDecoder, MsgType, Sequencer, encode_frame)
 from .samples import TruthState
 from .sim_gps import SimGps, SimGpsParams
 from .sim_imu import SimImu, SimImuParams
 
 # The simulated UART carries at most one NMEA sentence per GPS_NMEA frame, like the sketch's line buffer.
 NMEA_CHUNK_BYTES = 82
+STATUS_PERIOD_S = 1.0
+WATCHDOG_S = 0.5          # the sketch's WATCHDOG_MS: motors stop without a DRIVE frame for this long
+MS_PER_S = 1000.0
 
 
 class LoopbackPort:
@@ -49,8 +53,9 @@ class LoopbackPort:
 
 
 class SimBoard:
-    """The board side in Python: IMU frames (and optional GPS pass-through) out, DRIVE/SPRAY frames applied to
-    sinks. `on_drive(left_permille, right_permille)` and `on_spray(valve_mask, open_ms)` are the world's hooks."""
+    """The board side in Python, as the sketch: IMU frames, GPS pass-through and 1 Hz STATUS out; DRIVE/SPRAY frames
+    applied to the world's hooks `on_drive(left_permille, right_permille)` and `on_spray(valve_mask, open_ms)`;
+    the same 500 ms drive watchdog."""
 
     def __init__(self, *, imu: SimImu, gps: Optional[SimGps] = None,
                  on_drive: Optional[Callable[[int, int], None]] = None,
@@ -62,6 +67,10 @@ class SimBoard:
         self.line = LoopbackPort()
         self.seq = imu.seq
         self.rx = FrameDecoder()
+        self.drive_permille = (0, 0)
+        self.watchdog_stopped = True
+        self._last_drive_s = 0.0
+        self._next_status_s = 0.0
 
     def feed(self, truth: TruthState) -> None:
         self.line.to_host += self.imu.feed(truth)
@@ -69,16 +78,31 @@ class SimBoard:
             nmea = self.gps.feed(truth)
             for i in range(0, len(nmea), NMEA_CHUNK_BYTES):
                 self.line.to_host += encode_frame(MsgType.GPS_NMEA, self.seq.next(), nmea[i:i + NMEA_CHUNK_BYTES])
-        self._apply_commands()
+        self._apply_commands(truth.stamp_s)
+        if truth.stamp_s >= self._next_status_s:
+            self._next_status_s += STATUS_PERIOD_S
+            flags = STATUS_IMU_OK | (STATUS_GPS_SEEN if self.gps is not None else 0) | \
+                (STATUS_WATCHDOG if self.watchdog_stopped else 0)
+            payload = STATUS_STRUCT.pack(int(truth.stamp_s * MS_PER_S), flags, self.rx.stats.rejected, *self.drive_permille)
+            self.line.to_host += encode_frame(MsgType.STATUS, self.seq.next(), payload)
 
-    def _apply_commands(self) -> None:
+    def _apply_commands(self, now_s: float) -> None:
         frames = self.rx.feed(bytes(self.line.to_device))
         self.line.to_device.clear()
         for f in frames:
-            if f.msg_type == MsgType.DRIVE and self.on_drive is not None:
-                self.on_drive(*DRIVE_STRUCT.unpack(f.payload))
+            if f.msg_type == MsgType.DRIVE:
+                self._last_drive_s, self.watchdog_stopped = now_s, False
+                self._drive(*DRIVE_STRUCT.unpack(f.payload))
             elif f.msg_type == MsgType.SPRAY and self.on_spray is not None:
                 self.on_spray(*SPRAY_STRUCT.unpack(f.payload))
+        if not self.watchdog_stopped and now_s - self._last_drive_s > WATCHDOG_S:
+            self.watchdog_stopped = True
+            self._drive(0, 0)
+
+    def _drive(self, left: int, right: int) -> None:
+        self.drive_permille = (left, right)
+        if self.on_drive is not None:
+            self.on_drive(left, right)
 
 
 class SimNmeaGps:

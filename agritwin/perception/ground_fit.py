@@ -28,6 +28,8 @@ class GroundFitParams:
     coverage_bin_m: float = 0.1  # confidence: share of bins along the seen stretch of row that hold leaf
     end_quantile: float = 0.99  # of the in-band leaf pixels' forward distance: where the crop ends
     end_margin_m: float = 0.15  # crop ending this close to the far edge of the view is not a row end
+    pixel_stride_px: int = 2  # every 2nd pixel in each direction: a quarter of the work, the same line
+    view_stride_px: int = 4  # for where the view along the row ends
     min_weight: float = 1e-6
 
 
@@ -41,25 +43,22 @@ class GroundLine:
     crop_ahead_m: float = float("inf")
 
 
-@functools.lru_cache(maxsize=8)
-def _pixel_ground(camera: CameraModel, canopy_height_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per pixel: robot-frame (x, y) on the canopy plane and the footprint weight (area per pixel, m²)."""
+@functools.lru_cache(maxsize=16)
+def _pixel_ground(camera: CameraModel, canopy_height_m: float, stride_px: int) -> tuple[np.ndarray, ...]:
+    """For every stride-th pixel in both directions: robot-frame (x, y) on the canopy plane and its footprint
+    (area per pixel, m²); NaN / 0 where the ray misses the plane."""
     h, w = camera.height_px, camera.width_px
-    vv, uu = np.mgrid[0:h, 0:w]
+    vv, uu = np.mgrid[0:h:stride_px, 0:w:stride_px]
     uv = np.stack([uu.ravel(), vv.ravel()], axis=1).astype(float)
     lifted = CameraModel(**{**{f: getattr(camera, f) for f in (
         "width_px", "height_px", "vfov_deg", "tilt_from_vertical_deg", "forward_m", "lateral_m", "fps")},
         "height_m": camera.height_m - canopy_height_m})
     g = lifted.pixels_to_ground(uv)
-    # Footprint of a pixel on the plane: range² / (f² · cos(incidence)); from finite differences of the map.
-    gx = g[:, 0].reshape(h, w)
-    gy = g[:, 1].reshape(h, w)
+    gx = g[:, 0].reshape(vv.shape)
+    gy = g[:, 1].reshape(vv.shape)
+    # Footprint of a pixel on the plane, from finite differences of the map (grows with range squared).
     with np.errstate(invalid="ignore"):
-        dxdu = np.gradient(gx, axis=1)
-        dydu = np.gradient(gy, axis=1)
-        dxdv = np.gradient(gx, axis=0)
-        dydv = np.gradient(gy, axis=0)
-        area = np.abs(dxdu * dydv - dydu * dxdv)
+        area = np.abs(np.gradient(gx, axis=1) * np.gradient(gy, axis=0) - np.gradient(gy, axis=1) * np.gradient(gx, axis=0))
     ok = np.isfinite(area) & np.isfinite(gx)
     return np.where(ok, gx, np.nan).ravel(), np.where(ok, gy, np.nan).ravel(), np.where(ok, area, 0.0).ravel()
 
@@ -70,30 +69,33 @@ def fit_row_on_ground(exg: np.ndarray, camera: CameraModel, initial: GroundLine 
     vegetation in its final band wins. None when too little vegetation is near any of them."""
     if exg.shape != (camera.height_px, camera.width_px):
         return None
-    starts = initial if isinstance(initial, list) else [initial]
-    best, best_support = None, 0.0
-    for start in starts:
-        fit = _fit_from(exg, camera, start, params)
-        if fit is not None and fit[1] > best_support:
-            best, best_support = fit[0], fit[1]
-    return best
-
-
-def _fit_from(exg: np.ndarray, camera: CameraModel, initial: GroundLine,
-              params: GroundFitParams) -> tuple[GroundLine, float] | None:
-    gx, gy, area = _pixel_ground(camera, params.canopy_height_m)
-    grey = exg.ravel().astype(np.float32)
+    stride = params.pixel_stride_px
+    gx, gy, area = _pixel_ground(camera, params.canopy_height_m, stride)
+    grey = exg[::stride, ::stride].ravel().astype(np.float32)
     sel = np.nonzero(grey > params.min_excess_green)[0]
-    if len(sel) == 0:
-        return None
     x, y = gx[sel], gy[sel]
     keep = np.isfinite(x) & (x >= params.min_forward_m) & (x <= params.max_forward_m)
     x, y = x[keep], y[keep]
     wt = (grey[sel][keep] - params.min_excess_green) * area[sel][keep]
-    a, b = initial.offset_m, initial.slope
+    if len(x) < 3:
+        return None
+    starts = initial if isinstance(initial, list) else [initial]
+    best, best_support = None, 0.0
+    for start in starts:
+        fit = _irls(x, y, wt, start.offset_m, start.slope, params)
+        if fit is not None and fit[2] > best_support:
+            best, best_support = fit, fit[2]
+    if best is None:
+        return None
+    a, b, _ = best
+    return _describe(a, b, x, y, camera, params)
+
+
+def _irls(x: np.ndarray, y: np.ndarray, wt: np.ndarray, a: float, b: float,
+          params: GroundFitParams) -> tuple[float, float, float] | None:
+    """Weighted line fit in a shrinking band around y = a + b·x; returns (a, b, weight in the final band)."""
     for half in params.band_half_widths_m:
-        r = y - (a + b * x)
-        inside = np.abs(r) < half
+        inside = np.abs(y - (a + b * x)) < half
         w = wt[inside]
         if w.sum() < params.min_weight or inside.sum() < 3:
             return None
@@ -105,21 +107,27 @@ def _fit_from(exg: np.ndarray, camera: CameraModel, initial: GroundLine,
             return None
         b = (sw * sxy - sx * sy) / det
         a = (sy - b * sx) / sw
-    r = y - (a + b * x)
-    inside = np.abs(r) < params.band_half_widths_m[-1]
-    support = float(wt[inside].sum())
-    xs = x[inside]
+    support = float(wt[np.abs(y - (a + b * x)) < params.band_half_widths_m[-1]].sum())
+    return float(a), float(b), support
+
+
+def _describe(a: float, b: float, x: np.ndarray, y: np.ndarray, camera: CameraModel,
+              params: GroundFitParams) -> GroundLine | None:
+    """Coverage of the seen stretch of row, and where its crop ends if that is inside the view."""
+    half = params.band_half_widths_m[-1]
+    xs = x[np.abs(y - (a + b * x)) < half]
     if len(xs) == 0:
         return None
-    seen = np.nanmax(gx) if np.isfinite(gx).any() else params.max_forward_m
-    lo = max(params.min_forward_m, float(np.nanmin(gx)))
-    hi = min(params.max_forward_m, float(seen))
+    vx, vy, _ = _pixel_ground(camera, params.canopy_height_m, params.view_stride_px)
+    valid = np.isfinite(vx)
+    vx, vy = vx[valid], vy[valid]
+    along = vx[np.abs(vy - (a + b * vx)) < half]
+    if len(along) == 0:
+        return None
+    lo = max(params.min_forward_m, float(along.min()))
+    hi = min(params.max_forward_m, float(along.max()))
     n_bins = max(1, int((hi - lo) / params.coverage_bin_m))
     bins = np.unique(np.clip(((xs - lo) / params.coverage_bin_m).astype(int), 0, n_bins - 1))
-    # Where the view along this line ends, from every pixel's ground point (leaf or not) inside the band.
-    valid = np.isfinite(gx) & np.isfinite(gy)
-    in_band = valid & (np.abs(np.where(valid, gy, 0.0) - (a + b * np.where(valid, gx, 0.0))) < params.band_half_widths_m[-1])
-    view_far = float(np.nanmax(np.where(in_band, gx, np.nan))) if in_band.any() else float("inf")
     crop_far = float(np.quantile(xs, params.end_quantile))
-    ahead = crop_far if crop_far < min(view_far, params.max_forward_m) - params.end_margin_m else float("inf")
-    return GroundLine(offset_m=float(a), slope=float(b), coverage=float(len(bins) / n_bins), crop_ahead_m=ahead), support
+    ahead = crop_far if crop_far < hi - params.end_margin_m else float("inf")
+    return GroundLine(offset_m=a, slope=b, coverage=float(len(bins) / n_bins), crop_ahead_m=ahead)

@@ -1,4 +1,3 @@
-import threading
 import time
 
 from agritwin.hal.gps_serial import NmeaGps
@@ -25,7 +24,6 @@ def test_driver_keeps_every_good_sentence_through_junk_and_a_replug():
     dev = PtyDevice()
     gps = NmeaGps(dev.port(), clock=time.monotonic)
     fixes = []
-    unplugged, replugged = threading.Event(), threading.Event()
 
     def device():
         dev.write(gga(1.0, talker="GN") + corrupt(gga(1.5)) + b"\x00\xff\x13noise" + gga(2.0, talker="GL"))
@@ -34,10 +32,8 @@ def test_driver_keeps_every_good_sentence_through_junk_and_a_replug():
         dev.write(encode("PGRME,15.0,M,45.0,M,25.0,M") + encode("GPGGA,120004.00,,,,,0,00,99.99,,,,,,"))
         time.sleep(0.3)
         dev.unplug()
-        unplugged.set()
         time.sleep(0.3)
         dev.plug()
-        replugged.set()
         time.sleep(0.3)  # the driver retries every ≤ 0.1 s: it is back before the next sentences
         dev.write(gga(5.0) + gga(5.5))
 

@@ -33,13 +33,18 @@ def test_mjpeg_frames_are_resized_rgb_and_the_stream_comes_back_after_a_restart(
         server.stop()
         deadline = time.monotonic() + DEADLINE_S
         while cam.failures == 0 and time.monotonic() < deadline:
-            cam.read()
+            time.sleep(0.01)
         assert cam.failures >= 1
+        cam.read()                                   # drop a frame grabbed before the stop
         server = MjpegServer(port)
-        assert read_frame(cam) is not None and cam.reconnects >= 1
+        again = read_frame(cam)
+        assert again is not None and cam.reconnects >= 1
+        newer = cam.read()
+        assert newer is None or newer.stamp_s > again.stamp_s   # each frame is handed over once
     finally:
         cam.close()
         server.stop()
+    assert not cam.streaming
 
 
 def test_a_dead_url_fails_at_start_in_one_line():
