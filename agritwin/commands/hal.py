@@ -19,7 +19,7 @@ def register(sub) -> None:
     for name, what in (("gps", "print GPS fixes from an NMEA 0183 serial port"),
                        ("imu", "print IMU samples from the Arduino board (docs/arduino-protocol.md)")):
         q = hs.add_parser(name, help=what)
-        q.add_argument("--port", required=True, help="serial port, e.g. /dev/ttyUSB0")
+        q.add_argument("--port", required=True, help="serial port, e.g. /dev/ttyUSB0, or - to read a capture on stdin")
         q.add_argument("--baud", type=int, default=None, help="baud rate (default 9600 for gps, 115200 for imu)")
         q.add_argument("--json", action="store_true", help="one JSON object per line")
         q.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
@@ -55,12 +55,37 @@ def imu_record(s) -> dict:
             "accel_mps2": [round(v, 4) for v in s.accel_mps2], "temperature_c": round(s.temperature_c, 2)}
 
 
-def _loop(read, emit, args) -> None:
-    """Read until Ctrl-C, --duration or --count; the port reconnects by itself if the device goes away."""
+class StdinPort:
+    """A recorded capture piped in (`--port -`): the same bytes a port would give, ending at end of input."""
+
+    reconnects = disconnects = 0
+    name = "stdin"
+
+    def __init__(self) -> None:
+        self.eof = False
+
+    def read(self) -> bytes:
+        if self.eof:
+            return b""
+        stream = sys.stdin.buffer
+        data = stream.read1(STDIN_CHUNK_BYTES) if hasattr(stream, "read1") else stream.read(STDIN_CHUNK_BYTES)
+        self.eof = not data
+        return data
+
+    def close(self) -> None:
+        pass
+
+
+STDIN_CHUNK_BYTES = 4096
+
+
+def _loop(read, emit, args, port) -> None:
+    """Read until Ctrl-C, --duration, --count or the end of a piped capture; a serial port reconnects by itself
+    if the device goes away."""
     start = time.monotonic()
     seen = 0
     try:
-        while args.duration is None or time.monotonic() - start < args.duration:
+        while (args.duration is None or time.monotonic() - start < args.duration) and not getattr(port, "eof", False):
             items = read()
             for item in items:
                 emit(item)
@@ -76,6 +101,8 @@ def _loop(read, emit, args) -> None:
 def _open_port(args, default_baud: int):
     from agritwin.hal import port
 
+    if args.port == "-":
+        return StdinPort()
 
     baud = args.baud or default_baud
     opener = port.serial_opener(args.port, baud, read_timeout_s=port.SERIAL_READ_TIMEOUT_S)
@@ -97,7 +124,7 @@ def run_gps(args) -> int:
               f"hdop={fix.hdop}", flush=True)
 
     try:
-        _loop(gps.read, emit, args)
+        _loop(gps.read, emit, args, gps.port)
     finally:
         gps.close()
         st = gps.stats
@@ -120,7 +147,7 @@ def run_imu(args) -> int:
               f"{s.board_time_us:>11d}  gyro {rec['gyro_dps']} °/s  accel {rec['accel_mps2']} m/s²", flush=True)
 
     try:
-        _loop(imu.read, emit, args)
+        _loop(imu.read, emit, args, board.port)
     finally:
         board.close()
         st = board.decoder.stats

@@ -71,28 +71,37 @@ class ArduinoBoard:
                 self._dispatch(frame.msg_type, frame.seq, frame.payload, now)
 
     def _dispatch(self, msg_type: int, seq: int, payload: bytes, now: float) -> None:
-        if msg_type == MsgType.IMU:
-            t_us, gx, gy, gz, ax, ay, az, temp = IMU_STRUCT.unpack(payload)
-            s = self.scale
-            g = math.radians(1.0) / s.gyro_lsb_per_dps
-            a = s.accel_g_per_lsb * STANDARD_GRAVITY_MPS2
-            self.imu_queue.append(ImuSample(
-                stamp_s=now, board_time_us=t_us, gyro_radps=(gx * g, gy * g, gz * g), accel_mps2=(ax * a, ay * a, az * a),
-                temperature_c=s.temp_offset_c + (temp - s.temp_offset_lsb) / s.temp_lsb_per_c, seq=seq))
-        elif msg_type == MsgType.GPS_NMEA:
-            self.gps_queue.extend(self.nmea.feed(payload, stamp_s=now))
-        elif msg_type == MsgType.STATUS:
-            up, flags, bad, left, right = STATUS_STRUCT.unpack(payload)
-            self.status = BoardStatus(stamp_s=now, uptime_ms=up, imu_ok=bool(flags & STATUS_IMU_OK),
-                                      gps_seen=bool(flags & STATUS_GPS_SEEN),
-                                      watchdog_stopped=bool(flags & STATUS_WATCHDOG), rx_bad_frames=bad,
-                                      left_permille=left, right_permille=right)
+        handler = _HANDLERS.get(msg_type)
+        if handler is not None:     # types from a newer board are skipped, not fatal
+            handler(self, seq, payload, now)
+
+    def _on_imu(self, seq: int, payload: bytes, now: float) -> None:
+        t_us, gx, gy, gz, ax, ay, az, temp = IMU_STRUCT.unpack(payload)
+        s = self.scale
+        g = math.radians(1.0) / s.gyro_lsb_per_dps
+        a = s.accel_g_per_lsb * STANDARD_GRAVITY_MPS2
+        self.imu_queue.append(ImuSample(
+            stamp_s=now, board_time_us=t_us, gyro_radps=(gx * g, gy * g, gz * g), accel_mps2=(ax * a, ay * a, az * a),
+            temperature_c=s.temp_offset_c + (temp - s.temp_offset_lsb) / s.temp_lsb_per_c, seq=seq))
+
+    def _on_gps(self, seq: int, payload: bytes, now: float) -> None:
+        self.gps_queue.extend(self.nmea.feed(payload, stamp_s=now))
+
+    def _on_status(self, seq: int, payload: bytes, now: float) -> None:
+        up, flags, bad, left, right = STATUS_STRUCT.unpack(payload)
+        self.status = BoardStatus(stamp_s=now, uptime_ms=up, imu_ok=bool(flags & STATUS_IMU_OK),
+                                  gps_seen=bool(flags & STATUS_GPS_SEEN), watchdog_stopped=bool(flags & STATUS_WATCHDOG),
+                                  rx_bad_frames=bad, left_permille=left, right_permille=right)
 
     def send(self, msg_type: MsgType, payload: bytes) -> bool:
         return self.port.write(encode_frame(msg_type, self._tx.next(), payload))
 
     def close(self) -> None:
         self.port.close()
+
+
+_HANDLERS = {MsgType.IMU: ArduinoBoard._on_imu, MsgType.GPS_NMEA: ArduinoBoard._on_gps,
+             MsgType.STATUS: ArduinoBoard._on_status}
 
 
 class BoardImu:
