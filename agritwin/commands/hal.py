@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+from agritwin.hal.port import ReconnectParams   # light: pyserial and OpenCV load only when a port opens
+
 SECONDS_PER_HOUR, SECONDS_PER_MINUTE = 3600, 60
 POLL_IDLE_S = 0.005   # sleep between polls of a quiet line (the port read itself waits up to its timeout)
 
@@ -60,6 +62,7 @@ class StdinPort:
 
     reconnects = disconnects = 0
     name = "stdin"
+    params = ReconnectParams()
 
     def __init__(self) -> None:
         self.eof = False
@@ -127,6 +130,8 @@ def run_gps(args) -> int:
         _loop(gps.read, emit, args, gps.port)
     finally:
         gps.close()
+        if getattr(gps.port, "eof", False):
+            gps.stream.finish()
         st = gps.stats
         reasons = ", ".join(f"{k} {v}" for k, v in sorted(st.reasons.items()))
         print(f"gps: {st.good} good, {st.rejected} rejected sentences{f' ({reasons})' if reasons else ''}; "

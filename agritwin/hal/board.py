@@ -64,11 +64,12 @@ class ArduinoBoard:
                 # A re-plugged board restarted: partial frames and sequence numbers from before mean nothing.
                 self._reconnects_seen = self.port.reconnects
                 self.decoder.reset()
-            if not data:
-                return
             now = self._clock()
             for frame in self.decoder.feed(data):
                 self._dispatch(frame.msg_type, frame.seq, frame.payload, now)
+            # Read again only after a full chunk: a board streaming at 100 Hz must not keep poll() forever.
+            if len(data) < self.port.params.read_chunk_bytes:
+                return
 
     def _dispatch(self, msg_type: int, seq: int, payload: bytes, now: float) -> None:
         handler = _HANDLERS.get(msg_type)

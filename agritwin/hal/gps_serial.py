@@ -24,12 +24,13 @@ class NmeaGps:
 
     def read(self) -> list[GpsFix]:
         fixes: list[GpsFix] = []
-        # Drain what is waiting; stop at the first empty read so read() never blocks longer than one port timeout.
+        # Take what is waiting; read again only after a full chunk (more may be queued). A device that keeps
+        # talking cannot hold read() longer than one port timeout plus the drain.
         while True:
             data = self.port.read()
-            if not data:
-                return fixes
             fixes += self.stream.feed(data, stamp_s=self._clock())
+            if len(data) < self.port.params.read_chunk_bytes:
+                return fixes
 
     def close(self) -> None:
         self.port.close()

@@ -77,6 +77,13 @@ class NmeaStream:
                     self._buf.clear()
         return fixes
 
+    def finish(self) -> None:
+        """End of input: a sentence still being received was cut short."""
+        if self._in_sentence:
+            self._reject("truncated")
+            self._in_sentence = False
+            self._buf.clear()
+
     def _reject(self, reason: str) -> None:
         self.stats.rejected += 1
         self.stats.reasons[reason] += 1

@@ -58,7 +58,8 @@ class ReconnectingPort:
         return self._dev is not None
 
     def read(self) -> bytes:
-        """Whatever is waiting (up to one chunk), or b"" when nothing is or the device is down."""
+        """Whatever is waiting (up to one chunk); if nothing is, the first byte to come within the device's read
+        timeout. b"" when nothing came or the device is down."""
         dev = self._ensure()
         if dev is None:
             return b""

@@ -9,6 +9,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import Optional
 
 from agritwin.errors import ProtocolError
 
@@ -99,7 +100,7 @@ class FrameDecoder:
 
     stats: FrameStats = field(default_factory=FrameStats)
     _buf: bytearray = field(default_factory=bytearray)
-    _last_seq: dict = field(default_factory=dict)
+    _last_seq: Optional[int] = None
 
     def feed(self, data: bytes) -> list[BoardFrame]:
         self._buf += data
@@ -134,23 +135,22 @@ class FrameDecoder:
                 del buf[:1]
                 continue
             seq = buf[4]
-            self._count_gap(msg_type, seq)
+            self._count_gap(seq)
             out.append(BoardFrame(msg_type=msg_type, seq=seq, payload=bytes(buf[HEADER_BYTES:HEADER_BYTES + length])))
             self.stats.good += 1
             del buf[:total]
         return out
 
-    def _count_gap(self, msg_type: int, seq: int) -> None:
-        # One sequence counter per direction (docs): every board→host frame shares it.
-        last = self._last_seq.get("rx")
-        if last is not None:
-            self.stats.lost += (seq - last - 1) % SEQ_MODULO
-        self._last_seq["rx"] = seq
+    def _count_gap(self, seq: int) -> None:
+        # One sequence counter per direction (docs): every frame this side receives shares it.
+        if self._last_seq is not None:
+            self.stats.lost += (seq - self._last_seq - 1) % SEQ_MODULO
+        self._last_seq = seq
 
     def reset(self) -> None:
         """Forget partial input and sequence history (after a reconnect the board may have restarted)."""
         self._buf.clear()
-        self._last_seq.clear()
+        self._last_seq = None
 
 
 class Sequencer:

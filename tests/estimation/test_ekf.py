@@ -9,7 +9,6 @@ from agritwin.estimation.ekf import (EkfParams, ekf_predict, ekf_update_position
 from .trajectory import drive
 
 WARM_UP_S = 5.0
-OUTAGE = (40.0, 50.0)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -22,15 +21,17 @@ def test_position_error_below_0_3_m_rms_with_5_hz_gps_of_0_5_m_noise(seed):
     assert rms < 0.5 * math.sqrt(2) / 2
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_a_10_s_gps_outage_at_0_5_mps_drifts_less_than_0_5_m(seed):
-    run = drive(duration_s=55.0, outages_s=(OUTAGE,), seed=seed)
+@pytest.mark.parametrize("seed, outage", [(0, (40.0, 50.0)), (1, (40.0, 50.0)), (2, (24.0, 34.0))])
+def test_a_10_s_gps_outage_at_0_5_mps_drifts_less_than_0_5_m(seed, outage):
+    # (24, 34) covers the 0.3 rad/s turn: heading errors hurt most there.
+    duration_s = outage[1] + 5.0
+    run = drive(duration_s=duration_s, outages_s=(outage,), seed=seed)
     err = np.linalg.norm(run.truth_xy - run.est_xy, axis=1)
-    inside = (run.t_s >= OUTAGE[0]) & (run.t_s < OUTAGE[1])
-    start_err = err[np.searchsorted(run.t_s, OUTAGE[0])]
+    inside = (run.t_s >= outage[0]) & (run.t_s < outage[1])
+    start_err = err[np.searchsorted(run.t_s, outage[0])]
     assert err[inside].max() < 0.5 and err[inside].max() - start_err < 0.5, (err[inside].max(), start_err)
-    # The outage is real: no fix was accepted while it lasted (5 Hz · 10 s fixes missing).
-    assert run.estimator.gps_accepted <= 5 * (55 - 10) + 1
+    # The outage is real: no fix was accepted while it lasted (5 Hz · 10 s of fixes missing).
+    assert run.estimator.gps_accepted <= 5 * (duration_s - 10) + 1
     bias_deg = math.degrees(run.estimator.state.gyro_bias_radps)
     assert abs(bias_deg - 0.8) < 0.1   # the simulated ITG-3200's z bias
 

@@ -91,3 +91,30 @@ def test_writes_to_an_unplugged_board_fail_soft():
     t.join(JOIN_S)
     assert done.is_set()
     board.close()
+
+
+def test_poll_returns_while_the_board_never_stops_talking():
+    dev = PtyDevice()
+    board = ArduinoBoard(dev.port(), clock=time.monotonic)
+    stop = threading.Event()
+
+    def chatter():
+        seq = 0
+        while not stop.is_set():
+            dev.write(imu_frame(seq % 256))
+            seq += 1
+            time.sleep(0.0005)
+
+    worker = start_thread(chatter)
+    try:
+        durations, total = [], 0
+        for _ in range(20):
+            t0 = time.monotonic()
+            total += len(BoardImu(board).read())
+            durations.append(time.monotonic() - t0)
+        assert max(durations) < 0.2 and total > 0
+    finally:
+        stop.set()
+        worker.join(JOIN_S)
+        board.close()
+        dev.close()

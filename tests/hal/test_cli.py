@@ -122,3 +122,22 @@ def test_bad_configs_fail_in_one_line_with_exit_2(tmp_path, capsys):
         assert main(["hal", "probe", str(cfg), "--seconds", "0.1"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and expected in err[0], (text, err)
+
+
+def test_a_capture_on_stdin_is_read_to_the_end(monkeypatch, capsys):
+    import io
+
+    import numpy as np
+
+    from agritwin.hal.samples import TruthState
+    from agritwin.hal.sim_imu import SimImu
+
+    capture = SimImu(rng=np.random.default_rng(0)).feed(TruthState(stamp_s=0.49, x_m=0, y_m=0, yaw_rad=0))
+    monkeypatch.setattr("sys.stdin", io.TextIOWrapper(io.BytesIO(b"\x00junk" + capture)))
+    assert main(["hal", "imu", "--port", "-", "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert len(out.splitlines()) == 50 and "imu: 50 good, 0 rejected frames" in err and "5 noise bytes" in err
+    monkeypatch.setattr("sys.stdin", io.TextIOWrapper(io.BytesIO(encode(GGA) + encode(GGA)[:20])))
+    assert main(["hal", "gps", "--port", "-"]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith("12:00:01.00  47.3977000 8.5456000  q=1 sats=8") and "1 good, 1 rejected sentences (truncated 1)" in err

@@ -1,0 +1,92 @@
+"""The feature vector of one plant region: CE values per filter scale and angle, optionally blob shape.
+
+A region is an RGB patch plus its vegetation mask. The patch is resized so that the plant's longer side is
+target_size_px, which makes the fixed-size kernels see a rendered 30-pixel weed and a 150-pixel photo alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import cv2
+import numpy as np
+
+from agritwin.perception.weeds.continuity import ANGLES_DEG, ContinuityParams, continuity_features
+from agritwin.perception.weeds.filters import SCALES, FilterParams, edge_image
+
+SHAPE_FEATURES = ("solidity", "fill", "thickness", "elongation")
+
+
+@dataclass(frozen=True)
+class FeatureParams:
+    """source: "grey" is the paper's greyscale input; "masked_grey" sets everything but vegetation to black first
+    (soil, stones and straw then make no edges; the leaf outlines make the strongest ones).
+    scales: the filter scales whose CE values enter the vector; shape: add the mask's shape features.
+    target_size_px: the plant's longer side after resizing (0 keeps the patch as it is)."""
+
+    source: Literal["grey", "masked_grey"] = "masked_grey"
+    scales: tuple[str, ...] = SCALES
+    shape: bool = True
+    target_size_px: int = 48
+    filters: FilterParams = field(default_factory=FilterParams)
+    continuity: ContinuityParams = field(default_factory=ContinuityParams)
+
+
+def feature_names(params: FeatureParams) -> tuple[str, ...]:
+    names = tuple(f"ce_{s}_{a}" for s in params.scales for a in ANGLES_DEG)
+    return names + (SHAPE_FEATURES if params.shape else ())
+
+
+def shape_features(mask: np.ndarray) -> np.ndarray:
+    """solidity (area / convex-hull area), fill (area / box area), thickness (mean distance to the background
+    over the square root of the area: thin blades score low) and elongation (minor / major axis of the moments)."""
+    m = (mask > 0).astype(np.uint8)
+    area = float(m.sum())
+    if area == 0:
+        return np.zeros(len(SHAPE_FEATURES))
+    pts = cv2.findNonZero(m)
+    hull_area = max(cv2.contourArea(cv2.convexHull(pts)), 1.0)
+    x, y, w, h = cv2.boundingRect(pts)
+    dist = cv2.distanceTransform(np.pad(m, 1), cv2.DIST_L2, 3)
+    mom = cv2.moments(m, binaryImage=True)
+    cov = np.array([[mom["mu20"], mom["mu11"]], [mom["mu11"], mom["mu02"]]]) / area
+    ev = np.linalg.eigvalsh(cov)
+    elong = float(np.sqrt(max(ev[0], 0.0) / ev[1])) if ev[1] > 0 else 1.0
+    return np.array([min(area / hull_area, 1.0), area / (w * h), float(dist.sum()) / area / np.sqrt(area), elong])
+
+
+def normalise_patch(rgb: np.ndarray, mask: np.ndarray, *, target_size_px: int) -> tuple[np.ndarray, np.ndarray]:
+    """Crop to the mask's bounding box (with a one-pixel margin) and resize its longer side to target_size_px."""
+    pts = cv2.findNonZero(mask)
+    if pts is None:
+        return rgb, mask
+    x, y, w, h = cv2.boundingRect(pts)
+    y0, y1 = max(y - 1, 0), min(y + h + 1, mask.shape[0])
+    x0, x1 = max(x - 1, 0), min(x + w + 1, mask.shape[1])
+    rgb, mask = rgb[y0:y1, x0:x1], mask[y0:y1, x0:x1]
+    if target_size_px <= 0:
+        return rgb, mask
+    f = target_size_px / max(mask.shape)
+    size = (max(1, round(mask.shape[1] * f)), max(1, round(mask.shape[0] * f)))
+    interp = cv2.INTER_AREA if f < 1 else cv2.INTER_LINEAR
+    rgb = cv2.resize(rgb, size, interpolation=interp)
+    mask = (cv2.resize(mask.astype(np.float32), size, interpolation=interp) >= 0.5).astype(np.uint8)
+    return rgb, mask
+
+
+def region_features(rgb: np.ndarray, mask: np.ndarray, *, params: FeatureParams) -> np.ndarray:
+    """Feature vector (in feature_names order) of one plant: an RGB uint8 patch and its uint8 vegetation mask."""
+    rgb, mask = normalise_patch(rgb, mask, target_size_px=params.target_size_px)
+    grey = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2GRAY)
+    if params.source == "masked_grey":
+        grey = grey * mask
+    # The patch's own border is not an edge of the plant: keep the edges that touch vegetation.
+    near_plant = cv2.dilate(mask, np.ones((3, 3), np.uint8)) > 0
+    parts = []
+    for scale in params.scales:
+        edges = edge_image(grey, scale=scale, params=params.filters) & near_plant
+        parts.append(continuity_features(edges, params=params.continuity))
+    if params.shape:
+        parts.append(shape_features(mask))
+    return np.concatenate(parts) if parts else np.zeros(0)
