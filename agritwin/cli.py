@@ -23,6 +23,7 @@ COMMANDS: dict[str, str] = {
     "schema": "agritwin.commands.schema",
     "hal": "agritwin.commands.hal",
     "plan": "agritwin.commands.plan",
+    "weeds": "agritwin.commands.weeds",
 }
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -50,6 +50,7 @@ class RobotSpec(_Strict):
     start_offset_m: float = Field(0.0, ge=-1, le=1)
     start_heading_deg: float = Field(0.0, ge=-45, le=45)
     speed_mps: float = Field(0.5, gt=0, le=2.0)
+    hal: Optional[dict[str, Any]] = Field(None, description="the robot's HAL (agritwin.hal.config); sim drivers only")
 
 
 class OutputsSpec(_Strict):
@@ -67,6 +68,7 @@ class Scenario(_Strict):
     robots: list[RobotSpec] = Field(min_length=1)
     control: dict[str, Any] = Field(default_factory=dict, description="overrides of agritwin.robot ControlParams")
     outputs: OutputsSpec = OutputsSpec()
+    transport: Literal["direct", "wire"] = "direct"
 
     @model_validator(mode="after")
     def _unique_ids(self) -> "Scenario":
@@ -123,7 +125,35 @@ def load_scenario(path: Path | str) -> tuple[Scenario, FieldSpec]:
                     f"{path}: robots[{i}].rows[{j}]: row {row} does not exist (the field has {field.rows.count} rows)"
                 )
     control_params(scenario, source=path)
+    for i, robot in enumerate(scenario.robots):
+        robot_hal_config(scenario, field, robot, source=f"{path}: robots[{i}]")
     return scenario, field
+
+
+def robot_hal_config(scenario: Scenario, field: FieldSpec, robot: RobotSpec, *, source: str = "scenario"):
+    """The robot's validated HAL config (the field's WGS84 origin filled in), or None when it has none."""
+    if robot.hal is None:
+        return None
+    from agritwin.errors import DeviceError
+    from agritwin.hal.config import parse_hal
+
+    data = dict(robot.hal)
+    if "origin_wgs84" not in data and field.origin_wgs84 is not None:
+        data["origin_wgs84"] = field.origin_wgs84.model_dump()
+    try:
+        config = parse_hal(data, source=source)
+        for kind in ("imu", "gps"):
+            spec = config.spec(kind)
+            if spec is None or spec.driver != "sim":
+                raise DeviceError(f"{source}: hal.{kind}: a simulated robot needs {{driver: sim}} here")
+        for kind in ("camera", "drive", "sprayer"):
+            if config.spec(kind) is not None:
+                raise DeviceError(f"{source}: hal.{kind}: the simulation provides it; leave it out")
+        if config.origin_wgs84 is None:
+            raise DeviceError(f"{source}: hal.origin_wgs84: missing (and the field has no origin_wgs84)")
+    except DeviceError as exc:
+        raise ScenarioError(str(exc)) from None
+    return config
 
 
 def control_params(scenario: Scenario, *, source: Path | str = "scenario"):

@@ -51,6 +51,7 @@ def run(args) -> int:
     from agritwin.camera_model import CameraModel
     from agritwin.perception.guidance import row_guidance
     from agritwin.perception.rows import detect_rows
+    from agritwin.perception.weeds import detect_weeds
 
     cv2.setNumThreads(1)
     frames = _frames(np.random.default_rng(args.seed), 8)
@@ -58,6 +59,7 @@ def run(args) -> int:
     units = {
         "rows (detect_rows)": detect_rows,
         "rows + guidance": lambda f: row_guidance(detect_rows(f), camera),
+        "weeds (detect_weeds)": detect_weeds,
     }
     print(f"perception bench: {FRAME_WIDTH_PX}×{FRAME_HEIGHT_PX} frames, {args.frames} frames, 1 thread")
     for name, fn in units.items():

@@ -44,6 +44,16 @@ class DriveParams:
 QUEUE_LIMIT = 1000
 
 
+def imu_sample(counts, *, board_time_us: int, stamp_s: float, seq: int, scale: ImuScale = ImuScale()) -> ImuSample:
+    """Raw counts (gx, gy, gz, ax, ay, az, temp) → an ImuSample in SI units."""
+    gx, gy, gz, ax, ay, az, temp = counts
+    g = math.radians(1.0) / scale.gyro_lsb_per_dps
+    a = scale.accel_g_per_lsb * STANDARD_GRAVITY_MPS2
+    return ImuSample(stamp_s=stamp_s, board_time_us=board_time_us, gyro_radps=(gx * g, gy * g, gz * g),
+                     accel_mps2=(ax * a, ay * a, az * a),
+                     temperature_c=scale.temp_offset_c + (temp - scale.temp_offset_lsb) / scale.temp_lsb_per_c, seq=seq)
+
+
 class ArduinoBoard:
     def __init__(self, port: ReconnectingPort, *, clock: Callable[[], float], scale: ImuScale = ImuScale()) -> None:
         self.port = port
@@ -77,13 +87,8 @@ class ArduinoBoard:
             handler(self, seq, payload, now)
 
     def _on_imu(self, seq: int, payload: bytes, now: float) -> None:
-        t_us, gx, gy, gz, ax, ay, az, temp = IMU_STRUCT.unpack(payload)
-        s = self.scale
-        g = math.radians(1.0) / s.gyro_lsb_per_dps
-        a = s.accel_g_per_lsb * STANDARD_GRAVITY_MPS2
-        self.imu_queue.append(ImuSample(
-            stamp_s=now, board_time_us=t_us, gyro_radps=(gx * g, gy * g, gz * g), accel_mps2=(ax * a, ay * a, az * a),
-            temperature_c=s.temp_offset_c + (temp - s.temp_offset_lsb) / s.temp_lsb_per_c, seq=seq))
+        t_us, *counts = IMU_STRUCT.unpack(payload)
+        self.imu_queue.append(imu_sample(counts, board_time_us=t_us, stamp_s=now, seq=seq, scale=self.scale))
 
     def _on_gps(self, seq: int, payload: bytes, now: float) -> None:
         self.gps_queue.extend(self.nmea.feed(payload, stamp_s=now))

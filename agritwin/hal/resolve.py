@@ -23,8 +23,8 @@ from .ip_camera import IpCamera, IpCameraParams
 from .port import SERIAL_READ_TIMEOUT_S, ReconnectingPort, serial_opener
 from .samples import TruthState
 from .sim_devices import SimBoard, SimNmeaGps, make_sim_board
-from .sim_gps import SimGps, SimGpsParams
-from .sim_imu import Adxl345Params, Itg3200Params, SimImuParams
+from .sim_gps import SimGps
+from .sim_params import sim_gps_params, sim_imu_params
 
 @dataclass
 class Hal:
@@ -77,11 +77,7 @@ def _board(ctx: _Context, spec) -> ArduinoBoard:
 def _sim_host(ctx: _Context) -> ArduinoBoard:
     if ctx.sim_host is None:
         imu = ctx.config.spec("imu")
-        params = SimImuParams()
-        if imu is not None and imu.driver == "sim":
-            params = SimImuParams(
-                gyro=Itg3200Params(bias_dps=imu.gyro_bias_dps, noise_density_dps_per_rthz=imu.gyro_noise_density_dps_per_rthz),
-                accel=Adxl345Params(bias_mg=imu.accel_bias_mg, noise_density_ug_per_rthz=imu.accel_noise_density_ug_per_rthz))
+        params = sim_imu_params(imu if imu is not None and imu.driver == "sim" else None)
         ctx.sim_board = make_sim_board(rng=ctx.rng.spawn(1)[0], imu=params, on_drive=ctx.on_drive, on_spray=ctx.on_spray)
         ctx.sim_host = ArduinoBoard(ReconnectingPort(lambda: ctx.sim_board.line, name="sim:board"), clock=ctx.clock)
         ctx.hal.sim_feeds.append(ctx.sim_board)
@@ -100,15 +96,12 @@ def _serial_gps(ctx: _Context, spec):
 def _sim_gps(ctx: _Context, spec):
     if ctx.config.origin_wgs84 is None:
         raise DeviceError("hal.origin_wgs84: missing required key (the simulated GPS needs the field's WGS84 origin)")
-    params = SimGpsParams(rate_hz=spec.rate_hz, horizontal_noise_m=spec.horizontal_noise_m,
-                          vertical_noise_m=spec.vertical_noise_m, fix_quality=spec.fix_quality,
-                          satellites=spec.satellites, hdop=spec.hdop, outages_s=tuple(spec.outages_s), talker=spec.talker)
-    sim = SimNmeaGps(SimGps(params, origin=ctx.config.origin_wgs84.origin(), rng=ctx.rng.spawn(1)[0]), clock=ctx.clock)
+    sim = SimNmeaGps(SimGps(sim_gps_params(spec), origin=ctx.config.origin_wgs84.origin(), rng=ctx.rng.spawn(1)[0]), clock=ctx.clock)
     ctx.hal.sim_feeds.append(sim)
     return sim.driver
 
 
-class _SourceCamera:
+class SourceCamera:
     """The simulated camera: frames rendered by the world (agritwin.sim.camera) handed over as they are."""
 
     def __init__(self, source: Callable[[], Optional[Frame]]) -> None:
@@ -124,7 +117,7 @@ class _SourceCamera:
 def _sim_camera(ctx: _Context, spec):
     if ctx.frame_source is None:
         raise DeviceError("hal.camera: driver sim needs a simulated world to render frames (agritwin run)")
-    return _SourceCamera(ctx.frame_source)
+    return SourceCamera(ctx.frame_source)
 
 
 def _ip_camera(ctx: _Context, spec):

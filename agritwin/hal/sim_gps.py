@@ -37,6 +37,15 @@ class SimGpsParams:
     date_ddmmyy: str = "010626"
 
 
+@dataclass(frozen=True)
+class SimFix:
+    lat_deg: float
+    lon_deg: float
+    alt_m: float  # above the ellipsoid
+    speed_mps: float
+    course_deg: float  # clockwise from north
+
+
 class SimGps:
     def __init__(self, params: SimGpsParams, *, origin: GeoOrigin, rng: np.random.Generator) -> None:
         self.params = params
@@ -55,26 +64,35 @@ class SimGps:
             self._next_epoch += 1
         return bytes(out)
 
-    def epoch(self, truth: TruthState, *, t_s: float) -> bytes:
-        p = self.params
-        utc = format_time((p.start_utc_s + t_s) % SECONDS_PER_DAY)
-        tk = p.talker
+    def fix(self, truth: TruthState, *, t_s: float) -> SimFix | None:
+        """The receiver's solution at epoch t_s (None in an outage): noisy position and velocity."""
         if self.in_outage(t_s):
-            return (encode(f"{tk}RMC,{utc},V,,,,,,,{p.date_ddmmyy},,,N")
-                    + encode(f"{tk}VTG,,T,,M,,N,,K,N")
-                    + encode(f"{tk}GGA,{utc},,,,,0,00,99.99,,M,,M,,"))
+            return None
+        p = self.params
         e = truth.x_m + self.rng.normal(0.0, p.horizontal_noise_m)
         n = truth.y_m + self.rng.normal(0.0, p.horizontal_noise_m)
         u = truth.up_m + self.rng.normal(0.0, p.vertical_noise_m)
         lat, lon, alt = (float(v) for v in enu_to_geodetic(e, n, u, origin=self.origin))
-        la, ns = format_lat(lat)
-        lo, ew = format_lon(lon)
         speed = abs(truth.speed_mps + self.rng.normal(0.0, p.speed_noise_mps))
         heading = truth.yaw_rad if truth.speed_mps >= 0 else truth.yaw_rad + math.pi
         course = (COMPASS_EAST_DEG - math.degrees(heading)) % FULL_CIRCLE_DEG
-        knots = speed / KNOTS_TO_MPS
-        kmh = speed / KMH_TO_MPS
+        return SimFix(lat_deg=lat, lon_deg=lon, alt_m=alt, speed_mps=speed, course_deg=course)
+
+    def epoch(self, truth: TruthState, *, t_s: float) -> bytes:
+        p = self.params
+        utc = format_time((p.start_utc_s + t_s) % SECONDS_PER_DAY)
+        tk = p.talker
+        f = self.fix(truth, t_s=t_s)
+        if f is None:
+            return (encode(f"{tk}RMC,{utc},V,,,,,,,{p.date_ddmmyy},,,N")
+                    + encode(f"{tk}VTG,,T,,M,,N,,K,N")
+                    + encode(f"{tk}GGA,{utc},,,,,0,00,99.99,,M,,M,,"))
+        la, ns = format_lat(f.lat_deg)
+        lo, ew = format_lon(f.lon_deg)
+        knots = f.speed_mps / KNOTS_TO_MPS
+        kmh = f.speed_mps / KMH_TO_MPS
+        course = f.course_deg
         return (encode(f"{tk}RMC,{utc},A,{la},{ns},{lo},{ew},{knots:.3f},{course:.2f},{p.date_ddmmyy},,,A")
                 + encode(f"{tk}VTG,{course:.2f},T,,M,{knots:.3f},N,{kmh:.3f},K,A")
                 + encode(f"{tk}GGA,{utc},{la},{ns},{lo},{ew},{p.fix_quality},{p.satellites:02d},{p.hdop:.1f},"
-                         f"{alt - p.geoid_separation_m:.2f},M,{p.geoid_separation_m:.1f},M,,"))
+                         f"{f.alt_m - p.geoid_separation_m:.2f},M,{p.geoid_separation_m:.1f},M,,"))

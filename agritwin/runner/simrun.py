@@ -15,9 +15,10 @@ from typing import Callable, Optional
 import numpy as np
 
 from agritwin.robot.loop import OnboardLoop
+from agritwin.runner.onboard import OnboardHarness
 from agritwin.robot.mission import Mission, RowLeg
 from agritwin.runner.metrics import follow_stats, project_onto_polyline, wrap_angle
-from agritwin.scenario import Scenario, control_params
+from agritwin.scenario import Scenario, control_params, robot_hal_config
 from agritwin.sim.crop_damage import CropDamage
 from agritwin.sim.field import FieldModel
 from agritwin.sim.field_spec import FieldSpec
@@ -38,6 +39,7 @@ class RobotRecord:
     robot_id: str
     damage: CropDamage
     samples: list[tuple] = field(default_factory=list)
+    estimate_error_m: list[float] = field(default_factory=list)
     distance_m: float = 0.0
     max_along: dict[int, float] = field(default_factory=dict)
 
@@ -67,7 +69,9 @@ class RunResult:
                             if rec.max_along.get(leg.row_id, 0.0) >= _leg_length(leg) - ROW_DONE_MARGIN_M)
             robots[rid] = {**stats, "distance_m": round(rec.distance_m, 4), "rows_completed": rows_done,
                            "rows_assigned": len(self.missions[rid].legs), "plants_damaged": len(rec.damage.damaged),
-                           "damaged_plant_ids": sorted(rec.damage.damaged)}
+                           "damaged_plant_ids": sorted(rec.damage.damaged),
+                           "pose_estimate_rms_m": round(float(np.sqrt(np.mean(np.square(rec.estimate_error_m)))), 6)
+                           if rec.estimate_error_m else None}
         rtf = self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("nan")
         return {
             "scenario": self.scenario.name, "seed": self.seed, "robots": robots,
@@ -112,6 +116,26 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     next_cam, next_ctl = 0.0, 0.0
     tick_pose: dict[str, tuple[float, np.ndarray]] = {}
     rendered: dict[str, Frame] = {}
+    clock = [0.0]
+
+    def frame_source(rid: str) -> Callable[[], Optional[Frame]]:
+        def latest() -> Optional[Frame]:
+            if rid not in tick_pose:
+                return None
+            stamp, pose_t = tick_pose[rid]
+            frame = rendered.get(rid)
+            if frame is None or frame.stamp_s != stamp:
+                frame = Frame(rgb=setup.cameras[rid].render(pose_t), stamp_s=stamp, camera_id=rid)
+                rendered[rid] = frame
+            return frame
+        return latest
+
+    harnesses = {}
+    for spec in scenario.robots:
+        hal_config = robot_hal_config(scenario, field_spec, spec)
+        harnesses[spec.id] = OnboardHarness(
+            loops[spec.id], setup.robots[spec.id], setup.start_poses[spec.id], frame_source=frame_source(spec.id),
+            clock=lambda: clock[0], hal_config=hal_config, transport=scenario.transport, rng=setup.hal_rngs[spec.id])
     last_xy = {rid: np.array([r.pose().x_m, r.pose().y_m]) for rid, r in setup.robots.items()}
     wall0 = time.perf_counter()
     interrupted = False
@@ -124,14 +148,8 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                 next_cam += cam_period
             if t >= next_ctl - 1e-9:
                 for rid, robot in setup.robots.items():
-                    stamp, pose_t = tick_pose[rid]
-                    frame = rendered.get(rid)
-                    if frame is None or frame.stamp_s != stamp:
-                        frame = Frame(rgb=setup.cameras[rid].render(pose_t), stamp_s=stamp, camera_id=rid)
-                        rendered[rid] = frame
-                    cmd = loops[rid].step(t, frame, robot.wheel_odometry().pose)
-                    robot.set_velocity_command(cmd.speed_mps, cmd.yaw_rate_radps)
-                    _record(records[rid], t, robot, cmd, row_lines, last_xy)
+                    cmd = harnesses[rid].control_step(t, ctl_period)
+                    _record(records[rid], t, robot, cmd, row_lines, last_xy, harnesses[rid].estimated_pose())
                 next_ctl += ctl_period
                 if all(loop.done for loop in loops.values()):
                     break
@@ -139,17 +157,23 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                     progress(t, duration, time.perf_counter() - wall0)
             world.step()
             t = world.time_s - t0_sim
+            clock[0] = t
+            for h in harnesses.values():
+                h.world_step(t, world.dt_s)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         wall = time.perf_counter() - wall0
+        for h in harnesses.values():
+            h.close()
         setup.close()
     return RunResult(scenario=scenario, field=fm, seed=seed, records=records, missions=missions, sim_time_s=t,
                      wall_time_s=wall, interrupted=interrupted, all_done=all(l.done for l in loops.values()))
 
 
-def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, last_xy) -> None:
+def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, last_xy, estimate) -> None:
     pose = robot.pose()
+    rec.estimate_error_m.append(math.hypot(estimate.x_m - pose.x_m, estimate.y_m - pose.y_m))
     xy = np.array([pose.x_m, pose.y_m])
     rec.distance_m += float(np.linalg.norm(xy - last_xy[rec.robot_id]))
     last_xy[rec.robot_id] = xy

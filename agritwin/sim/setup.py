@@ -24,6 +24,7 @@ class SimSetup:
     robots: dict = field(default_factory=dict)
     cameras: dict = field(default_factory=dict)
     start_poses: dict[str, Pose2D] = field(default_factory=dict)
+    hal_rngs: dict[str, np.random.Generator] = field(default_factory=dict)
 
     def close(self) -> None:
         self.world.close()
@@ -34,14 +35,17 @@ def build_sim(scenario: Scenario, field_spec: FieldSpec, *, seed: int | None = N
     """One root generator per run; the field and every camera get their own child streams."""
     seed = scenario.seed if seed is None else seed
     root = np.random.default_rng(seed)
-    field_rng, camera_rng = root.spawn(2)
+    # Children in a fixed order: adding a stream at the end leaves the earlier ones (and their results) unchanged.
+    field_rng, camera_rng, hal_rng = root.spawn(3)
     field_model = build_field(field_spec, rng=field_rng, seed=seed)
     world = World(field_model, scenario.lighting, params=WorldParams(gui=gui))
     setup = SimSetup(scenario=scenario, field=field_model, world=world)
     cam_spec = scenario.camera
     cam_params = CameraParams(noise_std=cam_spec.noise_std, auto_exposure=cam_spec.auto_exposure)
     robot_params = RobotParams(track_width_m=field_spec.rows.spacing_m)
-    for spec, rng in zip(scenario.robots, camera_rng.spawn(len(scenario.robots))):
+    for spec, rng, hal_child in zip(scenario.robots, camera_rng.spawn(len(scenario.robots)),
+                                    hal_rng.spawn(len(scenario.robots))):
+        setup.hal_rngs[spec.id] = hal_child
         pose = row_pose(field_model.rows[spec.start_row], spec.start_along_m, offset_m=spec.start_offset_m,
                         heading_offset_rad=math.radians(spec.start_heading_deg))
         setup.start_poses[spec.id] = pose

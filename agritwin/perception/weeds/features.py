@@ -28,14 +28,34 @@ class FeatureParams:
     source: Literal["grey", "masked_grey"] = "masked_grey"
     scales: tuple[str, ...] = SCALES
     shape: bool = True
-    target_size_px: int = 48
-    filters: FilterParams = field(default_factory=FilterParams)
+    target_size_px: int = 96
+    opening_radii_fraction: tuple[float, ...] = (0.02, 0.04, 0.06, 0.08, 0.10, 0.13, 0.16, 0.20)
+    # The high-pass drops the slow shading across a leaf, so the kernels respond to its outline and veins.
+    filters: FilterParams = field(default_factory=lambda: FilterParams(frequency="highpass"))
     continuity: ContinuityParams = field(default_factory=ContinuityParams)
 
 
 def feature_names(params: FeatureParams) -> tuple[str, ...]:
     names = tuple(f"ce_{s}_{a}" for s in params.scales for a in ANGLES_DEG)
-    return names + (SHAPE_FEATURES if params.shape else ())
+    if not params.shape:
+        return names
+    return names + SHAPE_FEATURES + tuple(f"open_{r:g}" for r in params.opening_radii_fraction)
+
+
+def granulometry(mask: np.ndarray, *, radii_fraction: tuple[float, ...]) -> np.ndarray:
+    """Share of the vegetation that survives a morphological opening with a disc of each radius (a fraction of the
+    mask's longer side): broad leaves survive wide discs, thin blades vanish at the first ones."""
+    m = (mask > 0).astype(np.uint8)
+    area = float(m.sum())
+    if area == 0:
+        return np.zeros(len(radii_fraction))
+    side = max(m.shape)
+    out = []
+    for f in radii_fraction:
+        r = max(1, round(f * side))
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        out.append(float(cv2.morphologyEx(m, cv2.MORPH_OPEN, disc).sum()) / area)
+    return np.array(out)
 
 
 def shape_features(mask: np.ndarray) -> np.ndarray:
@@ -89,4 +109,5 @@ def region_features(rgb: np.ndarray, mask: np.ndarray, *, params: FeatureParams)
         parts.append(continuity_features(edges, params=params.continuity))
     if params.shape:
         parts.append(shape_features(mask))
+        parts.append(granulometry(mask, radii_fraction=params.opening_radii_fraction))
     return np.concatenate(parts) if parts else np.zeros(0)

@@ -1,0 +1,270 @@
+"""The fleet protocol: frozen message dataclasses and their versioned JSON encoding.
+
+Wire form: one JSON object per message, `{"v": PROTOCOL_VERSION, "type": "<kind>", <fields>}`. `decode` checks
+everything (size, JSON, version, type, the exact set of fields, each field's type and range) and raises
+`ProtocolError` naming the field; a malformed message never raises anything else.
+
+Sequence numbers: each direction of each robot's link has its own sequence space. A robot numbers its Hello and
+Telemetry messages; the central unit numbers its Mission and Reassign messages to that robot. An Ack travels the
+other way and names the sequence number it acknowledges; acks themselves are not acknowledged.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import dataclass, fields
+from typing import Any, Callable, Optional, Union
+
+from agritwin.errors import ProtocolError
+
+PROTOCOL_VERSION = 1
+# Larger frames are refused before parsing: a mission of a few hundred rows is far below this.
+MAX_MESSAGE_BYTES = 1 << 20
+ROBOT_ID_PATTERN = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
+MODES = ("row", "exit", "turn", "lost", "hold", "idle", "done")
+TANKS = ("broad", "narrow")
+
+
+@dataclass(frozen=True)
+class RowSpec:
+    """A row to work: its id and centre-line waypoints (local metres, in driving order)."""
+
+    row_id: int
+    waypoints: tuple[tuple[float, float], ...]
+
+    @property
+    def length_m(self) -> float:
+        return sum(math.dist(a, b) for a, b in zip(self.waypoints, self.waypoints[1:]))
+
+
+@dataclass(frozen=True)
+class Release:
+    """Row `row_id` may be started even without a link, until central time `start_by_s`."""
+
+    row_id: int
+    start_by_s: float
+
+
+@dataclass(frozen=True)
+class SprayEvent:
+    stamp_s: float
+    x_m: float
+    y_m: float
+    tank: str  # one of TANKS
+    volume_l: float
+
+
+@dataclass(frozen=True)
+class Hello:
+    """A robot (re)joining; applied_seq: the last central message it has applied (-1: it has no mission)."""
+
+    robot_id: str
+    seq: int
+    stamp_s: float
+    applied_seq: int
+
+
+@dataclass(frozen=True)
+class Telemetry:
+    robot_id: str
+    seq: int
+    stamp_s: float
+    x_m: float
+    y_m: float
+    heading_rad: float
+    row_id: Optional[int]  # the row being worked, None in the headland / idle
+    progress_pct: float  # of the robot's assigned row length, 0…100
+    mode: str  # one of MODES
+    tank_broad_l: float
+    tank_narrow_l: float
+    battery_pct: float
+    completed_rows: tuple[int, ...]  # every row this robot has finished (cumulative)
+    spray_events: tuple[SprayEvent, ...]  # since the previous telemetry message
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A robot's whole assignment (a snapshot: it replaces any earlier one)."""
+
+    robot_id: str
+    seq: int
+    rows: tuple[RowSpec, ...]
+    released: tuple[Release, ...]
+    speed_mps: float
+    headland_width_m: float
+    offline_after_s: float  # without an ack younger than this the robot counts itself offline
+    telemetry_rate_hz: float
+
+
+@dataclass(frozen=True)
+class Reassign:
+    """A change to a robot's assignment: rows added at the end of its order, rows taken away, new releases."""
+
+    robot_id: str
+    seq: int
+    add: tuple[RowSpec, ...]
+    revoke: tuple[int, ...]
+    released: tuple[Release, ...]
+
+
+@dataclass(frozen=True)
+class Ack:
+    """Acknowledges message `seq` of the other side. Sent by the central unit, sync_seq is the last message it
+    has sent to this robot (the robot is in sync once it has applied that one); sent by a robot, it is -1."""
+
+    robot_id: str
+    seq: int
+    sent_s: float
+    sync_seq: int
+
+
+Message = Union[Hello, Telemetry, Mission, Reassign, Ack]
+_TYPES: dict[str, type] = {"hello": Hello, "telemetry": Telemetry, "mission": Mission, "reassign": Reassign,
+                           "ack": Ack}
+_NAMES = {cls: name for name, cls in _TYPES.items()}
+
+
+# ---- field validators: value → checked value, or ProtocolError naming the path ----------------------------------
+def _int(*, lo: int = 0) -> Callable[[Any, str], int]:
+    def check(v: Any, path: str) -> int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ProtocolError(f"{path}: expected an integer, got {type(v).__name__}")
+        if v < lo:
+            raise ProtocolError(f"{path}: must be >= {lo}, got {v}")
+        return v
+    return check
+
+
+def _float(*, lo: float = -math.inf, hi: float = math.inf) -> Callable[[Any, str], float]:
+    def check(v: Any, path: str) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ProtocolError(f"{path}: expected a number, got {type(v).__name__}")
+        x = float(v)
+        if not math.isfinite(x):
+            raise ProtocolError(f"{path}: must be finite")
+        if not lo <= x <= hi:
+            raise ProtocolError(f"{path}: must be in [{lo}, {hi}], got {x}")
+        return x
+    return check
+
+
+def _robot_id(v: Any, path: str) -> str:
+    if not isinstance(v, str) or not ROBOT_ID_PATTERN.match(v):
+        raise ProtocolError(f"{path}: expected 1-64 characters of [A-Za-z0-9_.-]")
+    return v
+
+
+def _choice(options: tuple[str, ...]) -> Callable[[Any, str], str]:
+    def check(v: Any, path: str) -> str:
+        if v not in options:
+            raise ProtocolError(f"{path}: expected one of {', '.join(options)}")
+        return v
+    return check
+
+
+def _optional(inner: Callable[[Any, str], Any]) -> Callable[[Any, str], Any]:
+    return lambda v, path: None if v is None else inner(v, path)
+
+
+def _list(inner: Callable[[Any, str], Any], *, min_len: int = 0) -> Callable[[Any, str], tuple]:
+    def check(v: Any, path: str) -> tuple:
+        if not isinstance(v, list):
+            raise ProtocolError(f"{path}: expected a list, got {type(v).__name__}")
+        if len(v) < min_len:
+            raise ProtocolError(f"{path}: needs at least {min_len} items, got {len(v)}")
+        return tuple(inner(x, f"{path}[{i}]") for i, x in enumerate(v))
+    return check
+
+
+def _point(v: Any, path: str) -> tuple[float, float]:
+    if not isinstance(v, list) or len(v) != 2:
+        raise ProtocolError(f"{path}: expected [x, y]")
+    return (_float()(v[0], f"{path}[0]"), _float()(v[1], f"{path}[1]"))
+
+
+def _object(cls: type) -> Callable[[Any, str], Any]:
+    return lambda v, path: _build(cls, v, path)
+
+
+_FLOAT = _float()
+_SCHEMAS: dict[type, dict[str, Callable[[Any, str], Any]]] = {
+    RowSpec: {"row_id": _int(), "waypoints": _list(_point, min_len=2)},
+    Release: {"row_id": _int(), "start_by_s": _FLOAT},
+    SprayEvent: {"stamp_s": _FLOAT, "x_m": _FLOAT, "y_m": _FLOAT, "tank": _choice(TANKS),
+                 "volume_l": _float(lo=0.0)},
+    Hello: {"robot_id": _robot_id, "seq": _int(), "stamp_s": _FLOAT, "applied_seq": _int(lo=-1)},
+    Telemetry: {"robot_id": _robot_id, "seq": _int(), "stamp_s": _FLOAT, "x_m": _FLOAT, "y_m": _FLOAT,
+                "heading_rad": _FLOAT, "row_id": _optional(_int()), "progress_pct": _float(lo=0.0, hi=100.0),
+                "mode": _choice(MODES), "tank_broad_l": _float(lo=0.0), "tank_narrow_l": _float(lo=0.0),
+                "battery_pct": _float(lo=0.0, hi=100.0), "completed_rows": _list(_int()),
+                "spray_events": _list(_object(SprayEvent))},
+    Mission: {"robot_id": _robot_id, "seq": _int(), "rows": _list(_object(RowSpec)),
+              "released": _list(_object(Release)), "speed_mps": _float(lo=1e-9),
+              "headland_width_m": _float(lo=0.0), "offline_after_s": _float(lo=0.0),
+              "telemetry_rate_hz": _float(lo=1e-9)},
+    Reassign: {"robot_id": _robot_id, "seq": _int(), "add": _list(_object(RowSpec)), "revoke": _list(_int()),
+               "released": _list(_object(Release))},
+    Ack: {"robot_id": _robot_id, "seq": _int(), "sent_s": _FLOAT, "sync_seq": _int(lo=-1)},
+}
+
+
+def _build(cls: type, data: Any, path: str) -> Any:
+    if not isinstance(data, dict):
+        raise ProtocolError(f"{path or 'message'}: expected an object, got {type(data).__name__}")
+    schema = _SCHEMAS[cls]
+    prefix = f"{path}." if path else ""
+    for key in data:
+        if key not in schema:
+            raise ProtocolError(f"{prefix}{key}: unknown field")
+    values = {}
+    for name, check in schema.items():
+        if name not in data:
+            raise ProtocolError(f"{prefix}{name}: missing")
+        values[name] = check(data[name], prefix + name)
+    return cls(**values)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    if type(value) in _SCHEMAS:
+        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
+    return value
+
+
+def encode(msg: Message) -> str:
+    """The message as one line of JSON (checked: encode never produces what decode would refuse)."""
+    if type(msg) not in _NAMES:
+        raise ProtocolError(f"type: cannot encode {type(msg).__name__}")
+    body = _plain(msg)
+    text = json.dumps({"v": PROTOCOL_VERSION, "type": _NAMES[type(msg)], **body}, separators=(",", ":"),
+                      allow_nan=False)
+    _build(type(msg), body, "")  # validates the outgoing fields the same way the receiver will
+    return text
+
+
+def decode(data: Union[str, bytes]) -> Message:
+    """Parse and validate one message. Raises ProtocolError (naming the field) for anything malformed."""
+    if not isinstance(data, (str, bytes, bytearray)):
+        raise ProtocolError(f"message: expected text, got {type(data).__name__}")
+    if len(data) > MAX_MESSAGE_BYTES:
+        raise ProtocolError(f"message: {len(data)} bytes is over the limit of {MAX_MESSAGE_BYTES}")
+    try:
+        obj = json.loads(data, parse_constant=_reject_constant)
+    except (ValueError, RecursionError) as exc:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+        raise ProtocolError(f"message: not valid JSON ({str(exc).splitlines()[0][:80]})") from None
+    if not isinstance(obj, dict):
+        raise ProtocolError(f"message: expected a JSON object, got {type(obj).__name__}")
+    if type(obj.get("v")) is not int or obj["v"] != PROTOCOL_VERSION:
+        raise ProtocolError(f"v: unsupported protocol version {obj.get('v')!r} (expected {PROTOCOL_VERSION})")
+    kind = obj.get("type")
+    if not isinstance(kind, str) or kind not in _TYPES:
+        raise ProtocolError(f"type: unknown message type {kind!r}")
+    body = {k: v for k, v in obj.items() if k not in ("v", "type")}
+    return _build(_TYPES[kind], body, "")
+
+
+def _reject_constant(name: str) -> float:
+    raise ValueError(f"{name} is not allowed")

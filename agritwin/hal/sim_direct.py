@@ -1,0 +1,119 @@
+"""Simulated devices handed to the on-board code in one of two ways (the scenario's `transport`):
+
+- `wire`: the simulated board and receiver print the real bytes (board frames, NMEA) into loopback ports that the
+  real drivers read, exactly as on the robot (`resolve.open_hal`);
+- `direct`: the same sensor models (the same noise, bias, quantisation to counts, outages), their values handed
+  over as samples without encoding and parsing.
+Running a scenario both ways shows what the wire path itself does to the closed loop.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Literal, Optional
+
+import numpy as np
+
+from agritwin.errors import DeviceError
+from agritwin.types import Frame
+
+from .board import imu_sample
+from .config import HalConfig, SimDriveSpec, SimSpec
+from .resolve import Hal, SourceCamera, open_hal
+from .samples import GpsFix, ImuSample, TruthState
+from .sim_gps import SECONDS_PER_DAY, SimGps
+from .sim_imu import SimImuParams, imu_counts
+from .sim_params import sim_gps_params, sim_imu_params
+
+Transport = Literal["direct", "wire"]
+PERMILLE = 1000.0
+
+
+class DirectImu:
+    """The simulated IMU's 100 Hz samples, quantised to counts as on the board, without the board frames."""
+
+    def __init__(self, params: SimImuParams, *, rng: np.random.Generator) -> None:
+        self.params, self.rng = params, rng
+        self._next_tick, self._seq = 0, 0
+        self._queue: list[ImuSample] = []
+
+    def feed(self, truth: TruthState) -> None:
+        period_s = 1.0 / self.params.rate_hz
+        while self._next_tick * period_s <= truth.stamp_s:
+            t_s = self._next_tick * period_s
+            counts = imu_counts(truth, params=self.params, rng=self.rng)
+            self._queue.append(imu_sample(counts.tolist(), board_time_us=int(round(t_s * 1e6)), stamp_s=truth.stamp_s,
+                                          seq=self._seq))
+            self._next_tick += 1
+            self._seq += 1
+
+    def read(self) -> list[ImuSample]:
+        out, self._queue = self._queue, []
+        return out
+
+    def close(self) -> None:
+        pass
+
+
+class DirectGps:
+    """The simulated receiver's fixes at its rate, as GpsFix values instead of NMEA sentences."""
+
+    def __init__(self, sim: SimGps) -> None:
+        self.sim = sim
+        self._next_epoch = 0
+        self._queue: list[GpsFix] = []
+
+    def feed(self, truth: TruthState) -> None:
+        p = self.sim.params
+        period_s = 1.0 / p.rate_hz
+        while self._next_epoch * period_s <= truth.stamp_s:
+            t_s = self._next_epoch * period_s
+            f = self.sim.fix(truth, t_s=t_s)
+            if f is not None:
+                self._queue.append(GpsFix(
+                    stamp_s=truth.stamp_s, utc_time_s=(p.start_utc_s + t_s) % SECONDS_PER_DAY, lat_deg=f.lat_deg,
+                    lon_deg=f.lon_deg, altitude_m=f.alt_m - p.geoid_separation_m, fix_quality=p.fix_quality,
+                    satellites=p.satellites, hdop=p.hdop, speed_mps=f.speed_mps, course_deg=f.course_deg,
+                    talker=p.talker))
+            self._next_epoch += 1
+
+    def read(self) -> list[GpsFix]:
+        out, self._queue = self._queue, []
+        return out
+
+    def close(self) -> None:
+        pass
+
+
+class DirectDrive:
+    def __init__(self, on_drive_mps: Callable[[float, float], None]) -> None:
+        self.on_drive_mps = on_drive_mps
+
+    def command(self, left_mps: float, right_mps: float) -> None:
+        self.on_drive_mps(left_mps, right_mps)
+
+    def close(self) -> None:
+        pass
+
+
+def open_sim_hal(config: HalConfig, *, transport: Transport, rng: np.random.Generator, clock: Callable[[], float],
+                 on_drive_mps: Callable[[float, float], None], frame_source: Callable[[], Optional[Frame]],
+                 max_wheel_speed_mps: float) -> Hal:
+    """A robot's HAL in simulation: IMU and GPS simulated (both required), camera and drive from the world."""
+    for kind in ("imu", "gps"):
+        spec = config.spec(kind)
+        if spec is None or spec.driver != "sim":
+            raise DeviceError(f"hal.{kind}: a simulated robot needs {{driver: sim}} here")
+    if config.origin_wgs84 is None:
+        raise DeviceError("hal.origin_wgs84: missing required key (the simulated GPS needs the field's WGS84 origin)")
+    if transport == "wire":
+        devices = {**config.devices, "camera": SimSpec(driver="sim"),
+                   "drive": SimDriveSpec(driver="sim", max_wheel_speed_mps=max_wheel_speed_mps)}
+        wired = config.model_copy(update={"devices": devices})
+        scale = max_wheel_speed_mps / PERMILLE
+        return open_hal(wired, rng=rng, clock=clock, frame_source=frame_source,
+                        on_drive=lambda left, right: on_drive_mps(left * scale, right * scale))
+    imu_rng, gps_rng = rng.spawn(2)
+    imu = DirectImu(sim_imu_params(config.spec("imu")), rng=imu_rng)
+    gps = DirectGps(SimGps(sim_gps_params(config.spec("gps")), origin=config.origin_wgs84.origin(), rng=gps_rng))
+    return Hal(imu=imu, gps=gps, camera=SourceCamera(frame_source), drive=DirectDrive(on_drive_mps),
+               sim_feeds=[imu, gps])

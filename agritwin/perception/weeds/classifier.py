@@ -1,0 +1,118 @@
+"""The linear classifier y = w·x + c (a fitted linear discriminant), its parameter file, and evaluation helpers
+(balanced accuracy, stratified k-fold) in plain numpy."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+CLASSES = ("broad", "narrow")  # label 0, label 1
+
+
+@dataclass(frozen=True)
+class LdaParams:
+    """shrinkage: share of the mean feature variance added to the covariance's diagonal, so that strongly
+    correlated CE values (neighbouring scales) do not blow the weights up."""
+
+    shrinkage: float = 0.05
+
+
+@dataclass(frozen=True)
+class LinearClassifier:
+    """Standardise with mean/scale, then y = weights·x + bias; y > 0 is "narrow"."""
+
+    feature_names: tuple[str, ...]
+    mean: np.ndarray
+    scale: np.ndarray
+    weights: np.ndarray
+    bias: float
+
+    def decision(self, x: np.ndarray) -> np.ndarray:
+        """Signed distance-like score per row of x (N×F, or one F-vector → a float array of shape ())."""
+        z = (np.asarray(x, dtype=float) - self.mean) / self.scale
+        return z @ self.weights + self.bias
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """Labels (0 broad, 1 narrow) per row of x."""
+        return (self.decision(x) > 0).astype(int)
+
+
+def fit_lda(x: np.ndarray, y: np.ndarray, *, feature_names: tuple[str, ...], params: LdaParams) -> LinearClassifier:
+    """Fisher's linear discriminant with equal class priors (the threshold halfway between the projected class
+    means), so that the balanced accuracy, not the majority class, is what it optimises."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=int)
+    if x.ndim != 2 or len(x) != len(y) or x.shape[1] != len(feature_names):
+        raise ValueError(f"fit_lda needs N×{len(feature_names)} features and N labels, got {x.shape} and {y.shape}")
+    if not (np.any(y == 0) and np.any(y == 1)):
+        raise ValueError("fit_lda needs examples of both classes")
+    mean = x.mean(axis=0)
+    scale = x.std(axis=0)
+    scale = np.where(scale > 0, scale, 1.0)
+    z = (x - mean) / scale
+    m0, m1 = z[y == 0].mean(axis=0), z[y == 1].mean(axis=0)
+    within = np.concatenate([z[y == 0] - m0, z[y == 1] - m1])
+    cov = within.T @ within / max(len(z) - 2, 1)
+    cov += params.shrinkage * max(float(np.trace(cov)) / len(cov), 1e-12) * np.eye(len(cov))
+    w = np.linalg.solve(cov, m1 - m0)
+    bias = -float(w @ (m0 + m1)) / 2
+    return LinearClassifier(tuple(feature_names), mean, scale, w, bias)
+
+
+def save_classifier(clf: LinearClassifier, path: Path, *, meta: dict) -> None:
+    data = {"classes": list(CLASSES), "feature_names": list(clf.feature_names), "mean": clf.mean.tolist(),
+            "scale": clf.scale.tolist(), "weights": clf.weights.tolist(), "bias": clf.bias, "meta": meta}
+    Path(path).write_text(json.dumps(data, indent=1) + "\n")
+
+
+def load_classifier(path: Path) -> tuple[LinearClassifier, dict]:
+    """The classifier of a parameter file and its metadata (how it was trained)."""
+    try:
+        data = json.loads(Path(path).read_text())
+        clf = LinearClassifier(tuple(data["feature_names"]), np.array(data["mean"], dtype=float),
+                               np.array(data["scale"], dtype=float), np.array(data["weights"], dtype=float),
+                               float(data["bias"]))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a weed classifier parameter file ({exc})") from exc
+    n = len(clf.feature_names)
+    if not (clf.mean.shape == clf.scale.shape == clf.weights.shape == (n,)):
+        raise ValueError(f"{path}: mean, scale and weights must each have {n} values")
+    return clf, data.get("meta", {})
+
+
+def balanced_accuracy(y_true: np.ndarray, y_pred: np.ndarray) -> float:
+    """Mean of the per-class recalls over the classes present in y_true."""
+    y_true, y_pred = np.asarray(y_true), np.asarray(y_pred)
+    recalls = [float(np.mean(y_pred[y_true == c] == c)) for c in np.unique(y_true)]
+    return float(np.mean(recalls)) if recalls else float("nan")
+
+
+def stratified_folds(y: np.ndarray, *, k: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """k disjoint test-index arrays covering every example once; each class is dealt round-robin after a shuffle,
+    so every fold holds the same share of each class (± 1)."""
+    y = np.asarray(y)
+    if k < 2:
+        raise ValueError(f"stratified_folds needs k >= 2, got {k}")
+    folds: list[list[int]] = [[] for _ in range(k)]
+    offset = 0
+    for c in np.unique(y):
+        idx = rng.permutation(np.flatnonzero(y == c))
+        for j, i in enumerate(idx):
+            folds[(j + offset) % k].append(int(i))
+        offset += len(idx)
+    return [np.sort(np.array(f, dtype=int)) for f in folds]
+
+
+def cross_validate(x: np.ndarray, y: np.ndarray, *, feature_names: tuple[str, ...], k: int,
+                   rng: np.random.Generator, params: LdaParams) -> tuple[float, np.ndarray]:
+    """Balanced accuracy of out-of-fold predictions of stratified k-fold LDA, and those predictions."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=int)
+    pred = np.empty(len(y), dtype=int)
+    for test in stratified_folds(y, k=k, rng=rng):
+        train = np.setdiff1d(np.arange(len(y)), test)
+        clf = fit_lda(x[train], y[train], feature_names=feature_names, params=params)
+        pred[test] = clf.predict(x[test])
+    return balanced_accuracy(y, pred), pred

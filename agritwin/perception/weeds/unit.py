@@ -1,0 +1,104 @@
+"""The weed unit composed: classify one plant's patch, or detect and classify the weeds of a camera frame."""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from agritwin.perception.rows import RowDetection
+from agritwin.perception.weeds.classifier import CLASSES, LinearClassifier, load_classifier
+from agritwin.perception.weeds.features import FeatureParams, feature_names, region_features
+from agritwin.perception.weeds.regions import RegionParams, off_row, vegetation_blobs, vegetation_mask
+
+PARAMS_FILE = Path(__file__).with_name("weed_classifier.json")
+
+
+@dataclass(frozen=True)
+class WeedParams:
+    """All parameters of the weed unit: the regions (vegetation mask, blobs, row band) and the features."""
+
+    regions: RegionParams = field(default_factory=RegionParams)
+    features: FeatureParams = field(default_factory=FeatureParams)
+
+
+@dataclass(frozen=True)
+class WeedDetection:
+    """A weed in the image: its pixel box (x, y = top-left corner), class ("broad" or "narrow"), and score in
+    (0.5, 1]: the logistic of the classifier's margin, how sure it is of that class."""
+
+    x_px: int
+    y_px: int
+    width_px: int
+    height_px: int
+    kind: str
+    score: float
+    area_px: int
+
+
+@functools.lru_cache(maxsize=1)
+def default_classifier() -> LinearClassifier:
+    """The classifier shipped with the package (trained by `agritwin weeds train` on rendered weeds)."""
+    return load_classifier(PARAMS_FILE)[0]
+
+
+def check_rgb(rgb, *, who: str) -> np.ndarray:
+    if not isinstance(rgb, np.ndarray):
+        raise ValueError(f"{who} needs a numpy array, got {type(rgb).__name__}")
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ValueError(f"{who} needs an H×W×3 RGB image, got shape {rgb.shape}")
+    if rgb.dtype != np.uint8:
+        raise ValueError(f"{who} needs a uint8 image, got dtype {rgb.dtype}")
+    return np.ascontiguousarray(rgb)
+
+
+def _classifier_for(params: WeedParams, classifier: LinearClassifier | None) -> LinearClassifier:
+    clf = classifier if classifier is not None else default_classifier()
+    if clf.feature_names != feature_names(params.features):
+        raise ValueError("the classifier was trained on other features than these WeedParams compute "
+                         f"({len(clf.feature_names)} vs {len(feature_names(params.features))} features)")
+    return clf
+
+
+def _score(margin: float) -> float:
+    return 1.0 / (1.0 + math.exp(-abs(margin)))
+
+
+def classify_region(rgb: np.ndarray, mask: np.ndarray, *, params: WeedParams,
+                    classifier: LinearClassifier) -> tuple[str, float]:
+    """Class and score of one plant region (RGB patch + its vegetation mask)."""
+    margin = float(classifier.decision(region_features(rgb, mask, params=params.features)))
+    return CLASSES[int(margin > 0)], _score(margin)
+
+
+def classify_patch(rgb: np.ndarray, *, params: WeedParams | None = None,
+                   classifier: LinearClassifier | None = None) -> str | None:
+    """"broad" or "narrow" for an RGB uint8 image of one plant (any size); None when it shows no vegetation."""
+    p = params or WeedParams()
+    rgb = check_rgb(rgb, who="classify_patch")
+    clf = _classifier_for(p, classifier)
+    mask = vegetation_mask(rgb, params=p.regions)
+    if int(mask.sum()) < p.regions.min_area_px:
+        return None
+    return classify_region(rgb, mask, params=p, classifier=clf)[0]
+
+
+def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: WeedParams | None = None,
+                 classifier: LinearClassifier | None = None) -> list[WeedDetection]:
+    """Weeds of a camera frame: vegetation blobs off the crop-row lines of `rows` (every blob without rows),
+    each classified from its own pixels."""
+    p = params or WeedParams()
+    rgb = check_rgb(rgb, who="detect_weeds")
+    clf = _classifier_for(p, classifier)
+    mask = vegetation_mask(rgb, params=p.regions)
+    blobs, labels = vegetation_blobs(mask, params=p.regions)
+    found = []
+    for b in off_row(blobs, rows, params=p.regions):
+        sl = (slice(b.y_px, b.y_px + b.height_px), slice(b.x_px, b.x_px + b.width_px))
+        own = (labels[sl] == b.label).astype(np.uint8)
+        kind, score = classify_region(rgb[sl], own, params=p, classifier=clf)
+        found.append(WeedDetection(b.x_px, b.y_px, b.width_px, b.height_px, kind, score, b.area_px))
+    return found

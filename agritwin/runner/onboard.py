@@ -1,0 +1,92 @@
+"""One robot's on-board side in a simulated run, joined to the world either directly or through its HAL.
+
+Without a `hal:` in the scenario the loop gets the rendered frame and the wheel-odometry pose directly and its
+commands go straight to the wheel motors. With one, the on-board side sees the world only through the HAL
+devices — camera, IMU, GPS, drive — and steers on the EKF's pose (wheel odometry + gyro + GPS); the world feeds
+the simulated devices the true state every physics step. The scenario's `transport` says whether the devices'
+bytes go through the real drivers (`wire`) or their values are handed over (`direct`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Optional
+
+from agritwin.estimation.ekf import initial_state
+from agritwin.estimation.estimator import PoseEstimator
+from agritwin.hal.config import HalConfig
+from agritwin.hal.samples import TruthState
+from agritwin.hal.sim_direct import open_sim_hal
+from agritwin.robot.control import Command
+from agritwin.robot.loop import OnboardLoop
+from agritwin.types import Frame, Pose2D
+
+# The estimator starts from the mission's start pose, known to about this much (a robot placed by hand).
+START_POSITION_SIGMA_M = 0.05
+START_YAW_SIGMA_RAD = math.radians(2.0)
+START_GYRO_BIAS_SIGMA_RADPS = math.radians(1.0)
+
+
+class OnboardHarness:
+    def __init__(self, loop: OnboardLoop, robot, start_pose: Pose2D, *, frame_source: Callable[[], Optional[Frame]],
+                 clock: Callable[[], float], hal_config: Optional[HalConfig] = None, transport: str = "direct",
+                 rng=None) -> None:
+        self.loop = loop
+        self.robot = robot
+        self.frame_source = frame_source
+        self.hal = None
+        self.estimator = None
+        self._last_distance_m = robot.wheel_odometry().distance_m
+        self._last_speed_mps = 0.0
+        self._stopped = True
+        if hal_config is not None:
+            self.hal = open_sim_hal(hal_config, transport=transport, rng=rng, clock=clock,
+                                    on_drive_mps=self._drive_wheels, frame_source=frame_source,
+                                    max_wheel_speed_mps=robot.params.max_wheel_speed_mps)
+            state = initial_state(start_pose.x_m, start_pose.y_m, start_pose.yaw_rad,
+                                  position_sigma_m=START_POSITION_SIGMA_M, yaw_sigma_rad=START_YAW_SIGMA_RAD,
+                                  bias_sigma_radps=START_GYRO_BIAS_SIGMA_RADPS)
+            self.estimator = PoseEstimator(state, origin=hal_config.origin_wgs84.origin())
+
+    def _drive_wheels(self, left_mps: float, right_mps: float) -> None:
+        track = self.robot.params.effective_track_m
+        self.robot.set_velocity_command((left_mps + right_mps) / 2.0, (right_mps - left_mps) / track)
+
+    def world_step(self, t_s: float, dt_s: float) -> None:
+        """World side, every physics step: the simulated devices get the true state."""
+        if self.hal is None:
+            return
+        pose, vel = self.robot.pose(), self.robot.velocity()
+        accel = (vel.forward_mps - self._last_speed_mps) / dt_s
+        self._last_speed_mps = vel.forward_mps
+        self.hal.feed(TruthState(stamp_s=t_s, x_m=pose.x_m, y_m=pose.y_m, yaw_rad=pose.yaw_rad,
+                                 speed_mps=vel.forward_mps, yaw_rate_radps=vel.yaw_rate_radps, accel_fwd_mps2=accel))
+
+    def estimated_pose(self) -> Pose2D:
+        if self.estimator is None:
+            return self.robot.wheel_odometry().pose
+        s = self.estimator.state
+        return Pose2D(s.x_m, s.y_m, s.yaw_rad)
+
+    def control_step(self, t_s: float, dt_s: float) -> Command:
+        """On-board side, at the control rate."""
+        if self.hal is None:
+            cmd = self.loop.step(t_s, self.frame_source(), self.robot.wheel_odometry().pose)
+            self.robot.set_velocity_command(cmd.speed_mps, cmd.yaw_rate_radps)
+            return cmd
+        frame = self.hal.camera.read()
+        # Wheel encoders are not on the board protocol yet: the distance driven comes from the simulated wheels.
+        distance = self.robot.wheel_odometry().distance_m
+        self.estimator.step(dt_s=dt_s, distance_m=distance - self._last_distance_m, imu=self.hal.imu.read(),
+                            stationary=self._stopped)
+        self._last_distance_m = distance
+        self.estimator.gps(self.hal.gps.read())
+        cmd = self.loop.step(t_s, frame, self.estimated_pose())
+        half = self.robot.params.effective_track_m / 2.0
+        self.hal.drive.command(cmd.speed_mps - cmd.yaw_rate_radps * half, cmd.speed_mps + cmd.yaw_rate_radps * half)
+        self._stopped = cmd.speed_mps == 0.0 and cmd.yaw_rate_radps == 0.0
+        return cmd
+
+    def close(self) -> None:
+        if self.hal is not None:
+            self.hal.close()
