@@ -113,5 +113,7 @@ def summary(metrics: dict, out_dir: Path) -> str:
             f"{cm(r['cte_max_m']):>7} {r['heading_rms_deg']:>6.2f} {r['distance_m']:>7.2f} "
             f"{r['rows_completed']:>2}/{r['rows_assigned']:<2} {r['plants_damaged']:>8}"
         )
+        if r.get("pose_estimate_rms_m") is not None:
+            lines.append(f"{'':<8} pose estimate (on-board) rms {r['pose_estimate_rms_m'] * 100:.1f} cm from the truth")
     lines.append(f"outputs: {out_dir}/")
     return "\n".join(lines)

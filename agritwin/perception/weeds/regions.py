@@ -39,9 +39,9 @@ class Blob:
 
 def vegetation_mask(rgb: np.ndarray, *, params: RegionParams) -> np.ndarray:
     """uint8 mask (1 = plant) of an RGB image: excess green above Otsu's threshold, but never below the floor."""
+    if rgb.shape[0] == 0 or rgb.shape[1] == 0:
+        return np.zeros(rgb.shape[:2], dtype=np.uint8)
     exg = excess_green(rgb)
-    if exg.size == 0:
-        return np.zeros(exg.shape, dtype=np.uint8)
     k, _ = cv2.threshold(exg, 0, 1, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
     k = max(float(k), params.min_exg_grey)
     _, mask = cv2.threshold(exg, k, 1, cv2.THRESH_BINARY)

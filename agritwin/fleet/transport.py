@@ -1,0 +1,80 @@
+"""Transports: how protocol messages travel between the robots and the central unit.
+
+One small interface for every transport: `send(msg, now)` and `poll(now) -> list[Message]`, plus a count of the
+messages refused on arrival (`rejected`, reasons in `rejections`). `now` is the caller's time (simulated in the
+twin); a transport that does not need it ignores it. The in-process transport (the default: no server) carries the
+encoded JSON through the simulated link (agritwin.fleet.link), so simulation exercises the same bytes as the network;
+the WebSocket transport lives in agritwin.fleet.ws_transport.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Protocol
+
+from agritwin.errors import ProtocolError
+from agritwin.fleet.link import DuplexLink
+from agritwin.fleet.messages import Message, decode, encode
+
+# Rejection reasons kept for inspection; the count goes on past this.
+MAX_REJECTION_LOG = 100
+
+
+class Transport(Protocol):
+    rejected: int
+
+    def send(self, msg: Message, now: float) -> None: ...
+
+    def poll(self, now: float) -> list[Message]: ...
+
+
+class _Endpoint:
+    def __init__(self) -> None:
+        self.rejected = 0
+        self.rejections: list[str] = []
+
+    def _reject(self, reason: str) -> None:
+        self.rejected += 1
+        if len(self.rejections) < MAX_REJECTION_LOG:
+            self.rejections.append(reason)
+
+    def _decode_all(self, payloads: list) -> list[Message]:
+        out = []
+        for payload in payloads:
+            try:
+                out.append(decode(payload))
+            except ProtocolError as exc:
+                self._reject(str(exc))
+        return out
+
+
+class RobotEndpoint(_Endpoint):
+    """A robot's end of its simulated link: sends on the uplink, receives from the downlink."""
+
+    def __init__(self, robot_id: str, link: DuplexLink):
+        super().__init__()
+        self.robot_id = robot_id
+        self.link = link
+
+    def send(self, msg: Message, now: float) -> None:
+        self.link.uplink.send(encode(msg), now)
+
+    def poll(self, now: float) -> list[Message]:
+        return self._decode_all(self.link.downlink.poll(now))
+
+
+class CentralEndpoint(_Endpoint):
+    """The central unit's end of every robot's simulated link: routes by robot id, gathers from every uplink."""
+
+    def __init__(self, links: Mapping[str, DuplexLink]):
+        super().__init__()
+        self.links = dict(links)
+
+    def send(self, msg: Message, now: float) -> None:
+        link = self.links.get(msg.robot_id)
+        if link is None:
+            raise ProtocolError(f"robot_id: no link to robot {msg.robot_id!r}")
+        link.downlink.send(encode(msg), now)
+
+    def poll(self, now: float) -> list[Message]:
+        return self._decode_all([p for robot_id in sorted(self.links) for p in self.links[robot_id].uplink.poll(now)])
+

@@ -1,0 +1,22 @@
+"""The shipped classifier on rendered weeds from held-out field seeds (never used in training: 0..39, 1000..1019)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+HELD_OUT_SEEDS = (5000, 5001, 5002)
+FLOOR = 0.95
+
+
+def test_shipped_classifier_on_held_out_rendered_weeds():
+    pytest.importorskip("pybullet")
+    from agritwin.perception.weeds.classifier import balanced_accuracy
+    from agritwin.perception.weeds.dataset import DatasetParams, render_patches
+    from agritwin.perception.weeds.training import patch_features
+    from agritwin.perception.weeds.unit import WeedParams, default_classifier
+
+    data = render_patches(HELD_OUT_SEEDS, params=DatasetParams(frames_per_seed=8))
+    assert len(data.labels) >= 20 and 0 < data.labels.sum() < len(data.labels)
+    x = patch_features(data.patches, params=WeedParams())
+    assert balanced_accuracy(data.labels, default_classifier().predict(x)) >= FLOOR
