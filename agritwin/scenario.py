@@ -69,6 +69,7 @@ class Scenario(_Strict):
     control: dict[str, Any] = Field(default_factory=dict, description="overrides of agritwin.robot ControlParams")
     outputs: OutputsSpec = OutputsSpec()
     transport: Literal["direct", "wire"] = "direct"
+    render_workers: int = Field(0, ge=0, le=16, description="camera render processes; 0 renders in the main process")
 
     @model_validator(mode="after")
     def _unique_ids(self) -> "Scenario":

@@ -12,6 +12,11 @@ import numpy as np
 def add_arguments(parser) -> None:
     parser.add_argument("--frames", type=int, default=150, help="frames rendered per field (default 150)")
     parser.add_argument("--speed", type=float, default=0.5, help="robot speed between frames, m/s (default 0.5)")
+    parser.add_argument("--robots", type=int, default=0,
+                        help="instead: closed-loop run of N robots (1-4) of scenarios/four-robots.yaml; real-time factor")
+    parser.add_argument("--duration", type=float, default=20.0, help="with --robots: simulated seconds (default 20)")
+    parser.add_argument("--workers", type=int, nargs="+", default=[0, 2],
+                        help="with --robots: render worker counts to compare (default 0 2)")
 
 
 def _bench_field(path: str, row: int, frames: int, speed_mps: float) -> dict:
@@ -44,9 +49,31 @@ def _bench_field(path: str, row: int, frames: int, speed_mps: float) -> dict:
             "p95_ms": float(np.percentile(ms, 95)), "shown": shown, "bodies": created}
 
 
+def _bench_robots(args) -> int:
+    from agritwin.config import SCENARIOS_DIR
+    from agritwin.errors import AgritwinError
+    from agritwin.runner.simrun import run_scenario
+    from agritwin.scenario import control_params, load_scenario
+
+    scenario, field = load_scenario(SCENARIOS_DIR / "four-robots.yaml")
+    if not 1 <= args.robots <= len(scenario.robots):
+        raise AgritwinError(f"--robots: 1..{len(scenario.robots)}, got {args.robots}")
+    robots = scenario.robots[: args.robots]
+    print(f"machine: {platform.machine()}, {args.robots} robot(s), cameras 400x300 at {scenario.camera.fps:g} fps, "
+          f"control {control_params(scenario).rate_hz:g} Hz, {args.duration:g} s simulated")
+    print(f"{'render workers':>14} {'wall s':>8} {'real-time factor':>17}")
+    for workers in args.workers:
+        s = scenario.model_copy(update={"robots": robots, "render_workers": workers})
+        m = run_scenario(s, field, duration_s=args.duration).metrics()["sim"]
+        print(f"{workers:>14} {m['wall_time_s']:>8.2f} {m['real_time_factor']:>17.2f}", flush=True)
+    return 0
+
+
 def run(args) -> int:
     import cv2
 
+    if args.robots:
+        return _bench_robots(args)
     cv2.setNumThreads(1)
     print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
           f"one process, TinyRenderer, 400x300")

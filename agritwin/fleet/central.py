@@ -31,7 +31,7 @@ class CentralParams:
     telemetry_rate_hz: float = 1.0
     retransmit_after_s: float = 2.0
     max_burst_messages: int = 16  # per robot per step
-    release_ahead_rows: int = 1  # each robot's next rows released for working through a dropout
+    release_ahead_rows: int = 2  # each robot's next rows released for working through a dropout
     release_horizon_s: float = 120.0
     # A row takes at most this times its length / speed (turns, slow-downs): how long a silent robot may be on it.
     row_time_margin: float = 1.5

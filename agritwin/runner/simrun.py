@@ -23,7 +23,9 @@ from agritwin.sim.crop_damage import CropDamage
 from agritwin.sim.field import FieldModel
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.setup import build_sim
-from agritwin.sim.world import robot_ground_transform
+from agritwin.sim.render_pool import CameraJob, RenderPool
+from agritwin.sim.robot_urdf import agribot_urdf_path
+from agritwin.sim.world import robot_base_poses, robot_ground_transform
 from agritwin.types import Frame
 
 ROW_DONE_MARGIN_M = 0.25
@@ -117,6 +119,13 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     tick_pose: dict[str, tuple[float, np.ndarray]] = {}
     rendered: dict[str, Frame] = {}
     clock = [0.0]
+    pool = _render_pool(scenario, setup) if scenario.render_workers > 0 else None
+    submitted: dict[str, float] = {}
+
+    def submit(rid: str) -> None:
+        stamp, pose_t = tick_pose[rid]
+        pool.submit(rid, pose_t, robot_base_poses(world))
+        submitted[rid] = stamp
 
     def frame_source(rid: str) -> Callable[[], Optional[Frame]]:
         def latest() -> Optional[Frame]:
@@ -125,7 +134,13 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
             stamp, pose_t = tick_pose[rid]
             frame = rendered.get(rid)
             if frame is None or frame.stamp_s != stamp:
-                frame = Frame(rgb=setup.cameras[rid].render(pose_t), stamp_s=stamp, camera_id=rid)
+                if pool is None:
+                    rgb = setup.cameras[rid].render(pose_t)
+                else:
+                    if submitted.get(rid) != stamp:
+                        submit(rid)
+                    rgb = pool.collect(rid)
+                frame = Frame(rgb=rgb, stamp_s=stamp, camera_id=rid)
                 rendered[rid] = frame
             return frame
         return latest
@@ -146,6 +161,10 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                 for rid, robot in setup.robots.items():
                     tick_pose[rid] = (t, robot_ground_transform(world, robot))
                 next_cam += cam_period
+                if pool is not None and next_ctl < next_cam - 1e-9:
+                    # The next control tick takes this frame: render it in the workers while physics steps on.
+                    for rid in setup.robots:
+                        submit(rid)
             if t >= next_ctl - 1e-9:
                 for rid, robot in setup.robots.items():
                     cmd = harnesses[rid].control_step(t, ctl_period)
@@ -166,9 +185,21 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
         wall = time.perf_counter() - wall0
         for h in harnesses.values():
             h.close()
+        if pool is not None:
+            pool.close()
         setup.close()
     return RunResult(scenario=scenario, field=fm, seed=seed, records=records, missions=missions, sim_time_s=t,
                      wall_time_s=wall, interrupted=interrupted, all_done=all(l.done for l in loops.values()))
+
+
+def _render_pool(scenario: Scenario, setup) -> RenderPool:
+    jobs = []
+    for rid, robot in setup.robots.items():
+        cam = setup.cameras[rid]
+        jobs.append(CameraJob(robot_id=rid, model=cam.model, params=cam.params, rng=cam.rng,
+                              urdf_path=str(agribot_urdf_path(robot.geometry)),
+                              spawn_z_m=robot.geometry.chassis_centre_height_m))
+    return RenderPool(setup.field, scenario.lighting, jobs, workers=scenario.render_workers)
 
 
 def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, last_xy, estimate) -> None:

@@ -97,3 +97,9 @@ def ground_frame_transform(position, orientation_quat) -> np.ndarray:
 def robot_ground_transform(world: World, robot) -> np.ndarray:
     pos, orn = p.getBasePositionAndOrientation(robot.body_id, physicsClientId=world.client)
     return ground_frame_transform(pos, orn)
+
+
+def robot_base_poses(world: World) -> dict[str, tuple[tuple[float, ...], tuple[float, ...]]]:
+    """Every robot's base (position, orientation quaternion): what render workers need to place the bodies."""
+    return {rid: p.getBasePositionAndOrientation(r.body_id, physicsClientId=world.client)
+            for rid, r in world.robots.items()}

@@ -105,3 +105,15 @@ def test_ctrl_c_on_the_cli_still_writes_the_outputs(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["sim"]["interrupted"] and metrics["sim"]["sim_time_s"] > 0
     assert len((out / "trajectory.csv").read_text().splitlines()) > 2 and "INTERRUPTED" in stdout
+
+
+def test_render_workers_give_a_deterministic_run_like_one_process():
+    scenario, field = load_scenario("scenarios/four-robots.yaml")
+    scenario = scenario.model_copy(update={"robots": scenario.robots[:2]})
+    pooled = [run_scenario(scenario, field, duration_s=3.0).metrics() for _ in range(2)]
+    assert _strip_wall(pooled[0]) == _strip_wall(pooled[1])
+    inline = run_scenario(scenario.model_copy(update={"render_workers": 0}), field, duration_s=3.0).metrics()
+    for rid, r in inline["robots"].items():
+        # Robot bodies in the workers do not turn their wheels: a few pixels may differ, the driving must not.
+        assert abs(pooled[0]["robots"][rid]["cte_rms_m"] - r["cte_rms_m"]) < 0.003
+        assert pooled[0]["robots"][rid]["samples"] == r["samples"]

@@ -1,0 +1,107 @@
+"""The WebSocket transport on loopback: token at the handshake, Hello binding, malformed input refused and counted."""
+
+import time
+
+import pytest
+from websockets.exceptions import InvalidStatus
+from websockets.sync.client import connect as sync_connect
+
+from agritwin.fleet.messages import Ack, Hello, Telemetry, decode, encode
+from agritwin.fleet.ws_transport import WebSocketClient, WebSocketServer, WsParams
+
+TOKEN = "s3cret-token"
+TIMEOUT_S = 5.0  # every wait below is bounded by this
+
+
+def _wait_for(pred, timeout_s=TIMEOUT_S):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        value = pred()
+        if value:
+            return value
+        time.sleep(0.01)
+    return pred()
+
+
+def _telemetry(robot_id="r1", seq=1):
+    return Telemetry(robot_id=robot_id, seq=seq, stamp_s=1.0, x_m=0.0, y_m=0.0, heading_rad=0.0, row_id=None,
+                     progress_pct=0.0, mode="hold", tank_broad_l=1.0, tank_narrow_l=1.0, battery_pct=90.0,
+                     completed_rows=(), spray_events=())
+
+
+@pytest.fixture
+def server():
+    srv = WebSocketServer(token=TOKEN, robot_ids=["r1", "r2"], params=WsParams(host="127.0.0.1"))
+    yield srv
+    srv.close()
+
+
+def test_round_trip_hello_telemetry_ack(server):
+    client = WebSocketClient(server.url, token=TOKEN)
+    try:
+        assert client.wait_connected(TIMEOUT_S) and client.error is None
+        client.send(Hello(robot_id="r1", seq=0, stamp_s=0.0, applied_seq=-1), 0.0)
+        client.send(_telemetry(), 0.0)
+        got = []
+        _wait_for(lambda: got.extend(server.poll(0.0)) or len(got) >= 2)
+        assert [type(m) for m in got] == [Hello, Telemetry] and got[1] == _telemetry()
+        assert server.connected == ["r1"]
+        server.send(Ack(robot_id="r1", seq=1, sent_s=2.0, sync_seq=0), 2.0)
+        back = []
+        _wait_for(lambda: back.extend(client.poll(2.0)) or back)
+        assert back == [Ack(robot_id="r1", seq=1, sent_s=2.0, sync_seq=0)]
+    finally:
+        client.close()
+    assert server.rejected == 0 and server.rejected_auth == 0
+
+
+def test_bad_or_missing_token_gets_401_and_is_counted(server):
+    client = WebSocketClient(server.url, token="wrong")
+    try:
+        assert client.wait_connected(TIMEOUT_S)
+        assert client.error == "handshake refused: HTTP 401"
+    finally:
+        client.close()
+    with pytest.raises(InvalidStatus):
+        sync_connect(server.url, open_timeout=TIMEOUT_S).close()
+    # The query form of the token is accepted.
+    with sync_connect(server.url + f"?token={TOKEN}", open_timeout=TIMEOUT_S) as ws:
+        ws.send(encode(Hello(robot_id="r2", seq=0, stamp_s=0.0, applied_seq=-1)))
+        assert isinstance(_wait_for(lambda: server.poll(0.0))[0], Hello)
+    assert server.rejected_auth == 2
+
+
+def test_malformed_and_spoofed_messages_are_refused_and_counted(server):
+    bad = ["not json", b"\xff\xfe", "[]", '{"v": 2, "type": "hello"}', '{"v": 1, "type": "telemetry"}',
+           encode(_telemetry()).replace('"mode":"hold"', '"mode":"fly"')]
+    with sync_connect(server.url, additional_headers={"Authorization": f"Bearer {TOKEN}"},
+                      open_timeout=TIMEOUT_S) as ws:
+        for payload in bad:
+            ws.send(payload)
+        ws.send(encode(_telemetry()))  # before Hello: refused
+        ws.send(encode(Hello(robot_id="r9", seq=0, stamp_s=0.0, applied_seq=-1)))  # unknown robot
+        ws.send(encode(Hello(robot_id="r1", seq=0, stamp_s=0.0, applied_seq=-1)))
+        ws.send(encode(_telemetry(robot_id="r2")))  # another robot's id on r1's connection
+        ws.send(encode(_telemetry(robot_id="r1", seq=1)))
+        got = []
+        _wait_for(lambda: got.extend(server.poll(0.0)) or len(got) >= 2)
+    assert [type(m) for m in got] == [Hello, Telemetry]
+    assert _wait_for(lambda: server.rejected == len(bad) + 3)
+    assert any(r.startswith("mode:") for r in server.rejections)
+    # The server still serves after all that.
+    client = WebSocketClient(server.url, token=TOKEN)
+    try:
+        assert client.wait_connected(TIMEOUT_S) and client.error is None
+    finally:
+        client.close()
+
+
+def test_close_is_clean_and_idempotent():
+    srv = WebSocketServer(token=TOKEN, robot_ids=["r1"])
+    client = WebSocketClient(srv.url, token=TOKEN)
+    assert client.wait_connected(TIMEOUT_S)
+    client.close()
+    srv.close()
+    srv.close()
+    assert not srv.thread.is_alive() and not client.thread.is_alive()
+    assert decode(encode(_telemetry())) == _telemetry()
