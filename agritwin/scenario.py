@@ -58,6 +58,25 @@ class OutputsSpec(_Strict):
     report: bool = True
 
 
+class FleetLinkSpec(_Strict):
+    latency_s: float = Field(0.15, ge=0, le=30)
+    jitter_s: float = Field(0.05, ge=0, le=30)
+    loss: float = Field(0.0, ge=0, lt=1)
+
+
+class FleetSpec(_Strict):
+    """The robots get their rows from the coverage planner through a central unit over lossy links."""
+
+    link: FleetLinkSpec = FleetLinkSpec()
+    outages_s: dict[str, list[tuple[float, float]]] = Field(default_factory=dict)  # robot id -> link down [start, end)
+    failures_s: dict[str, float] = Field(default_factory=dict)  # robot id -> stops for good at this time
+    offline_policy: Literal["hold", "continue_released"] = "hold"
+    stale_after_s: float = Field(5.0, gt=0)
+    lost_after_s: float = Field(60.0, gt=0)
+    offline_after_s: float = Field(10.0, gt=0)
+    telemetry_rate_hz: float = Field(1.0, gt=0, le=50)
+
+
 class Scenario(_Strict):
     name: str
     seed: int = 0
@@ -70,6 +89,7 @@ class Scenario(_Strict):
     outputs: OutputsSpec = OutputsSpec()
     transport: Literal["direct", "wire"] = "direct"
     render_workers: int = Field(0, ge=0, le=16, description="camera render processes; 0 renders in the main process")
+    fleet: Optional[FleetSpec] = None
 
     @model_validator(mode="after")
     def _unique_ids(self) -> "Scenario":
@@ -77,6 +97,13 @@ class Scenario(_Strict):
         dup = sorted({i for i in ids if ids.count(i) > 1})
         if dup:
             raise ValueError(f"robot ids must be unique, repeated: {', '.join(dup)}")
+        if self.fleet is not None:
+            for key in ("outages_s", "failures_s"):
+                unknown = sorted(set(getattr(self.fleet, key)) - set(ids))
+                if unknown:
+                    raise ValueError(f"fleet.{key}: no robot '{unknown[0]}' (robots: {', '.join(ids)})")
+            if not self.fleet.stale_after_s < self.fleet.lost_after_s:
+                raise ValueError("fleet: stale_after_s must be below lost_after_s")
         return self
 
 

@@ -28,7 +28,7 @@ def fleet_metrics(central: CentralUnit, *, links: Optional[Mapping[str, DuplexLi
                   "lost": sent - len(rec.seen_seqs)}
         for k, v in counts.items():
             totals[k] += v
-        robots[robot_id] = {"status": rec.status, "rows_completed": len(rec.completed),
+        robots[robot_id] = {"status": rec.status, "rows_completed": len(rec.completed), "rows_assigned": len(rec.order),
                             "idle_s": round(_idle_s(rec.telemetry, fleet_end), 3), "messages": counts}
     completions = central.completed_by
     out = {

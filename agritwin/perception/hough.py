@@ -72,9 +72,10 @@ def hough_lines(x_px: np.ndarray, y_px: np.ndarray, strip: np.ndarray, *, n_stri
     # Each point votes in its own rho bin and the nearer neighbour bin, so points scattered across a bin edge add up.
     pos = (rho - rho_min) * (1.0 / params.rho_step_px)
     bins = pos.astype(np.intp)
+    neighbour = np.where(pos - bins < 0.5, -1, 1)
     n_rho = int(bins.max()) + 2
     bins += (np.arange(n_theta) * n_rho)[:, None]
-    other = bins + np.where(pos - np.floor(pos) < 0.5, -1, 1)
+    other = bins + neighbour
     flat = np.concatenate([bins, other], axis=0)  # (2·angles) × points cell indices
     acc = np.bincount(flat.ravel(), minlength=n_theta * n_rho)
     cells = np.flatnonzero(acc >= min_votes)
@@ -96,7 +97,7 @@ def hough_lines(x_px: np.ndarray, y_px: np.ndarray, strip: np.ndarray, *, n_stri
             break
         t, r = divmod(int(cells[best]), n_rho)
         rho_t = rho[t]
-        dist = np.abs(rho_t - (rho_min + (r - t * n_rho + 0.5) * params.rho_step_px))
+        dist = np.abs(rho_t - (rho_min + (r + 0.5) * params.rho_step_px))
         near = np.flatnonzero(alive & (dist <= tol_px))
         # A row crosses each strip once: of several points in one strip only the one nearest the line counts.
         order = np.lexsort((dist[near], strip[near]))
@@ -107,11 +108,17 @@ def hough_lines(x_px: np.ndarray, y_px: np.ndarray, strip: np.ndarray, *, n_stri
         inliers = by_strip[first]
         if len(inliers) < min_votes:
             break
-        inliers = inliers[np.argsort(dist[inliers], kind="stable")]
-        lines.append(HoughLine(float(np.median(rho_t[inliers])), float(thetas[t]), len(inliers), inliers))
+        lines.append(HoughLine(_median(rho_t[inliers]), float(thetas[t]), len(inliers), inliers))
         alive[near] = False
         n_alive -= len(near)
         # Take the removed points' votes out of the compact accumulator instead of voting again.
         removed = point_cells[near].ravel()
         votes -= np.bincount(removed[removed >= 0], minlength=len(votes))
     return lines
+
+
+def _median(values: np.ndarray) -> float:
+    """Median of a short array by one sort (np.median's generality costs more than the sort on a dozen values)."""
+    v = np.sort(values)
+    m = len(v) // 2
+    return float(v[m]) if len(v) % 2 else float(0.5 * (v[m - 1] + v[m]))

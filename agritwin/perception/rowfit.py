@@ -59,10 +59,20 @@ class RowCurve:
 
 
 def eval_curve(coeffs: np.ndarray, y, y_range_px: tuple[float, float]):
-    """x(y) of a row: the polynomial inside the fitted y range, its end tangents outside (no wild extrapolation)."""
-    y = np.asarray(y, dtype=float)
-    inside = np.clip(y, *y_range_px)
-    return np.polyval(coeffs, inside) + (y - inside) * np.polyval(np.polyder(coeffs), inside)
+    """x(y) of a row: the polynomial inside the fitted y range, its end tangents outside (no wild extrapolation).
+    Value and slope by one Horner pass (np.polyval + np.polyder cost more than the arithmetic)."""
+    lo, hi = y_range_px
+    if np.ndim(y) == 0:
+        yf = float(y)
+        inside = min(max(yf, lo), hi)
+    else:
+        yf = np.asarray(y, dtype=float)
+        inside = np.clip(yf, lo, hi)
+    value, slope = 0.0, 0.0
+    for c in coeffs:
+        slope = slope * inside + value
+        value = value * inside + float(c)
+    return value + (yf - inside) * slope
 
 
 def _untangle(curves, indices, y_px: np.ndarray, *, params: FitParams) -> list[int]:

@@ -6,15 +6,16 @@ Pixel coordinates: x is the image column, y the image row (down), pixel centres 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from agritwin.perception.greenness import GreennessParams, binarize, excess_green
 from agritwin.perception.hough import HoughParams, hough_lines
-from agritwin.perception.row_grid import GridParams, RowGrid, fit_row_grid
+from agritwin.perception.row_grid import GridParams, RowGrid, fit_row_grid, own_fits
+from agritwin.perception.row_seeds import SeedParams, straight_rows
 from agritwin.perception.rowfit import FitParams, eval_curve, fit_rows
-from agritwin.perception.strips import LocalizationPoints, StripParams, localization_points, strip_bounds
+from agritwin.perception.strips import LocalizationPoints, StripParams, localization_point_sets, strip_bounds
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,7 @@ class RowParams:
     strips: StripParams = field(default_factory=StripParams)
     hough: HoughParams = field(default_factory=HoughParams)
     fit: FitParams = field(default_factory=FitParams)
+    seeds: SeedParams = field(default_factory=SeedParams)
     grid: GridParams = field(default_factory=GridParams)
 
 
@@ -115,23 +117,24 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None) -> RowDetectio
     mask = binarize(exg, params=p.greenness)
     bounds = strip_bounds(height, n_strips=p.strips.n_strips)
     n_strips = len(bounds) - 1
-    points = localization_points(mask, params=p.strips)
+    # The grid is fitted through denser localization points than the paper's strips: more strips give each
+    # row more support, and the grid's row assignment keeps the extra noise out. Both sets come from one pass.
+    counts = (p.strips.n_strips, p.grid.n_strips) if p.grid.enabled else (p.strips.n_strips,)
+    point_sets = localization_point_sets(mask, counts, params=p.strips)
+    points = point_sets[0]
     lines = hough_lines(points.x_px, points.y_px, points.strip, n_strips=n_strips, width_px=width, params=p.hough)
-    curves = fit_rows(points, lines, n_strips=n_strips, width_px=width, params=p.fit)
-    rows = [
-        CropRow(c.coeffs, c.y_range_px, c.line.rho_px, c.line.theta_rad,
-                np.stack([points.x_px[c.point_index], points.y_px[c.point_index]], axis=1),
-                np.stack([c.fill_x_px, c.fill_y_px], axis=1))
-        for c in curves
-    ]
-    if p.grid.enabled and rows:
-        # The grid is fitted through denser localization points than the paper's strips: more strips give each
-        # row more support, and the grid's row assignment keeps the extra noise out.
-        dense = localization_points(mask, params=replace(p.strips, n_strips=p.grid.n_strips))
-        grid = fit_row_grid(dense, [r.coeffs for r in rows], [r.y_range_px for r in rows], height_px=height,
-                            mask=mask, params=p.grid)
+    rows: list[CropRow] = []
+    if p.grid.enabled and lines:
+        seeds = straight_rows(points, lines, params=p.seeds)
+        grid = fit_row_grid(point_sets[1], seeds, height_px=height, mask=mask, params=p.grid)
         if grid is not None:
-            rows = _grid_rows(grid, dense, width_px=width, params=p.grid) or rows
+            rows = _grid_rows(grid, point_sets[1], width_px=width, params=p.grid)
+    if not rows and lines:
+        # Without the grid (or when it finds no lattice), each row is fitted on its own.
+        rows = [CropRow(c.coeffs, c.y_range_px, c.line.rho_px, c.line.theta_rad,
+                        np.stack([points.x_px[c.point_index], points.y_px[c.point_index]], axis=1),
+                        np.stack([c.fill_x_px, c.fill_y_px], axis=1))
+                for c in fit_rows(points, lines, n_strips=n_strips, width_px=width, params=p.fit)]
     center, confidence = None, 0.0
     if rows:
         bottom = np.array([r.x_at(height - 1) for r in rows])
@@ -143,48 +146,37 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None) -> RowDetectio
 def _grid_rows(grid: RowGrid, points: LocalizationPoints, *, width_px: int, params: GridParams) -> list[CropRow]:
     """The grid's rows that cross the image between its top of support and the bottom, left to right."""
     y_b, y_t = grid.y_bottom_px, grid.y_top_px
-    if not (grid.spacing(y_b) > params.min_spacing_px and grid.spacing(y_t) > params.min_spacing_px):
+    d_b, d_t = float(grid.spacing(y_b)), float(grid.spacing(y_t))
+    if not (d_b > params.min_spacing_px and d_t > params.min_spacing_px):
         return []
-    ks = []
-    for y in (y_b, y_t):
-        c, d = float(grid.x(0, y)), float(grid.spacing(y))
-        ks += [np.floor((0 - c) / d), np.ceil((width_px - 1 - c) / d)]
+    c_b, c_t = float(grid.x(0, y_b)), float(grid.x(0, y_t))
+    ks = [np.floor((0 - c_b) / d_b), np.ceil((width_px - 1 - c_b) / d_b),
+          np.floor((0 - c_t) / d_t), np.ceil((width_px - 1 - c_t) / d_t)]
     # Rows beyond the outermost ones with points of their own are guesses; rows between supported ones are the
     # gaps the regular spacing fills.
-    counts = {int(k): int(n) for k, n in zip(*np.unique(grid.point_k[np.isfinite(grid.point_k)], return_counts=True))}
-    supported = [k for k, n in counts.items() if n >= params.min_row_points]
-    if not supported:
+    point_k = grid.point_k[np.isfinite(grid.point_k)]
+    if not len(point_k):
         return []
-    k_lo, k_hi = max(int(min(ks)), min(supported)), min(int(max(ks)), max(supported))
-    rows = []
-    for k in range(k_lo, k_hi + 1):
-        xb, xt = float(grid.x(k, y_b)), float(grid.x(k, y_t))
-        if max(xb, xt) < 0 or min(xb, xt) > width_px - 1:
-            continue
-        slope = (xb - xt) / max(y_b - y_t, 1e-9)  # dx/dy of the chord
-        theta = float(np.arctan2(1.0, slope))
-        rho = float((xb - slope * y_b) * np.sin(theta))
-        mine = grid.point_k == k
-        coeffs = grid.poly(k)
-        if mine.sum() >= params.own_fit_min_points:
-            # Lens distortion bends outer rows away from the ideal grid: a row with enough points of its own
-            # keeps the grid's assignment and outlier rejection but is fitted through its own points.
-            coeffs = _own_fit(points.y_px[mine], points.x_px[mine], coeffs, params=params)
-        rows.append(CropRow(coeffs, (y_t, y_b), rho, theta,
-                            np.stack([points.x_px[mine], points.y_px[mine]], axis=1), np.zeros((0, 2))))
-    return rows
-
-
-def _own_fit(y: np.ndarray, x: np.ndarray, prior: np.ndarray, *, params: GridParams) -> np.ndarray:
-    """Quadratic x(y) through a row's own points, pulled towards the grid's row where the points are few."""
-    a = np.stack([y**2, y, np.ones_like(y)], axis=1)
-    w = params.own_fit_prior_weight
-    # Prior rows: the grid row sampled, weighted so that a handful of points already dominate it.
-    ys = np.linspace(y.min(), y.max(), 5)
-    ap = np.stack([ys**2, ys, np.ones_like(ys)], axis=1)
-    xp = np.polyval(prior, ys)
-    lhs = np.concatenate([a, w * ap])
-    rhs = np.concatenate([x, w * xp])
-    scale = np.array([max(abs(y).max(), 1.0) ** 2, max(abs(y).max(), 1.0), 1.0])
-    sol, *_ = np.linalg.lstsq(lhs / scale, rhs, rcond=None)
-    return sol / scale
+    k_min = int(point_k.min())
+    per_k = np.bincount((point_k - k_min).astype(np.intp))
+    supported = np.flatnonzero(per_k >= params.min_row_points) + k_min
+    if not len(supported):
+        return []
+    k_lo, k_hi = max(int(min(ks)), int(supported[0])), min(int(max(ks)), int(supported[-1]))
+    if k_hi < k_lo:
+        return []
+    k_all = np.arange(k_lo, k_hi + 1)
+    xb, xt = grid.x(k_all, y_b), grid.x(k_all, y_t)
+    inside = ~((np.maximum(xb, xt) < 0) | (np.minimum(xb, xt) > width_px - 1))
+    coeffs = own_fits(grid, points, k_all, params=params)
+    slope = (xb - xt) / max(y_b - y_t, 1e-9)  # dx/dy of the chord
+    theta = np.arctan2(1.0, slope)
+    rho = (xb - slope * y_b) * np.sin(theta)
+    # Each row's points: one stable sort by row index, then contiguous slices.
+    k_pts = np.where(np.isfinite(grid.point_k), grid.point_k, np.inf)
+    order = np.argsort(k_pts, kind="stable")
+    xy = np.stack([points.x_px[order], points.y_px[order]], axis=1)
+    cuts = np.searchsorted(k_pts[order], np.concatenate([k_all - 0.5, [k_hi + 0.5]]))
+    no_fill = np.zeros((0, 2))
+    return [CropRow(coeffs[i], (y_t, y_b), float(rho[i]), float(theta[i]), xy[cuts[i]:cuts[i + 1]], no_fill)
+            for i in np.flatnonzero(inside)]

@@ -51,22 +51,27 @@ def strip_bounds(height_px: int, *, n_strips: int) -> np.ndarray:
     return np.round(np.linspace(0, height_px, n + 1)).astype(np.int64)
 
 
-def strip_projections(mask: np.ndarray, bounds: np.ndarray) -> np.ndarray:
-    """v(n) of every strip (n_strips × W, int): plant pixels per column, from one integral image."""
-    # Rows of the integral image at the strip boundaries hold cumulative column sums; two differences give v(n).
-    cumulative = cv2.integral(mask)[bounds]
-    return np.diff(np.diff(cumulative, axis=0), axis=1)
-
-
 def localization_points(mask: np.ndarray, *, params: StripParams) -> LocalizationPoints:
     """Localization points of a 0/1 uint8 mask, strip by strip (stages 3–4 in one vectorised pass)."""
+    return localization_point_sets(mask, (params.n_strips,), params=params)[0]
+
+
+def localization_point_sets(mask: np.ndarray, strip_counts: tuple[int, ...], *,
+                            params: StripParams) -> list[LocalizationPoints]:
+    """Localization points of a 0/1 uint8 mask for several strip counts at once (`params.n_strips` is ignored):
+    one integral image and one pass over the projections of all strips of all counts together."""
     height, width = mask.shape
-    bounds = strip_bounds(height, n_strips=params.n_strips)
-    proj = strip_projections(mask, bounds).astype(np.float32)
+    all_bounds = [strip_bounds(height, n_strips=n) for n in strip_counts]
+    integral = cv2.integral(mask)
+    # Strips of every count side by side: the boundary rows of each count, and where each count's strips start.
+    top = np.concatenate([b[:-1] for b in all_bounds])
+    bottom = np.concatenate([b[1:] for b in all_bounds])
+    first_strip = np.cumsum([0] + [len(b) - 1 for b in all_bounds])
+    proj = np.diff(integral[bottom] - integral[top], axis=1).astype(np.float32)
     box_px = int(round(params.smooth_width_frac * width))
     if box_px > 1:
         proj = cv2.blur(proj, (box_px, 1), borderType=cv2.BORDER_CONSTANT)
-    strip_h = np.diff(bounds).astype(np.float32)
+    strip_h = (bottom - top).astype(np.float32)
     on = proj > (params.G_T_strip_frac * strip_h)[:, None]
     # Zero columns either side make every run start with an up-point and end with a down-point in its own strip,
     # so in row-major order the k-th up-point and the k-th down-point belong to the same run.
@@ -79,5 +84,8 @@ def localization_points(mask: np.ndarray, *, params: StripParams) -> Localizatio
     keep = (run_px >= max(1.0, params.D_T_width_frac * width)) & (run_px <= params.max_run_width_frac * width)
     up_strip, up_col, down_col, run_px = up_strip[keep], up_col[keep], down_col[keep], run_px[keep]
     x = (up_col + down_col - 1) / 2.0
-    y = (bounds[up_strip] + bounds[up_strip + 1] - 1) / 2.0
-    return LocalizationPoints(x, y.astype(np.float64), up_strip, run_px)
+    y = (top[up_strip] + bottom[up_strip] - 1) / 2.0
+    # Points are in row-major order, so each count's points are one contiguous slice.
+    cuts = np.searchsorted(up_strip, first_strip)
+    return [LocalizationPoints(x[a:b], y[a:b], up_strip[a:b] - first_strip[i], run_px[a:b])
+            for i, (a, b) in enumerate(zip(cuts[:-1], cuts[1:]))]

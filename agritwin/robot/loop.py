@@ -29,7 +29,7 @@ import numpy as np
 
 from agritwin.camera_model import CameraModel
 from agritwin.robot.control import Command, ControlParams, tracking_yaw_rate
-from agritwin.robot.mission import Mission, MissionError
+from agritwin.robot.mission import Mission, MissionError, RowLeg
 from agritwin.robot.path import Path, PathPoint, wrap_angle
 from agritwin.robot.turns import TurnParams, TurnPlan, plan_turn
 from agritwin.robot.vision import GuidanceFn, camera_guidance, expected_guidance, view_window_x
@@ -45,8 +45,13 @@ _PROJECTION_BACK_M = 0.3
 
 class OnboardLoop:
     def __init__(self, mission: Mission, camera: CameraModel, start_pose: Pose2D, *,
-                 params: ControlParams = ControlParams(), guidance_fn: GuidanceFn = camera_guidance):
+                 params: ControlParams = ControlParams(), guidance_fn: GuidanceFn = camera_guidance,
+                 dispatched: bool = False):
+        """dispatched: rows are released one at a time from outside (the fleet's central unit, through the robot's
+        link agent): the robot waits (mode "wait") at its start and at each row end until `release()`."""
         self.mission = mission
+        self._legs = list(mission.legs)
+        self.dispatched = dispatched
         self.camera = camera
         self.params = params
         self._guidance_fn = guidance_fn
@@ -58,12 +63,13 @@ class OnboardLoop:
                                        antiparallel_tolerance_rad=params.antiparallel_tolerance_rad)
         self._history: deque[tuple[float, Pose2D]] = deque(maxlen=max(2, int(math.ceil(_HISTORY_S * params.rate_hz))))
         self._leg = 0
-        self._mode = "row"
+        self._mode = "wait" if dispatched else "row"
         self._turn: TurnPlan | None = None
         self._turn_s = 0.0
         self._s_end = 0.0
         self._last_stamp: float | None = None
         self.turn_plans: list[TurnPlan] = []
+        self.legs_completed = 0
         # Fail now, not in the headland: every turn of the mission must fit from its nominal exit point.
         for k in range(len(self._paths) - 1):
             self._plan_turn_after(k, self._lengths[k] + params.exit_clearance_m)
@@ -124,6 +130,8 @@ class OnboardLoop:
         xy = (odom_pose.x_m, odom_pose.y_m)
         if self._mode == "done":
             return Command(0.0, 0.0, "done", None, None)
+        if self._mode == "wait":
+            return Command(0.0, 0.0, "wait", None, None, "none", self._leg)
         if self._mode == "turn":
             cmd = self._turn_step(odom_pose)
             if cmd is not None:
@@ -158,25 +166,59 @@ class OnboardLoop:
         elif self._mode == "lost" and self._lost_frames == 0:
             self._mode = "row"
         if self._mode == "exit" and self._s >= self._s_end + p.exit_clearance_m:
+            self._reanchor(raw_odom, odom_pose, foot)
+            self._history.append((t_s, self._corrected(raw_odom)))
+            self.legs_completed = self._leg + 1
+            if self.dispatched:
+                self._mode = "wait"
+                return Command(0.0, 0.0, "wait", None, guidance, "none", self._leg)
             if self._leg == len(self._paths) - 1:
                 self._mode = "done"
                 return Command(0.0, 0.0, "done", None, guidance)
-            # Planned from the nominal exit point, not from where this tick found the robot (up to one tick's travel
-            # further): the headland budget then does not depend on the loop's timing.
-            self._reanchor(raw_odom, odom_pose, foot)
             odom_pose = self._corrected(raw_odom)
-            self._history.append((t_s, odom_pose))
-            self._turn = self._plan_turn_after(self._leg, self._s_end + p.exit_clearance_m)
-            self._turn_s = 0.0
-            self._mode = "turn"
-            return self._turn_step(odom_pose) or self.step(t_s, frame, odom_pose)
+            self._start_turn()
+            return self._turn_step(odom_pose) or self.step(t_s, frame, raw_odom)
         return self._row_command(odom_pose, foot, guidance)
+
+    # --- dispatch (fleet) --------------------------------------------------------------------------------------
+
+    @property
+    def waiting(self) -> bool:
+        return self._mode == "wait"
+
+    def release(self, leg: RowLeg) -> None:
+        """Go on with `leg` (driven in its centre-line's direction): the first row from the start, or the next one
+        after the row just finished, through a headland turn."""
+        if self._mode != "wait":
+            raise MissionError(f"robot {self.mission.robot_id}: release while {self._mode}")
+        if self.legs_completed == 0:
+            if leg.row_id != self._legs[0].row_id:
+                raise MissionError(f"robot {self.mission.robot_id}: starts at row {self._legs[0].row_id}, "
+                                   f"released row {leg.row_id}")
+            self._mode = "row"
+            return
+        del self._legs[self._leg + 1:], self._paths[self._leg + 1:], self._lengths[self._leg + 1:]
+        self._legs.append(leg)
+        self._paths.append(Path.from_polyline(leg.centerline, extend_m=self.params.leg_extension_m))
+        self._lengths.append(leg.length_m)
+        self._start_turn()
+
+    def finish(self) -> None:
+        """Nothing more to do: stop for good."""
+        self._mode = "done"
+
+    def _start_turn(self) -> None:
+        # Planned from the nominal exit point, not from where this tick found the robot (up to one tick's travel
+        # further): the headland budget then does not depend on the loop's timing.
+        self._turn = self._plan_turn_after(self._leg, self._s_end + self.params.exit_clearance_m)
+        self._turn_s = 0.0
+        self._mode = "turn"
 
     # --- rows -------------------------------------------------------------------------------------------------
 
     def _row_command(self, pose: Pose2D, foot: PathPoint, guidance: RowGuidance | None) -> Command:
         p = self.params
-        row_id = self.mission.legs[self._leg].row_id
+        row_id = self._legs[self._leg].row_id
         lateral = -foot.offset_m + self._bias_m
         heading = wrap_angle(foot.heading_rad - pose.yaw_rad) + self._bias_rad
         source = "vision" if self._bias_valid and self._lost_frames == 0 else "odometry"
@@ -277,8 +319,8 @@ class OnboardLoop:
         try:
             plan = plan_turn(start, goal, max_forward_m=budget, params=self._turn_params)
         except MissionError as exc:
-            raise MissionError(f"robot {self.mission.robot_id}: turn from row {self.mission.legs[leg].row_id} to row "
-                               f"{self.mission.legs[leg + 1].row_id}: {exc}") from exc
+            raise MissionError(f"robot {self.mission.robot_id}: turn from row {self._legs[leg].row_id} to row "
+                               f"{self._legs[leg + 1].row_id}: {exc}") from exc
         if len(self.turn_plans) <= leg:
             self.turn_plans.append(plan)
         else:

@@ -14,7 +14,11 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from agritwin.fleet.central import CentralParams
+from agritwin.fleet.link import LinkParams
+from agritwin.fleet.robot_link import RobotLinkParams
 from agritwin.robot.loop import OnboardLoop
+from agritwin.runner.fleet_run import FleetHarness, fleet_plan
 from agritwin.runner.onboard import OnboardHarness
 from agritwin.robot.mission import Mission, RowLeg
 from agritwin.runner.metrics import follow_stats, project_onto_polyline, wrap_angle
@@ -57,6 +61,8 @@ class RunResult:
     wall_time_s: float
     interrupted: bool
     all_done: bool
+    fleet: Optional[dict] = None
+    clearance: Optional["RobotClearance"] = None
 
     def metrics(self) -> dict:
         robots = {}
@@ -67,15 +73,22 @@ class RunResult:
                     ctes.append(s[12])
                     heads.append(s[13])
             stats = follow_stats(np.asarray(ctes), np.asarray(heads)).as_dict()
-            rows_done = sum(1 for leg in self.missions[rid].legs
-                            if rec.max_along.get(leg.row_id, 0.0) >= _leg_length(leg) - ROW_DONE_MARGIN_M)
+            lengths = {r.index: r.length_m for r in self.field.rows}
+            rows_done = sum(1 for row, along in rec.max_along.items() if along >= lengths[row] - ROW_DONE_MARGIN_M)
             robots[rid] = {**stats, "distance_m": round(rec.distance_m, 4), "rows_completed": rows_done,
-                           "rows_assigned": len(self.missions[rid].legs), "plants_damaged": len(rec.damage.damaged),
+                           "rows_assigned": (len(self.missions[rid].legs) if self.fleet is None else
+                                             self.fleet["robots"][rid]["rows_assigned"]),
+                           "plants_damaged": len(rec.damage.damaged),
                            "damaged_plant_ids": sorted(rec.damage.damaged),
                            "pose_estimate_rms_m": round(float(np.sqrt(np.mean(np.square(rec.estimate_error_m)))), 6)
                            if rec.estimate_error_m else None}
         rtf = self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("nan")
-        return {
+        extra = {}
+        if self.fleet is not None:
+            extra["fleet"] = self.fleet
+        if self.clearance is not None and len(self.records) > 1:
+            extra["clearance"] = self.clearance.as_dict()
+        return {**extra,
             "scenario": self.scenario.name, "seed": self.seed, "robots": robots,
             "sim": {"sim_time_s": round(self.sim_time_s, 4), "wall_time_s": round(self.wall_time_s, 3),
                     "real_time_factor": round(rtf, 3), "interrupted": self.interrupted, "all_done": self.all_done},
@@ -105,11 +118,31 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     seed = scenario.seed if seed is None else seed
     duration = scenario.duration_s if duration_s is None else duration_s
     params = control_params(scenario)
+    plan = None
+    if scenario.fleet is not None:
+        # Robots start where the coverage plan puts their first row; the rest comes from the central unit.
+        plan = fleet_plan(field_spec, [r.id for r in scenario.robots])
+        robots = [r.model_copy(update={"start_row": plan.crop_row[plan.first_row(r.id).row_id],
+                                       "rows": [plan.crop_row[plan.first_row(r.id).row_id]]})
+                  for r in scenario.robots]
+        scenario = scenario.model_copy(update={"robots": robots})
     setup = build_sim(scenario, field_spec, seed=seed)
     world, fm = setup.world, setup.field
     missions = build_missions(scenario, fm)
-    loops = {rid: OnboardLoop(missions[rid], setup.cameras[rid].model, setup.start_poses[rid], params=params)
+    loops = {rid: OnboardLoop(missions[rid], setup.cameras[rid].model, setup.start_poses[rid], params=params,
+                              dispatched=plan is not None)
              for rid in setup.robots}
+    fleet = None
+    if plan is not None:
+        fs = scenario.fleet
+        fleet = FleetHarness(
+            plan, speed_mps=min(r.speed_mps for r in scenario.robots), headland_width_m=fm.spec.headland_width_m,
+            link=LinkParams(fs.link.latency_s, fs.link.jitter_s, fs.link.loss), outages_s=fs.outages_s,
+            failures_s=fs.failures_s, rng=setup.fleet_rng,
+            central=CentralParams(stale_after_s=fs.stale_after_s, lost_after_s=fs.lost_after_s,
+                                  offline_after_s=fs.offline_after_s, telemetry_rate_hz=fs.telemetry_rate_hz),
+            robot=RobotLinkParams(offline_policy=fs.offline_policy))
+    clearance = RobotClearance()
     records = {rid: RobotRecord(rid, CropDamage(fm, r.wheel_contact_points())) for rid, r in setup.robots.items()}
     row_lines = {r.index: r.centerline for r in fm.rows}
     t0_sim = world.time_s
@@ -164,13 +197,23 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                 if pool is not None and next_ctl < next_cam - 1e-9:
                     # The next control tick takes this frame: render it in the workers while physics steps on.
                     for rid in setup.robots:
-                        submit(rid)
+                        if fleet is None or not fleet.failed(rid, t):
+                            submit(rid)
             if t >= next_ctl - 1e-9:
                 for rid, robot in setup.robots.items():
+                    if fleet is not None:
+                        fleet.robot_step(rid, t, loops[rid], harnesses[rid].estimated_pose())
+                        if fleet.failed(rid, t):
+                            robot.set_velocity_command(0.0, 0.0)
+                            continue
                     cmd = harnesses[rid].control_step(t, ctl_period)
                     _record(records[rid], t, robot, cmd, row_lines, last_xy, harnesses[rid].estimated_pose())
+                if fleet is not None:
+                    fleet.central_step(t)
+                clearance.update(setup.robots)
                 next_ctl += ctl_period
-                if all(loop.done for loop in loops.values()):
+                alive = [rid for rid in loops if fleet is None or not fleet.failed(rid, t)]
+                if all(loops[rid].done for rid in alive):
                     break
                 if progress is not None:
                     progress(t, duration, time.perf_counter() - wall0)
@@ -189,7 +232,35 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
             pool.close()
         setup.close()
     return RunResult(scenario=scenario, field=fm, seed=seed, records=records, missions=missions, sim_time_s=t,
-                     wall_time_s=wall, interrupted=interrupted, all_done=all(l.done for l in loops.values()))
+                     wall_time_s=wall, interrupted=interrupted, all_done=all(l.done for l in loops.values()),
+                     fleet=fleet.metrics() if fleet is not None else None, clearance=clearance)
+
+
+@dataclass
+class RobotClearance:
+    """How close the robots came to each other (centre to centre), checked at the control rate. Two robots closer
+    than one robot's outer width (track + tyre) across, or its length along, have touched."""
+
+    min_distance_m: float = float("inf")
+    contacts: int = 0
+
+    def update(self, robots: dict) -> None:
+        items = list(robots.values())
+        for i in range(len(items)):
+            for j in range(i + 1, len(items)):
+                a, b = items[i], items[j]
+                pa, pb = a.pose(), b.pose()
+                d = math.hypot(pa.x_m - pb.x_m, pa.y_m - pb.y_m)
+                self.min_distance_m = min(self.min_distance_m, d)
+                dx, dy = pb.x_m - pa.x_m, pb.y_m - pa.y_m
+                c, s_ = math.cos(pa.yaw_rad), math.sin(pa.yaw_rad)
+                along, across = abs(c * dx + s_ * dy), abs(-s_ * dx + c * dy)
+                g = a.geometry
+                if along < g.chassis_length_m and across < g.track_width_m + g.wheel_width_m:
+                    self.contacts += 1
+
+    def as_dict(self) -> dict:
+        return {"min_robot_distance_m": round(self.min_distance_m, 4), "contacts": self.contacts}
 
 
 def _render_pool(scenario: Scenario, setup) -> RenderPool:

@@ -25,7 +25,8 @@ class CameraParams:
     exposure_smoothing: float = 0.5  # share of the new measurement per frame
     cull_margin_px: float = 60.0
     cull_margin_m: float = 0.4
-    max_ground_range_m: float = 15.0
+    # Beyond this the ground is drawn as sky: a tilted-up view would otherwise generate dozens of soil tiles a frame.
+    max_ground_range_m: float = 8.0
     tiny_shadows: bool = False
 
 

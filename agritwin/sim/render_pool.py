@@ -78,9 +78,10 @@ class RenderPool:
         self._early: dict[str, np.ndarray] = {}  # frames that arrived while another camera's was awaited
 
     def submit(self, robot_id: str, t_world_robot: np.ndarray, base_poses: dict) -> None:
-        """Ask for a frame; several may be in flight, one per camera."""
+        """Ask for a frame; several may be in flight, one per camera. A frame never collected is dropped when
+        the next one is asked for (its camera's noise and exposure have moved on all the same)."""
         if robot_id in self._pending:
-            raise AgritwinError(f"render pool: frame of {robot_id} requested twice before it was collected")
+            self.collect(robot_id)
         w = self._owner[robot_id]
         self._conns[w].send((robot_id, t_world_robot, base_poses))
         self._pending[robot_id] = w

@@ -25,6 +25,7 @@ class SimSetup:
     cameras: dict = field(default_factory=dict)
     start_poses: dict[str, Pose2D] = field(default_factory=dict)
     hal_rngs: dict[str, np.random.Generator] = field(default_factory=dict)
+    fleet_rng: np.random.Generator | None = None
 
     def close(self) -> None:
         self.world.close()
@@ -36,10 +37,10 @@ def build_sim(scenario: Scenario, field_spec: FieldSpec, *, seed: int | None = N
     seed = scenario.seed if seed is None else seed
     root = np.random.default_rng(seed)
     # Children in a fixed order: adding a stream at the end leaves the earlier ones (and their results) unchanged.
-    field_rng, camera_rng, hal_rng = root.spawn(3)
+    field_rng, camera_rng, hal_rng, fleet_rng = root.spawn(4)
     field_model = build_field(field_spec, rng=field_rng, seed=seed)
     world = World(field_model, scenario.lighting, params=WorldParams(gui=gui))
-    setup = SimSetup(scenario=scenario, field=field_model, world=world)
+    setup = SimSetup(scenario=scenario, field=field_model, world=world, fleet_rng=fleet_rng)
     cam_spec = scenario.camera
     cam_params = CameraParams(noise_std=cam_spec.noise_std, auto_exposure=cam_spec.auto_exposure)
     robot_params = RobotParams(track_width_m=field_spec.rows.spacing_m)

@@ -10,8 +10,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 DATASETS = Path(os.environ.get("AGRITWIN_DATASETS", REPO.parent / "shared" / "datasets"))
 CRBD = DATASETS / "crbd-train"
-# Measured 0.686 overall (see docs/navigation.md); a little slack for platform differences.
-CRDA_FLOOR = 0.70  # measured 0.719 (benchmarks/crbd_eval.py); fails on a real regression
+CRDA_FLOOR = 0.73  # measured 0.741 (benchmarks/crbd_eval.py); fails on a real regression
 
 pytestmark = pytest.mark.skipif(not (CRBD / "split.txt").is_file(), reason=f"no CRBD at {CRBD}")
 

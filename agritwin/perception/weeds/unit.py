@@ -7,22 +7,27 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from agritwin.perception.rows import RowDetection
 from agritwin.perception.weeds.classifier import CLASSES, LinearClassifier, load_classifier
 from agritwin.perception.weeds.features import FeatureParams, feature_names, region_features
-from agritwin.perception.weeds.regions import RegionParams, off_row, vegetation_blobs, vegetation_mask
+from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
+from agritwin.perception.weeds.regions import Blob, RegionParams, off_row, vegetation_mask
 
 PARAMS_FILE = Path(__file__).with_name("weed_classifier.json")
+FRAME_PARAMS_FILE = Path(__file__).with_name("weed_frame_classifier.json")
 
 
 @dataclass(frozen=True)
 class WeedParams:
-    """All parameters of the weed unit: the regions (vegetation mask, blobs, row band) and the features."""
+    """All parameters of the weed unit: the regions (vegetation mask, blobs, row band), the per-patch features
+    (classify_patch: one plant of any size) and the whole-frame features (detect_weeds: the on-board path)."""
 
     regions: RegionParams = field(default_factory=RegionParams)
     features: FeatureParams = field(default_factory=FeatureParams)
+    frame: FrameFeatureParams = field(default_factory=FrameFeatureParams)
 
 
 @dataclass(frozen=True)
@@ -43,6 +48,12 @@ class WeedDetection:
 def default_classifier() -> LinearClassifier:
     """The classifier shipped with the package (trained by `agritwin weeds train` on rendered weeds)."""
     return load_classifier(PARAMS_FILE)[0]
+
+
+@functools.lru_cache(maxsize=1)
+def default_frame_classifier() -> LinearClassifier:
+    """The whole-frame classifier shipped with the package (trained on blobs of rendered frames)."""
+    return load_classifier(FRAME_PARAMS_FILE)[0]
 
 
 def check_rgb(rgb, *, who: str) -> np.ndarray:
@@ -88,17 +99,24 @@ def classify_patch(rgb: np.ndarray, *, params: WeedParams | None = None,
 
 def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: WeedParams | None = None,
                  classifier: LinearClassifier | None = None) -> list[WeedDetection]:
-    """Weeds of a camera frame: vegetation blobs off the crop-row lines of `rows` (every blob without rows),
-    each classified from its own pixels."""
+    """Weeds of a camera frame: vegetation blobs of at least params.frame.min_area_px off the crop-row lines of
+    `rows` (every blob without rows), classified from whole-frame features at the frame's resolution."""
     p = params or WeedParams()
     rgb = check_rgb(rgb, who="detect_weeds")
-    clf = _classifier_for(p, classifier)
+    clf = classifier if classifier is not None else default_frame_classifier()
+    if clf.feature_names != frame_feature_names(p.frame):
+        raise ValueError("the classifier was trained on other features than these WeedParams compute "
+                         f"({len(clf.feature_names)} vs {len(frame_feature_names(p.frame))} features)")
     mask = vegetation_mask(rgb, params=p.regions)
-    blobs, labels = vegetation_blobs(mask, params=p.regions)
-    found = []
-    for b in off_row(blobs, rows, params=p.regions):
-        sl = (slice(b.y_px, b.y_px + b.height_px), slice(b.x_px, b.x_px + b.width_px))
-        own = (labels[sl] == b.label).astype(np.uint8)
-        kind, score = classify_region(rgb[sl], own, params=p, classifier=clf)
-        found.append(WeedDetection(b.x_px, b.y_px, b.width_px, b.height_px, kind, score, b.area_px))
-    return found
+    if mask.size == 0:
+        return []
+    n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    min_area = max(p.regions.min_area_px, p.frame.min_area_px)
+    blobs = [Blob(int(st[0]), int(st[1]), int(st[2]), int(st[3]), int(st[4]), (float(c[0]), float(c[1])), i)
+             for i, (st, c) in enumerate(zip(stats, centroids)) if i > 0 and st[4] >= min_area]
+    keep = off_row(blobs, rows, params=p.regions)
+    if not keep:
+        return []
+    margins = clf.decision(frame_features(rgb, mask, labels, stats, params=p.frame)[[b.label for b in keep]])
+    return [WeedDetection(b.x_px, b.y_px, b.width_px, b.height_px, CLASSES[int(m > 0)], _score(float(m)), b.area_px)
+            for b, m in zip(keep, np.atleast_1d(margins))]

@@ -1,0 +1,162 @@
+"""Weed tracks in field coordinates: detections of many frames merged into one track per weed.
+
+Each detection's box is projected to the ground (its bottom edge, the plant's nearest ground point) with the camera model and placed in the field frame with
+the pose the robot had when the frame was taken (from odometry or the estimator), so tracks stay put while the
+robot moves. A detection joins the nearest track within the gate, otherwise it starts a new one; a track's
+position is the mean of its observations weighted by how close the camera was (near views are sharper and
+suffer less from the plant's height), its class the score-weighted vote. Pure numpy, no PyBullet.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from agritwin.camera_model import CameraModel
+from agritwin.types import Pose2D
+
+KINDS = ("broad", "narrow")
+# Refinements of the centre row (the first guess is one bottom-row radius beyond the bottom edge).
+ITERATIONS = 2
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """gate_m: a detection joins a track whose position is at most this far; min_hits: a track is confirmed
+    (handed to the sprayer) after this many detections; forget_behind_m: tracks this far behind the robot
+    centre are dropped; min_range_m: the ground distance (from the camera's foot) that caps the weight of the
+    nearest views."""
+
+    gate_m: float = 0.08
+    min_hits: int = 2
+    forget_behind_m: float = 0.5
+    min_range_m: float = 0.3
+
+
+@dataclass(frozen=True)
+class GroundDetections:
+    """Detections of one frame on the ground: field xy (N×2), radius (m, half the box's ground width), class,
+    score, and the distance from the camera's foot to each (m)."""
+
+    xy: np.ndarray
+    radius_m: np.ndarray
+    kind: tuple[str, ...]
+    score: np.ndarray
+    range_m: np.ndarray
+
+
+@dataclass
+class WeedTrack:
+    id: int
+    xy: np.ndarray
+    radius_m: float
+    hits: int
+    votes: dict
+    last_seen_s: float
+    weight: float
+
+    @property
+    def kind(self) -> str:
+        """The class with the larger score-weighted vote."""
+        return max(KINDS, key=lambda k: self.votes.get(k, 0.0))
+
+
+def detections_to_ground(detections: Sequence, *, camera: CameraModel, frame_pose: Pose2D) -> GroundDetections:
+    """Project WeedDetection-like boxes (x_px, y_px, width_px, height_px, kind, score) to the field frame."""
+    n = len(detections)
+    if n == 0:
+        z = np.zeros(0)
+        return GroundDetections(np.zeros((0, 2)), z, (), z, z)
+    box = np.array([[d.x_px, d.y_px, d.width_px, d.height_px] for d in detections], dtype=float)
+    # Without camera roll an image row is a line of constant forward distance on the ground, so the box's bottom
+    # edge gives the plant's nearest ground point (its top projects higher, i.e. farther away) and the centre is
+    # one radius beyond it. The radius and the lateral position come from the box's side edges at the centre's
+    # row. Pixel centres: a box of width w starting at column x spans pixel centres x .. x + w - 1.
+    cu = box[:, 0] + (box[:, 2] - 1) / 2
+    bottom = box[:, 1] + box[:, 3] - 1
+    u_left, u_right = box[:, 0] - 0.5, box[:, 0] + box[:, 2] - 0.5
+
+    def edges(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        left = camera.pixels_to_ground(np.stack([u_left, v], axis=1))
+        right = camera.pixels_to_ground(np.stack([u_right, v], axis=1))
+        return (left + right) / 2, np.linalg.norm(left - right, axis=1)
+
+    near = camera.pixels_to_ground(np.stack([cu, bottom], axis=1))
+    _, width_m = edges(bottom)
+    centre_r = near + np.stack([width_m / 2, np.zeros(n)], axis=1)
+    for _ in range(ITERATIONS):
+        v_centre = camera.ground_to_pixels(centre_r)[0][:, 1]
+        mid, width_m = edges(np.minimum(v_centre, bottom))
+        centre_r = np.stack([near[:, 0] + width_m / 2, mid[:, 1]], axis=1)
+    rng = np.hypot(centre_r[:, 0] - camera.forward_m, centre_r[:, 1] - camera.lateral_m)
+    c, s = math.cos(frame_pose.yaw_rad), math.sin(frame_pose.yaw_rad)
+    xy = np.stack([frame_pose.x_m + c * centre_r[:, 0] - s * centre_r[:, 1],
+                   frame_pose.y_m + s * centre_r[:, 0] + c * centre_r[:, 1]], axis=1)
+    ok = np.isfinite(xy).all(axis=1) & np.isfinite(width_m)
+    kinds = tuple(d.kind for d, k in zip(detections, ok) if k)
+    score = np.array([d.score for d in detections], dtype=float)
+    return GroundDetections(xy[ok], width_m[ok] / 2, kinds, score[ok], rng[ok])
+
+
+@dataclass
+class WeedTracker:
+    """Tracks of the weeds seen so far, in field coordinates."""
+
+    camera: CameraModel
+    params: TrackerParams = field(default_factory=TrackerParams)
+    tracks: list[WeedTrack] = field(default_factory=list)
+    _next_id: int = 0
+
+    def update(self, detections: Sequence, *, frame_pose: Pose2D, t_s: float) -> GroundDetections:
+        """Merge one frame's detections into the tracks; returns them on the ground."""
+        g = detections_to_ground(detections, camera=self.camera, frame_pose=frame_pose)
+        if len(g.xy) == 0:
+            return g
+        weights = 1.0 / np.maximum(g.range_m, self.params.min_range_m) ** 2
+        taken: set[int] = set()
+        pos = np.array([t.xy for t in self.tracks]).reshape(-1, 2)
+        # Greedy nearest-first association: each track takes at most one detection per frame.
+        pairs = []
+        if len(pos):
+            d = np.linalg.norm(g.xy[:, None, :] - pos[None, :, :], axis=2)
+            for i, j in zip(*np.nonzero(d <= self.params.gate_m)):
+                pairs.append((d[i, j], int(i), int(j)))
+            pairs.sort()
+        used: set[int] = set()
+        for _, i, j in pairs:
+            if i in used or j in taken:
+                continue
+            used.add(i)
+            taken.add(j)
+            self._merge(self.tracks[j], g, i, float(weights[i]), t_s)
+        for i in range(len(g.xy)):
+            if i not in used:
+                self.tracks.append(WeedTrack(self._next_id, g.xy[i].copy(), float(g.radius_m[i]), 1,
+                                             {g.kind[i]: float(g.score[i])}, t_s, float(weights[i])))
+                self._next_id += 1
+        return g
+
+    @staticmethod
+    def _merge(tr: WeedTrack, g: GroundDetections, i: int, w: float, t_s: float) -> None:
+        total = tr.weight + w
+        tr.xy = (tr.xy * tr.weight + g.xy[i] * w) / total
+        tr.radius_m = (tr.radius_m * tr.weight + float(g.radius_m[i]) * w) / total
+        tr.weight = total
+        tr.hits += 1
+        tr.votes[g.kind[i]] = tr.votes.get(g.kind[i], 0.0) + float(g.score[i])
+        tr.last_seen_s = t_s
+
+    def confirmed(self) -> list[WeedTrack]:
+        return [t for t in self.tracks if t.hits >= self.params.min_hits]
+
+    def prune(self, pose_now: Pose2D) -> None:
+        """Drop the tracks the robot has left behind."""
+        if not self.tracks:
+            return
+        c, s = math.cos(pose_now.yaw_rad), math.sin(pose_now.yaw_rad)
+        pos = np.array([t.xy for t in self.tracks])
+        ahead = c * (pos[:, 0] - pose_now.x_m) + s * (pos[:, 1] - pose_now.y_m)
+        self.tracks = [t for t, a in zip(self.tracks, ahead) if a > -self.params.forget_behind_m]

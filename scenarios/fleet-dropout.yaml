@@ -1,0 +1,22 @@
+# Four robots share a 12-row field through the central unit: 30 % message loss on every link, r2's link down for
+# 120 s, and r4 breaking down for good at its first headland stop after 20 s (its other rows go to the others).
+name: fleet-dropout
+seed: 23
+duration_s: 300
+render_workers: 0
+field:
+  file: demo-6rows.yaml
+  overrides:
+    perimeter: [[-3.5, -3.5], [23.5, -3.5], [23.5, 11.75], [-3.5, 11.75]]
+    rows: {count: 12, length_m: 15.0}
+fleet:
+  link: {latency_s: 0.3, jitter_s: 0.15, loss: 0.3}
+  outages_s: {r2: [[20.0, 140.0]]}
+  failures_s: {r4: 20.0}
+  offline_policy: hold
+  lost_after_s: 30.0
+robots:
+  - {id: r1, speed_mps: 0.5}
+  - {id: r2, speed_mps: 0.5}
+  - {id: r3, speed_mps: 0.5}
+  - {id: r4, speed_mps: 0.5}
