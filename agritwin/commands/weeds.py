@@ -55,6 +55,12 @@ def _train(args) -> int:
         raise WeedsError(f"{out}: cannot write ({exc.strerror})") from exc
     print(f"trained on {report['train_patches']} rendered weeds ({report['train_narrow']} narrow); held-out "
           f"{report['test_patches']}: balanced accuracy {report['test_balanced_accuracy']:.3f} -> {out}")
+    if args.out is None:
+        # The camera-frame classifier of detect_weeds is trained on whole rendered frames' blobs.
+        from agritwin.perception.weeds.frame_training import FRAME_PARAMS_FILE, train_and_save
+
+        frame_report = train_and_save()
+        print(f"camera-frame classifier: {frame_report} -> {FRAME_PARAMS_FILE}")
     return 0
 
 
