@@ -133,7 +133,7 @@ class WebSocketServer(_Loop):
                     continue
                 if robot_id is None:
                     if not isinstance(msg, Hello) or msg.robot_id not in self._robot_ids:
-                        self._reject(f"robot_id: a connection must open with a Hello from a known robot")
+                        self._reject("robot_id: a connection must open with a Hello from a known robot")
                         continue
                     robot_id = msg.robot_id
                     self._conns[robot_id] = ws

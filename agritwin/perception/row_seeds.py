@@ -63,7 +63,6 @@ def straight_rows(points: LocalizationPoints, lines: list[HoughLine], *, params:
     s_xy = np.bincount(label, x * yc, n_rows)
     det = n * s_yy - s_y * s_y
     theta = np.array([l.theta_rad for l in lines])
-    rho = np.array([l.rho_px for l in lines])
     hough_slope = np.cos(theta) / np.sin(theta)
     # Points at one height only give no slope: keep the Hough line's.
     flat = det <= 1e-9 * np.maximum(n * n, 1.0)

@@ -58,33 +58,11 @@ def _boxes(xy_robot: np.ndarray, radius_m: np.ndarray, height_m: np.ndarray, cam
 
 def render_patches(seeds, *, params: DatasetParams) -> LabelledPatches:
     """Labelled weed patches rendered from the fields of the given seeds."""
-    from agritwin.camera_model import CameraModel
-    from agritwin.scenario import load_field_spec
-    from agritwin.sim.camera import SimCamera, look_transform
-    from agritwin.sim.field import build_field
-    from agritwin.sim.lighting import LightingSpec
-    from agritwin.sim.world import World
-
-    spec = load_field_spec(FIELD_FILE, {"weeds": {"density_per_m2": params.weeds_per_m2, "patch_fraction": 0.0}})
-    model = CameraModel()
     patches, labels = [], []
-    for seed in seeds:
-        rng = np.random.default_rng(seed)
-        field_rng, pose_rng, light_rng, cam_rng = rng.spawn(4)
-        field = build_field(spec, rng=field_rng, seed=int(seed))
-        lighting = LightingSpec(sun_elevation_deg=float(light_rng.uniform(*params.sun_elevation_deg_range)),
-                                sun_azimuth_deg=float(light_rng.uniform(0, 360)))
-        pl = field.plants
-        with World(field, lighting) as world:
-            cam = SimCamera(world, model, rng=cam_rng)
-            for _ in range(params.frames_per_seed):
-                x = float(pose_rng.uniform(1.0, spec.rows.length_m - 2.0))
-                y = float(pose_rng.uniform(0.0, (spec.rows.count - 1) * spec.rows.spacing_m))
-                yaw = float(pose_rng.uniform(-params.yaw_jitter_rad, params.yaw_jitter_rad))
-                img = cam.render(look_transform(x, y, yaw))
-                patches_f, labels_f = _cut(img, pl, (x, y, yaw), model, params=params)
-                patches += patches_f
-                labels += labels_f
+    for img, plants, pose, model in rendered_frames(seeds, params=params):
+        patches_f, labels_f = _cut(img, plants, pose, model, params=params)
+        patches += patches_f
+        labels += labels_f
     return LabelledPatches(patches, np.array(labels, dtype=int))
 
 
@@ -116,3 +94,30 @@ def _cut(img: np.ndarray, plants, pose, model, *, params: DatasetParams):
         out.append(np.ascontiguousarray(patch))
         labels.append(0 if plants.kind[i] == KIND_BROAD else 1)
     return out, labels
+
+
+def rendered_frames(seeds, *, params: DatasetParams):
+    """Camera frames of weedy fields, one field per seed at random poses and suns: yields (rgb, plants, (x, y, yaw),
+    camera model). Deterministic in the seeds."""
+    from agritwin.camera_model import CameraModel
+    from agritwin.scenario import load_field_spec
+    from agritwin.sim.camera import SimCamera, look_transform
+    from agritwin.sim.field import build_field
+    from agritwin.sim.lighting import LightingSpec
+    from agritwin.sim.world import World
+
+    spec = load_field_spec(FIELD_FILE, {"weeds": {"density_per_m2": params.weeds_per_m2, "patch_fraction": 0.0}})
+    model = CameraModel()
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        field_rng, pose_rng, light_rng, cam_rng = rng.spawn(4)
+        field = build_field(spec, rng=field_rng, seed=int(seed))
+        lighting = LightingSpec(sun_elevation_deg=float(light_rng.uniform(*params.sun_elevation_deg_range)),
+                                sun_azimuth_deg=float(light_rng.uniform(0, 360)))
+        with World(field, lighting) as world:
+            cam = SimCamera(world, model, rng=cam_rng)
+            for _ in range(params.frames_per_seed):
+                x = float(pose_rng.uniform(1.0, spec.rows.length_m - 2.0))
+                y = float(pose_rng.uniform(0.0, (spec.rows.count - 1) * spec.rows.spacing_m))
+                yaw = float(pose_rng.uniform(-params.yaw_jitter_rad, params.yaw_jitter_rad))
+                yield cam.render(look_transform(x, y, yaw)), field.plants, (x, y, yaw), model

@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 
 from agritwin.perception.weeds.classifier import LdaParams, LinearClassifier, balanced_accuracy, fit_lda
-from agritwin.perception.weeds.dataset import FIELD_FILE, DatasetParams, _boxes
+from agritwin.perception.weeds.dataset import DatasetParams, _boxes
 from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
 from agritwin.perception.weeds.regions import RegionParams, vegetation_mask
 
@@ -69,32 +69,13 @@ def label_blobs(img: np.ndarray, plants, pose, model, *, regions: RegionParams,
 
 def rendered_blob_features(seeds, *, params: DatasetParams, regions: RegionParams,
                            features: FrameFeatureParams) -> tuple[np.ndarray, np.ndarray]:
-    from agritwin.camera_model import CameraModel
-    from agritwin.scenario import load_field_spec
-    from agritwin.sim.camera import SimCamera, look_transform
-    from agritwin.sim.field import build_field
-    from agritwin.sim.lighting import LightingSpec
-    from agritwin.sim.world import World
+    from agritwin.perception.weeds.dataset import rendered_frames
 
-    spec = load_field_spec(FIELD_FILE, {"weeds": {"density_per_m2": params.weeds_per_m2, "patch_fraction": 0.0}})
-    model = CameraModel()
     xs, ys = [], []
-    for seed in seeds:
-        rng = np.random.default_rng(seed)
-        field_rng, pose_rng, light_rng, cam_rng = rng.spawn(4)
-        fm = build_field(spec, rng=field_rng, seed=int(seed))
-        lighting = LightingSpec(sun_elevation_deg=float(light_rng.uniform(*params.sun_elevation_deg_range)),
-                                sun_azimuth_deg=float(light_rng.uniform(0, 360)))
-        with World(fm, lighting) as world:
-            cam = SimCamera(world, model, rng=cam_rng)
-            for _ in range(params.frames_per_seed):
-                x = float(pose_rng.uniform(1.0, spec.rows.length_m - 2.0))
-                y = float(pose_rng.uniform(0.0, (spec.rows.count - 1) * spec.rows.spacing_m))
-                yaw = float(pose_rng.uniform(-params.yaw_jitter_rad, params.yaw_jitter_rad))
-                img = cam.render(look_transform(x, y, yaw))
-                f, lab = label_blobs(img, fm.plants, (x, y, yaw), model, regions=regions, features=features)
-                xs.append(f)
-                ys.append(lab)
+    for img, plants, pose, model in rendered_frames(seeds, params=params):
+        f, lab = label_blobs(img, plants, pose, model, regions=regions, features=features)
+        xs.append(f)
+        ys.append(lab)
     return np.concatenate(xs), np.concatenate(ys)
 
 
