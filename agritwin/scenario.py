@@ -90,6 +90,7 @@ class Scenario(_Strict):
     transport: Literal["direct", "wire"] = "direct"
     render_workers: int = Field(0, ge=0, le=16, description="camera render processes; 0 renders in the main process")
     fleet: Optional[FleetSpec] = None
+    spraying: bool = Field(False, description="run the weed unit and the spot sprayer on board; score the sprays")
 
     @model_validator(mode="after")
     def _unique_ids(self) -> "Scenario":

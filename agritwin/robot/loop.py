@@ -203,6 +203,27 @@ class OnboardLoop:
         self._lengths.append(leg.length_m)
         self._start_turn()
 
+    def preview_turn(self, leg: RowLeg) -> TurnPlan:
+        """The headland turn `release(leg)` would drive now (field frame, on the loop's corrected odometry), without
+        committing to it: a fleet harness checks the path is clear before it releases the row."""
+        if self._mode != "wait" or self.legs_completed == 0:
+            raise MissionError(f"robot {self.mission.robot_id}: no headland turn to preview while {self._mode}")
+        p = self.params
+        start = self._paths[self._leg].pose(self._s_end + p.exit_clearance_m)
+        goal = Path.from_polyline(leg.centerline, extend_m=p.leg_extension_m).pose(-p.entry_approach_m)
+        overrun = self._s_end + p.exit_clearance_m - self._lengths[self._leg]
+        budget = self.mission.headland_width_m - p.robot_half_length_m - p.turn_overshoot_margin_m - overrun
+        try:
+            return plan_turn(start, goal, max_forward_m=budget, params=self._turn_params)
+        except MissionError as exc:
+            raise MissionError(f"robot {self.mission.robot_id}: turn from row {self._legs[self._leg].row_id} to row "
+                               f"{leg.row_id}: {exc}") from exc
+
+    @property
+    def pose_estimate(self) -> Pose2D | None:
+        """Where the robot believes it is (odometry with the row-end corrections) at its last step; None before."""
+        return self._history[-1][1] if self._history else None
+
     def finish(self) -> None:
         """Nothing more to do: stop for good."""
         self._mode = "done"

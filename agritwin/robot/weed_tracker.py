@@ -28,12 +28,16 @@ class TrackerParams:
     """gate_m: a detection joins a track whose position is at most this far; min_hits: a track is confirmed
     (handed to the sprayer) after this many detections; forget_behind_m: tracks this far behind the robot
     centre are dropped; min_range_m: the ground distance (from the camera's foot) that caps the weight of the
-    nearest views."""
+    nearest views; edge_height_m: per class (KINDS order), the height above the ground of the leaves that make
+    the box's bottom and side edges (rendered weeds: rosettes ~2 cm up, grass blades leaning out higher), so the
+    edges are cut with that plane rather than the ground (measured on rendered frames: with 0 the tracks sat
+    2.2 cm too far ahead and 1.2 cm too far out, `benchmarks/spray_eval.py --diagnose`)."""
 
     gate_m: float = 0.08
     min_hits: int = 2
     forget_behind_m: float = 0.5
     min_range_m: float = 0.3
+    edge_height_m: tuple[float, float] = (0.02, 0.05)
 
 
 @dataclass(frozen=True)
@@ -64,8 +68,16 @@ class WeedTrack:
         return max(KINDS, key=lambda k: self.votes.get(k, 0.0))
 
 
-def detections_to_ground(detections: Sequence, *, camera: CameraModel, frame_pose: Pose2D) -> GroundDetections:
-    """Project WeedDetection-like boxes (x_px, y_px, width_px, height_px, kind, score) to the field frame."""
+def lift(ground_xy: np.ndarray, height_m: np.ndarray, camera: CameraModel) -> np.ndarray:
+    """Where the rays that meet the ground at ground_xy (N×2, robot frame) pass the heights height_m (N)."""
+    foot = camera.position_robot[None, :2]
+    return foot + (ground_xy - foot) * (1.0 - height_m / camera.height_m)[:, None]
+
+
+def detections_to_ground(detections: Sequence, *, camera: CameraModel, frame_pose: Pose2D,
+                         edge_height_m: tuple[float, ...] = (0.0, 0.0)) -> GroundDetections:
+    """Project WeedDetection-like boxes (x_px, y_px, width_px, height_px, kind, score) to the field frame; the
+    box edges are taken at edge_height_m (per class, KINDS order) above the ground."""
     n = len(detections)
     if n == 0:
         z = np.zeros(0)
@@ -78,13 +90,14 @@ def detections_to_ground(detections: Sequence, *, camera: CameraModel, frame_pos
     cu = box[:, 0] + (box[:, 2] - 1) / 2
     bottom = box[:, 1] + box[:, 3] - 1
     u_left, u_right = box[:, 0] - 0.5, box[:, 0] + box[:, 2] - 0.5
+    h = np.array([edge_height_m[KINDS.index(d.kind)] if d.kind in KINDS else 0.0 for d in detections])
 
     def edges(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        left = camera.pixels_to_ground(np.stack([u_left, v], axis=1))
-        right = camera.pixels_to_ground(np.stack([u_right, v], axis=1))
+        left = lift(camera.pixels_to_ground(np.stack([u_left, v], axis=1)), h, camera)
+        right = lift(camera.pixels_to_ground(np.stack([u_right, v], axis=1)), h, camera)
         return (left + right) / 2, np.linalg.norm(left - right, axis=1)
 
-    near = camera.pixels_to_ground(np.stack([cu, bottom], axis=1))
+    near = lift(camera.pixels_to_ground(np.stack([cu, bottom], axis=1)), h, camera)
     _, width_m = edges(bottom)
     centre_r = near + np.stack([width_m / 2, np.zeros(n)], axis=1)
     for _ in range(ITERATIONS):
@@ -112,7 +125,8 @@ class WeedTracker:
 
     def update(self, detections: Sequence, *, frame_pose: Pose2D, t_s: float) -> GroundDetections:
         """Merge one frame's detections into the tracks; returns them on the ground."""
-        g = detections_to_ground(detections, camera=self.camera, frame_pose=frame_pose)
+        g = detections_to_ground(detections, camera=self.camera, frame_pose=frame_pose,
+                                 edge_height_m=self.params.edge_height_m)
         if len(g.xy) == 0:
             return g
         weights = 1.0 / np.maximum(g.range_m, self.params.min_range_m) ** 2

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+from shapely.geometry import LineString, Point
 
 from agritwin.fleet.central import CentralParams, CentralUnit, rows_from_plan
 from agritwin.fleet.fleet_metrics import fleet_metrics
@@ -30,6 +31,22 @@ from agritwin.sim.field_spec import FieldSpec
 TELEMETRY_MODE = {"wait": "hold"}
 # Legs joined by a headland turn run in opposite directions: a released row pointing the same way is reversed.
 SAME_DIRECTION_COS = 0.0
+
+
+@dataclass(frozen=True)
+class HeadlandParams:
+    """Headland traffic. A robot about to start a row reserves the path it will drive until it waits again: the
+    headland turn, the row, and exit_clearance past the row end. The reservation must keep clearance_m (centre to
+    centre) from every other robot's position and reserved path, else the robot keeps waiting and retries next tick.
+    clearance_m: the agribot's outer width (0.75 m track + 0.08 m tyre) plus 0.07 m for path-tracking error; it is
+    more than the 0.75 m row spacing, so robots never work neighbouring rows side by side (they would touch)."""
+
+    clearance_m: float = 0.9
+    own_start_m: float = 0.9  # path near the robot's own position is where it already is: not checked
+
+    def __post_init__(self) -> None:
+        if not self.clearance_m > 0 or self.own_start_m < 0:
+            raise ValueError("headland clearance_m must be > 0 and own_start_m >= 0")
 
 
 @dataclass(frozen=True)
@@ -63,8 +80,13 @@ def fleet_plan(field: FieldSpec, robot_ids: list[str]) -> FleetPlan:
 class FleetHarness:
     def __init__(self, plan: FleetPlan, *, speed_mps: float, headland_width_m: float, link: LinkParams,
                  outages_s: dict[str, list[tuple[float, float]]], failures_s: dict[str, float],
-                 rng: np.random.Generator, central: CentralParams, robot: RobotLinkParams) -> None:
+                 rng: np.random.Generator, central: CentralParams, robot: RobotLinkParams,
+                 headland: HeadlandParams = HeadlandParams()) -> None:
         self.plan = plan
+        self.headland = headland
+        self._position: dict[str, Point] = {}
+        self._reserved: dict[str, LineString] = {}
+        self.blocked_ticks: dict[str, int] = {r: 0 for r in sorted(plan.assignments)}
         ids = sorted(plan.assignments)
         self.links = {r: DuplexLink.create(LinkParams(link.latency_s, link.jitter_s, link.loss,
                                                       tuple(map(tuple, outages_s.get(r, ())))), g)
@@ -95,6 +117,10 @@ class FleetHarness:
 
     def robot_step(self, robot_id: str, now: float, loop, pose) -> None:
         """Before the robot's loop steps: messages in, row dispatch at the headland, telemetry and messages out."""
+        est = loop.pose_estimate or pose
+        self._position[robot_id] = Point(est.x_m, est.y_m)
+        if loop.waiting or loop.done:
+            self._reserved.pop(robot_id, None)
         self._maybe_fail(robot_id, now, loop)
         if self.failed(robot_id, now):
             return
@@ -107,10 +133,7 @@ class FleetHarness:
                 self._reported[robot_id] = loop.legs_completed
             decision = agent.next_action(now)
             if decision.action == "start":
-                leg = self._leg(robot_id, agent.rows[decision.row_id])
-                agent.start_row(decision.row_id, now)
-                loop.release(leg)
-                self._last_leg[robot_id] = leg
+                self._dispatch(robot_id, now, loop, agent)
             elif decision.action == "done" and agent.mission is not None:
                 loop.finish()
         mission = agent.mission
@@ -120,6 +143,45 @@ class FleetHarness:
             self._next_telemetry_s[robot_id] = now + 1.0 / mission.telemetry_rate_hz
         for msg in agent.outgoing(now):
             endpoint.send(msg, now)
+
+    def _dispatch(self, robot_id: str, now: float, loop, agent) -> None:
+        """Start the first startable row (in the agent's order) whose path is clear; else wait for the next tick."""
+        for row_id in [r for r in agent.order if r not in agent.started and agent.may_start(r, now)]:
+            leg = self._leg(robot_id, agent.rows[row_id])
+            path = self._reservation(loop, leg)
+            if not self._clear(robot_id, path):
+                continue
+            agent.start_row(row_id, now)
+            loop.release(leg)
+            self._last_leg[robot_id] = leg
+            self._reserved[robot_id] = path
+            return
+        self.blocked_ticks[robot_id] += 1
+
+    def _reservation(self, loop, leg: RowLeg) -> LineString:
+        """The path from the robot's waiting spot (or start) through the turn and the row to its next waiting spot."""
+        line = leg.centerline
+        end_dir = (line[-1] - line[-2]) / np.linalg.norm(line[-1] - line[-2])
+        parts = [] if loop.legs_completed == 0 else [loop.preview_turn(leg).path.points]
+        parts += [line, (line[-1] + end_dir * loop.params.exit_clearance_m)[None]]
+        return LineString(np.concatenate(parts))
+
+    def _clear(self, robot_id: str, path: LineString) -> bool:
+        h = self.headland
+        here = self._position[robot_id]
+        # Leaving one's own spot is always allowed (the robot is there already): check the path beyond it.
+        ahead = path.difference(here.buffer(h.own_start_m)) if h.own_start_m > 0 else path
+        if ahead.is_empty:
+            return True
+        for other in sorted(self._position):
+            if other == robot_id:
+                continue
+            if ahead.distance(self._position[other]) < h.clearance_m:
+                return False
+            reserved = self._reserved.get(other)
+            if reserved is not None and ahead.distance(reserved) < h.clearance_m:
+                return False
+        return True
 
     def central_step(self, now: float) -> None:
         for msg in self.central_endpoint.poll(now):
@@ -141,6 +203,9 @@ class FleetHarness:
         return all(self.central.completed_by.get(r) for r in self.central.rows)
 
     def metrics(self) -> dict:
-        return fleet_metrics(self.central, links=self.links,
-                             transport_rejected=sum(e.rejected for e in self.endpoints.values()) +
-                             self.central_endpoint.rejected)
+        out = fleet_metrics(self.central, links=self.links,
+                            transport_rejected=sum(e.rejected for e in self.endpoints.values()) +
+                            self.central_endpoint.rejected)
+        # Control ticks each robot was held at the headland because its path was not clear.
+        out["headland_blocked_ticks"] = dict(self.blocked_ticks)
+        return out

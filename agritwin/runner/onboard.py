@@ -10,6 +10,7 @@ bytes go through the real drivers (`wire`) or their values are handed over (`dir
 from __future__ import annotations
 
 import math
+from collections import deque
 from typing import Callable, Optional
 
 from agritwin.estimation.ekf import initial_state
@@ -19,8 +20,12 @@ from agritwin.hal.samples import TruthState
 from agritwin.hal.sim_direct import open_sim_hal
 from agritwin.robot.control import Command
 from agritwin.robot.loop import OnboardLoop
+from agritwin.robot.sprayer import NozzleParams, ScheduleParams, SpotSprayer, SprayController
+from agritwin.robot.weed_tracker import TrackerParams, WeedTracker
 from agritwin.types import Frame, Pose2D
 
+# Poses kept to place a frame taken up to this many control ticks ago (a camera frame is at most 1/15 s old).
+POSE_HISTORY_TICKS = 8
 # The estimator starts from the mission's start pose, known to about this much (a robot placed by hand).
 START_POSITION_SIGMA_M = 0.05
 START_YAW_SIGMA_RAD = math.radians(2.0)
@@ -30,7 +35,7 @@ START_GYRO_BIAS_SIGMA_RADPS = math.radians(1.0)
 class OnboardHarness:
     def __init__(self, loop: OnboardLoop, robot, start_pose: Pose2D, *, frame_source: Callable[[], Optional[Frame]],
                  clock: Callable[[], float], hal_config: Optional[HalConfig] = None, transport: str = "direct",
-                 rng=None) -> None:
+                 rng=None, spraying: bool = False, camera=None) -> None:
         self.loop = loop
         self.robot = robot
         self.frame_source = frame_source
@@ -39,6 +44,12 @@ class OnboardHarness:
         self._last_distance_m = robot.wheel_odometry().distance_m
         self._last_speed_mps = 0.0
         self._stopped = True
+        self._poses: deque[tuple[float, Pose2D]] = deque(maxlen=POSE_HISTORY_TICKS)
+        self.spray: Optional[SprayController] = None
+        self._drawn = 0
+        if spraying:
+            sprayer = SpotSprayer(NozzleParams(), ScheduleParams(), dict(robot.tanks.levels_l()))
+            self.spray = SprayController(tracker=WeedTracker(camera, TrackerParams()), sprayer=sprayer)
         if hal_config is not None:
             self.hal = open_sim_hal(hal_config, transport=transport, rng=rng, clock=clock,
                                     on_drive_mps=self._drive_wheels, frame_source=frame_source,
@@ -68,11 +79,36 @@ class OnboardHarness:
         s = self.estimator.state
         return Pose2D(s.x_m, s.y_m, s.yaw_rad)
 
+    def _frame_pose(self, stamp_s: float) -> Pose2D:
+        """The (estimated) pose at the newest control tick not after the frame's time."""
+        best = self._poses[-1][1] if self._poses else self.estimated_pose()
+        for t, pose in self._poses:
+            if t <= stamp_s + 1e-9:
+                best = pose
+        return best
+
+    def _spray_step(self, t_s: float, frame: Optional[Frame], cmd: Command) -> None:
+        """Weeds of the frame → tracks → valve commands; the physical tanks give what the sprayer has used."""
+        if self.spray is None:
+            return
+        pose = self.estimated_pose()
+        self._poses.append((t_s, pose))
+        on_row = cmd.mode in ("row", "exit")
+        if frame is not None and on_row:
+            self.spray.step(t_s, frame.rgb, self._frame_pose(frame.stamp_s), pose, cmd.speed_mps,
+                            frame_stamp_s=frame.stamp_s)
+        log = self.spray.sprayer.log
+        for interval in log[self._drawn:]:
+            self.robot.tanks.draw(interval.tank, interval.litres)
+        self._drawn = len(log)
+
     def control_step(self, t_s: float, dt_s: float) -> Command:
         """On-board side, at the control rate."""
         if self.hal is None:
-            cmd = self.loop.step(t_s, self.frame_source(), self.robot.wheel_odometry().pose)
+            frame = self.frame_source()
+            cmd = self.loop.step(t_s, frame, self.robot.wheel_odometry().pose)
             self.robot.set_velocity_command(cmd.speed_mps, cmd.yaw_rate_radps)
+            self._spray_step(t_s, frame, cmd)
             return cmd
         frame = self.hal.camera.read()
         # Wheel encoders are not on the board protocol yet: the distance driven comes from the simulated wheels.
@@ -85,6 +121,7 @@ class OnboardHarness:
         half = self.robot.params.effective_track_m / 2.0
         self.hal.drive.command(cmd.speed_mps - cmd.yaw_rate_radps * half, cmd.speed_mps + cmd.yaw_rate_radps * half)
         self._stopped = cmd.speed_mps == 0.0 and cmd.yaw_rate_radps == 0.0
+        self._spray_step(t_s, frame, cmd)
         return cmd
 
     def close(self) -> None:

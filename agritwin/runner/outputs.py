@@ -113,6 +113,14 @@ def summary(metrics: dict, out_dir: Path) -> str:
             f"{cm(r['cte_max_m']):>7} {r['heading_rms_deg']:>6.2f} {r['distance_m']:>7.2f} "
             f"{r['rows_completed']:>2}/{r['rows_assigned']:<2} {r['plants_damaged']:>8}"
         )
+        w = r.get("weeds")
+        if w:
+            lines.append(f"{'':<8} weeds: {w['weeds_in_band']} in band, {w['weeds_sprayed_right_tank']} right tank, "
+                         f"{w['weeds_sprayed_wrong_tank']} wrong, {w['weeds_missed']} missed; crop sprayed "
+                         f"{w['crop_sprayed_fraction'] * 100:.1f} %; {w['litres_used']:.3f} l vs {w['litres_blanket']:.3f} l "
+                         f"blanket ({w['herbicide_saving_fraction'] * 100:.0f} % saved)")
+            for event in w.get("tank_events", []):
+                lines.append(f"{'':<8} {event}")
         if r.get("pose_estimate_rms_m") is not None:
             lines.append(f"{'':<8} pose estimate (on-board) rms {r['pose_estimate_rms_m'] * 100:.1f} cm from the truth")
     lines.append(f"outputs: {out_dir}/")

@@ -24,6 +24,7 @@ from agritwin.robot.mission import Mission, RowLeg
 from agritwin.runner.metrics import follow_stats, project_onto_polyline, wrap_angle
 from agritwin.scenario import Scenario, control_params, robot_hal_config
 from agritwin.sim.crop_damage import CropDamage
+from agritwin.sim.spray_scoring import ScoringParams, Trajectory, score_spraying
 from agritwin.sim.field import FieldModel
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.setup import build_sim
@@ -63,6 +64,7 @@ class RunResult:
     all_done: bool
     fleet: Optional[dict] = None
     clearance: Optional["RobotClearance"] = None
+    weeds: Optional[dict] = None  # per robot: the spraying score against the ground truth
 
     def metrics(self) -> dict:
         robots = {}
@@ -75,7 +77,8 @@ class RunResult:
             stats = follow_stats(np.asarray(ctes), np.asarray(heads)).as_dict()
             lengths = {r.index: r.length_m for r in self.field.rows}
             rows_done = sum(1 for row, along in rec.max_along.items() if along >= lengths[row] - ROW_DONE_MARGIN_M)
-            robots[rid] = {**stats, "distance_m": round(rec.distance_m, 4), "rows_completed": rows_done,
+            weeds = {"weeds": self.weeds[rid]} if self.weeds is not None else {}
+            robots[rid] = {**stats, **weeds, "distance_m": round(rec.distance_m, 4), "rows_completed": rows_done,
                            "rows_assigned": (len(self.missions[rid].legs) if self.fleet is None else
                                              self.fleet["robots"][rid]["rows_assigned"]),
                            "plants_damaged": len(rec.damage.damaged),
@@ -183,7 +186,8 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
         hal_config = robot_hal_config(scenario, field_spec, spec)
         harnesses[spec.id] = OnboardHarness(
             loops[spec.id], setup.robots[spec.id], setup.start_poses[spec.id], frame_source=frame_source(spec.id),
-            clock=lambda: clock[0], hal_config=hal_config, transport=scenario.transport, rng=setup.hal_rngs[spec.id])
+            clock=lambda: clock[0], hal_config=hal_config, transport=scenario.transport, rng=setup.hal_rngs[spec.id],
+            spraying=scenario.spraying, camera=setup.cameras[spec.id].model)
     last_xy = {rid: np.array([r.pose().x_m, r.pose().y_m]) for rid, r in setup.robots.items()}
     wall0 = time.perf_counter()
     interrupted = False
@@ -231,9 +235,12 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
         if pool is not None:
             pool.close()
         setup.close()
+    weeds = None
+    if scenario.spraying:
+        weeds = {rid: spray_score(fm, records[rid], harnesses[rid]) for rid in records}
     return RunResult(scenario=scenario, field=fm, seed=seed, records=records, missions=missions, sim_time_s=t,
                      wall_time_s=wall, interrupted=interrupted, all_done=all(l.done for l in loops.values()),
-                     fleet=fleet.metrics() if fleet is not None else None, clearance=clearance)
+                     fleet=fleet.metrics() if fleet is not None else None, clearance=clearance, weeds=weeds)
 
 
 @dataclass
@@ -261,6 +268,20 @@ class RobotClearance:
 
     def as_dict(self) -> dict:
         return {"min_robot_distance_m": round(self.min_distance_m, 4), "contacts": self.contacts}
+
+
+def spray_score(fm: FieldModel, rec: RobotRecord, harness: OnboardHarness) -> dict:
+    """Every spray of the run against the truth (the true trajectory at the control rate), plus the tank events."""
+    samples = rec.samples
+    if len(samples) < 2:
+        return {}
+    traj = Trajectory(np.array([s[0] for s in samples]), np.array([(s[2], s[3]) for s in samples]),
+                      np.array([s[4] for s in samples]))
+    sprayer = harness.spray.sprayer
+    score = score_spraying(fm.plants, traj, sprayer.log, nozzle=sprayer.nozzle, params=ScoringParams())
+    score["tank_events"] = [f"{t:.1f} s: {e}" for t, e in sprayer.events]
+    score["tanks_left_l"] = {k: round(v, 4) for k, v in harness.robot.tanks.levels_l().items()}
+    return score
 
 
 def _render_pool(scenario: Scenario, setup) -> RenderPool:

@@ -103,8 +103,9 @@ def _coverage(samples: Trajectory, points: np.ndarray, fp: np.ndarray, open_kst:
 
 
 def score_spraying(plants: Plants, trajectory: Trajectory, sprays: Sequence, *, nozzle: NozzleParams,
-                   params: ScoringParams) -> dict:
-    """The `weeds` metrics of a run (JSON-able dict): see the module docstring for the definitions."""
+                   params: ScoringParams, detail: bool = False) -> dict:
+    """The `weeds` metrics of a run (JSON-able dict): see the module docstring for the definitions. detail: also
+    the plant indices of the weeds in the band that were missed / sprayed with the wrong tank (for diagnosis)."""
     samples = resample(trajectory, step_m=params.sample_step_m)
     tanks = nozzle.tanks
     fp = nozzle.footprints()
@@ -145,7 +146,7 @@ def score_spraying(plants: Plants, trajectory: Trajectory, sprays: Sequence, *, 
     band_area = path_m * len(fp) * nozzle.footprint_width_m
     in_band = int(reach.sum())
     kinds = plants.kind[weed_idx]
-    return {
+    out = {
         "weeds_in_band": in_band,
         "weeds_in_band_broad": int((reach & (kinds == KIND_BROAD)).sum()),
         "weeds_in_band_narrow": int((reach & (kinds == KIND_NARROW)).sum()),
@@ -166,3 +167,7 @@ def score_spraying(plants: Plants, trajectory: Trajectory, sprays: Sequence, *, 
         "band_length_m": round(path_m, 3),
         "band_width_m": round(len(fp) * nozzle.footprint_width_m, 4),
     }
+    if detail:
+        out["missed_weed_indices"] = weed_idx[reach & ~any_tank].tolist()
+        out["wrong_weed_indices"] = weed_idx[wrong].tolist()
+    return out
