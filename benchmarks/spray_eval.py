@@ -108,7 +108,7 @@ class FrameDiagnosis:
             self.reasons.setdefault(int(i), Counter())[why] += 1
 
 
-def why_missed(i: int, fm, diag: FrameDiagnosis, tracks: dict, sprayed_ids: set, min_hits: int) -> str:
+def why_missed(i: int, fm, diag: FrameDiagnosis, tracks: dict, sprayed_ids: set, min_hits: int, row_y: float) -> str:
     """The reason a weed in the band was not sprayed with its tank."""
     pl = fm.plants
     c = diag.reasons.get(i, Counter())
@@ -129,8 +129,9 @@ def why_missed(i: int, fm, diag: FrameDiagnosis, tracks: dict, sprayed_ids: set,
         return "tracked, misclassified"
     if tid not in sprayed_ids:
         return "tracked, not scheduled"
-    return (f"tracked, footprint short (err {d[tid] * 100:.1f} cm, r est {radius * 100:.1f} vs "
-            f"{pl.radius_m[i] * 100:.1f} cm)")
+    e = (xy - pl.xy[i]) * 100
+    return (f"tracked, footprint short (err along {e[0]:+.1f} cm, across {e[1]:+.1f} cm, r est {radius * 100:.1f} vs "
+            f"{pl.radius_m[i] * 100:.1f} cm, {(pl.xy[i, 1] - row_y) * 100:+.1f} cm from the row)")
 
 
 def drive_row(world_cam: SimCamera, fm, row: int, *, diagnose: bool, nozzle: NozzleParams,
@@ -169,7 +170,7 @@ def drive_row(world_cam: SimCamera, fm, row: int, *, diagnose: bool, nozzle: Noz
     if diagnose:
         sprayed_ids = set(ctl.sprayer._done)
         for i in m["missed_weed_indices"] + m["wrong_weed_indices"]:
-            reasons.append(why_missed(int(i), fm, diag, tracks, sprayed_ids, tracker_params.min_hits))
+            reasons.append(why_missed(int(i), fm, diag, tracks, sprayed_ids, tracker_params.min_hits, row_y))
     return m, reasons
 
 

@@ -122,9 +122,9 @@ class ScheduleParams:
     are bridged (a valve cannot cycle faster, and the tail of one fan meets the next). Weeds whose centre lies under no section
 that may spray (in the crop strip, beyond the boom) are left alone: the boom cannot cover them."""
 
-    margin_m: float = 0.015
-    lateral_margin_m: float = 0.0
-    row_clearance_m: float = 0.15
+    margin_m: float = 0.025
+    lateral_margin_m: float = 0.01
+    row_clearance_m: float = 0.13
     commit_horizon_s: float = 0.2
     min_gap_s: float = 0.05
 

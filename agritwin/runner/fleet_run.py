@@ -134,7 +134,7 @@ class FleetHarness:
             decision = agent.next_action(now)
             if decision.action == "start":
                 self._dispatch(robot_id, now, loop, agent)
-            elif decision.action == "done" and agent.mission is not None:
+            elif decision.action == "done" and agent.mission is not None and self._confirmed(agent):
                 loop.finish()
         mission = agent.mission
         if mission is not None and now >= self._next_telemetry_s[robot_id]:
@@ -143,6 +143,11 @@ class FleetHarness:
             self._next_telemetry_s[robot_id] = now + 1.0 / mission.telemetry_rate_hz
         for msg in agent.outgoing(now):
             endpoint.send(msg, now)
+
+    def _confirmed(self, agent) -> bool:
+        """The central unit has the robot's completions: until then it keeps reporting (a run ends when every
+        robot is done, and a completion still in flight would be lost with it)."""
+        return all(self.central.completed_by.get(r) for r in agent.completed)
 
     def _dispatch(self, robot_id: str, now: float, loop, agent) -> None:
         """Start the first startable row (in the agent's order) whose path is clear; else wait for the next tick."""

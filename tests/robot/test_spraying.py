@@ -155,9 +155,10 @@ def test_without_latency_compensation_weeds_are_missed():
     slow = NozzleParams(open_latency_s=0.0, close_latency_s=0.0)
     m, sprayer, _ = drive_and_spray(fm, seed=1, nozzle=slow)
     assert m["right_tank_fraction"] >= 0.95  # zero latency, scheduled for zero: fine
-    # Now shift every logged spray by a 0.2 s latency the scheduler did not know.
+    # Now shift every logged spray by a 0.4 s latency (20 cm at 0.5 m/s, beyond the margins) the scheduler did not
+    # know.
     from dataclasses import replace
-    late = [replace(i, start_s=i.start_s + 0.2, end_s=i.end_s + 0.2) for i in sprayer.log]
+    late = [replace(i, start_s=i.start_s + 0.4, end_s=i.end_s + 0.4) for i in sprayer.log]
     row_y = float(fm.rows[ROW].centerline[0, 1])
     t = np.arange(1.2, 31.2, 0.01)
     poses = [true_pose(x, row_y, wobble_m=0.02) for x in t]
@@ -201,6 +202,23 @@ def test_ground_projection_of_a_box_recovers_the_weed():
     assert np.linalg.norm(g.xy[0] - field_xy) < 0.01 and g.radius_m[0] == pytest.approx(0.05, abs=0.01)
 
 
+def test_box_edges_cut_at_the_leaf_height_recover_a_raised_rim():
+    """A rosette whose rim is 3 cm above the ground: projected to the ground its box lands too far ahead and out;
+    cut at 3 cm it comes back."""
+    camera = CameraModel()
+    pose = Pose2D(0.0, 0.0, 0.0)
+    weed = np.array([1.0, 0.3])
+    a = np.linspace(0, 2 * math.pi, 48, endpoint=False)
+    rim = np.c_[weed + 0.05 * np.stack([np.cos(a), np.sin(a)], axis=1), np.full(48, 0.03)]
+    uv, _ = camera.project_robot_points(rim)
+    (x0, y0), (x1, y1) = np.floor(uv.min(axis=0) + 0.5), np.floor(uv.max(axis=0) + 0.5)
+    det = WeedDetection(int(x0), int(y0), int(x1 - x0 + 1), int(y1 - y0 + 1), "broad", 0.9, 0)
+    flat = detections_to_ground([det], camera=camera, frame_pose=pose)
+    raised = detections_to_ground([det], camera=camera, frame_pose=pose, edge_height_m=(0.03, 0.0))
+    assert np.linalg.norm(flat.xy[0] - weed) > 0.02
+    assert np.linalg.norm(raised.xy[0] - weed) < 0.01 and raised.radius_m[0] == pytest.approx(0.05, abs=0.01)
+
+
 def test_tracker_merges_frames_gates_and_votes():
     camera = CameraModel()
     tracker = WeedTracker(camera, TrackerParams(min_hits=2))
@@ -231,7 +249,8 @@ class _Track:
 
 def test_scheduler_opens_early_by_the_latency_and_covers_the_weed():
     nozzle = NozzleParams(open_latency_s=0.05, close_latency_s=0.02)
-    sp = SpotSprayer(nozzle, ScheduleParams(margin_m=0.02, commit_horizon_s=10.0), {"broad": 1.0, "narrow": 1.0})
+    sp = SpotSprayer(nozzle, ScheduleParams(margin_m=0.02, lateral_margin_m=0.0, commit_horizon_s=10.0),
+                     {"broad": 1.0, "narrow": 1.0})
     weed = _Track([1.28, 0.225])  # 1 m ahead of the boom, over section 2 (0.18..0.2775)
     cmds = sp.schedule([weed], t_s=0.0, pose=Pose2D(0.0, 0.0, 0.0), speed_mps=0.5)
     assert [(c.section, c.tank) for c in cmds] == [(2, "broad")]

@@ -51,6 +51,10 @@ def test_right_wrong_missed_and_out_of_band():
         == (3, 1, 1, 1)
     assert m["weeds_in_band_broad"] == 1 and m["weeds_in_band_narrow"] == 2
     assert m["right_tank_fraction"] == pytest.approx(1 / 3, abs=1e-4)
+    assert "missed_weed_indices" not in m
+    d = score_spraying(pl, straight(), [spray(2, "broad", a, b), spray(1, "broad", c, d)], nozzle=NOZZLE,
+                       params=ScoringParams(), detail=True)
+    assert d["missed_weed_indices"] == [2] and d["wrong_weed_indices"] == [1]
 
 
 def test_a_spray_that_ends_early_misses_the_weed():
