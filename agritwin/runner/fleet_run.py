@@ -17,6 +17,7 @@ from typing import Optional
 import numpy as np
 from shapely.geometry import LineString, Point
 
+from agritwin.errors import ProtocolError
 from agritwin.fleet.central import CentralParams, CentralUnit, rows_from_plan
 from agritwin.fleet.fleet_metrics import fleet_metrics
 from agritwin.fleet.link import DuplexLink, LinkParams
@@ -46,7 +47,8 @@ class HeadlandParams:
 
     def __post_init__(self) -> None:
         if not self.clearance_m > 0 or self.own_start_m < 0:
-            raise ValueError("headland clearance_m must be > 0 and own_start_m >= 0")
+            raise ProtocolError(f"headland: clearance_m must be > 0 and own_start_m >= 0, got {self.clearance_m}, "
+                                f"{self.own_start_m}")
 
 
 @dataclass(frozen=True)
@@ -150,8 +152,10 @@ class FleetHarness:
         return all(self.central.completed_by.get(r) for r in agent.completed)
 
     def _dispatch(self, robot_id: str, now: float, loop, agent) -> None:
-        """Start the first startable row (in the agent's order) whose path is clear; else wait for the next tick."""
-        for row_id in [r for r in agent.order if r not in agent.started and agent.may_start(r, now)]:
+        """Start the first startable row (in the agent's order) whose path is clear; else wait for the next tick.
+        At its start a robot stands on its first row: that one or none."""
+        startable = [r for r in agent.order if r not in agent.started and agent.may_start(r, now)]
+        for row_id in startable[:1] if loop.legs_completed == 0 else startable:
             leg = self._leg(robot_id, agent.rows[row_id])
             path = self._reservation(loop, leg)
             if not self._clear(robot_id, path):

@@ -58,3 +58,10 @@ def test_hold_policy_no_row_started_while_offline(run):
     assert waiting
     after_wait = [t for t, mode, _ in modes if waiting[0] < t < OUTAGE[1] and mode != "wait"]
     assert not after_wait
+
+
+def test_headland_params_are_checked():
+    from agritwin.errors import ProtocolError
+    from agritwin.runner.fleet_run import HeadlandParams
+    with pytest.raises(ProtocolError, match="clearance_m"):
+        HeadlandParams(clearance_m=0.0)
