@@ -5,7 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from agritwin.strict_model import StrictModel
 
 from agritwin.camera_model import CameraModel
 from agritwin.config import FIELDS_DIR, deep_merge, read_yaml, validate
@@ -15,16 +17,12 @@ from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.lighting import LightingSpec
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class FieldRef(_Strict):
+class FieldRef(StrictModel):
     file: str
     overrides: dict[str, Any] = Field(default_factory=dict)
 
 
-class CameraSpec(_Strict):
+class CameraSpec(StrictModel):
     width_px: int = Field(400, ge=16, le=4096)
     height_px: int = Field(300, ge=16, le=4096)
     fps: float = Field(15.0, gt=0, le=120)
@@ -42,7 +40,7 @@ class CameraSpec(_Strict):
         )
 
 
-class RobotSpec(_Strict):
+class RobotSpec(StrictModel):
     id: str = Field(pattern=r"^[A-Za-z0-9_-]{1,32}$")
     start_row: int = Field(0, ge=0)
     rows: Optional[list[int]] = Field(None, min_length=1, description="rows in the order to do them; default [start_row]")
@@ -53,18 +51,18 @@ class RobotSpec(_Strict):
     hal: Optional[dict[str, Any]] = Field(None, description="the robot's HAL (agritwin.hal.config); sim drivers only")
 
 
-class OutputsSpec(_Strict):
+class OutputsSpec(StrictModel):
     trajectory: bool = True
     report: bool = True
 
 
-class FleetLinkSpec(_Strict):
+class FleetLinkSpec(StrictModel):
     latency_s: float = Field(0.15, ge=0, le=30)
     jitter_s: float = Field(0.05, ge=0, le=30)
     loss: float = Field(0.0, ge=0, lt=1)
 
 
-class FleetSpec(_Strict):
+class FleetSpec(StrictModel):
     """The robots get their rows from the coverage planner through a central unit over lossy links."""
 
     link: FleetLinkSpec = FleetLinkSpec()
@@ -77,7 +75,7 @@ class FleetSpec(_Strict):
     telemetry_rate_hz: float = Field(1.0, gt=0, le=50)
 
 
-class Scenario(_Strict):
+class Scenario(StrictModel):
     name: str
     seed: int = 0
     duration_s: float = Field(30.0, gt=0, le=36000)

@@ -15,7 +15,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, Field, ValidationError
+
+from agritwin.strict_model import StrictModel
 
 from agritwin.config import describe_validation_error, read_yaml
 from agritwin.errors import DeviceError, ScenarioError
@@ -26,11 +28,7 @@ from .protocol import BAUD
 KINDS = ("imu", "gps", "camera", "drive", "sprayer")
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class OriginSpec(_Strict):
+class OriginSpec(StrictModel):
     lat_deg: float = Field(ge=-90, le=90)
     lon_deg: float = Field(ge=-180, le=180)
     alt_m: float = 0.0
@@ -39,7 +37,7 @@ class OriginSpec(_Strict):
         return GeoOrigin(self.lat_deg, self.lon_deg, self.alt_m)
 
 
-class SerialSpec(_Strict):
+class SerialSpec(StrictModel):
     """A device on the Arduino board (IMU, drive, sprayer) or a raw NMEA receiver (gps)."""
 
     driver: Literal["serial"]
@@ -47,7 +45,7 @@ class SerialSpec(_Strict):
     baud: int = Field(BAUD, gt=0)
 
 
-class BoardGpsSpec(_Strict):
+class BoardGpsSpec(StrictModel):
     """The GPS wired to the Arduino board, its NMEA passed through in GPS_NMEA frames."""
 
     driver: Literal["board"]
@@ -59,12 +57,12 @@ class SerialDriveSpec(SerialSpec):
     max_wheel_speed_mps: float = Field(1.0, gt=0, le=10)
 
 
-class SimDriveSpec(_Strict):
+class SimDriveSpec(StrictModel):
     driver: Literal["sim"]
     max_wheel_speed_mps: float = Field(1.0, gt=0, le=10)
 
 
-class SimImuSpec(_Strict):
+class SimImuSpec(StrictModel):
     driver: Literal["sim"]
     gyro_bias_dps: tuple[float, float, float] = (0.5, -0.3, 0.8)
     gyro_noise_density_dps_per_rthz: float = Field(0.03, ge=0)
@@ -72,7 +70,7 @@ class SimImuSpec(_Strict):
     accel_noise_density_ug_per_rthz: tuple[float, float, float] = (290.0, 290.0, 430.0)
 
 
-class SimGpsSpec(_Strict):
+class SimGpsSpec(StrictModel):
     driver: Literal["sim"]
     rate_hz: float = Field(5.0, gt=0, le=20)
     horizontal_noise_m: float = Field(0.5, ge=0)
@@ -84,11 +82,11 @@ class SimGpsSpec(_Strict):
     talker: Literal["GP", "GN", "GL", "GA", "GB"] = "GP"
 
 
-class SimSpec(_Strict):
+class SimSpec(StrictModel):
     driver: Literal["sim"]
 
 
-class IpCameraSpec(_Strict):
+class IpCameraSpec(StrictModel):
     driver: Literal["ip"]
     url: str = Field(pattern=r"^(https?|rtsp)://")
     width_px: int = Field(400, ge=16, le=4096)
@@ -104,7 +102,7 @@ DRIVER_SPECS: dict[str, dict[str, type[BaseModel]]] = {
 }
 
 
-class HalConfig(_Strict):
+class HalConfig(StrictModel):
     origin_wgs84: Optional[OriginSpec] = None
     devices: dict[str, Any] = Field(default_factory=dict)  # kind → validated spec
 

@@ -98,10 +98,6 @@ class RunResult:
         }
 
 
-def _leg_length(leg: RowLeg) -> float:
-    return float(np.linalg.norm(np.diff(leg.centerline, axis=0), axis=1).sum())
-
-
 def build_missions(scenario: Scenario, fm: FieldModel) -> dict[str, Mission]:
     """Each robot's rows, alternating direction from its start so consecutive rows join in the headlands."""
     missions = {}

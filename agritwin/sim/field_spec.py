@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from typing import Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from agritwin.strict_model import StrictModel
 
 CropType = Literal["maize", "soybean", "sunflower", "sugar_beet"]
 RowShape = Literal["straight", "arc", "sine"]
@@ -16,17 +18,13 @@ RowShape = Literal["straight", "arc", "sine"]
 MIN_ARC_RADIUS_M = 3.0
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class Wgs84Origin(_Strict):
+class Wgs84Origin(StrictModel):
     lat_deg: float = Field(ge=-90, le=90)
     lon_deg: float = Field(ge=-180, le=180)
     alt_m: float = 0.0
 
 
-class RowsSpec(_Strict):
+class RowsSpec(StrictModel):
     direction_deg: float = 0.0
     start: tuple[float, float] = (0.0, 0.0)
     spacing_m: float = Field(0.75, gt=0.2, le=3.0)
@@ -58,7 +56,7 @@ class RowsSpec(_Strict):
         return self
 
 
-class PlantsSpec(_Strict):
+class PlantsSpec(StrictModel):
     spacing_m: float = Field(0.25, ge=0.15, le=0.35)
     jitter_along_m: float = Field(0.02, ge=0, le=0.1)
     jitter_across_m: float = Field(0.01, ge=0, le=0.1)
@@ -68,7 +66,7 @@ class PlantsSpec(_Strict):
     height_m: float = Field(0.30, gt=0.01, le=0.4)
 
 
-class WeedsSpec(_Strict):
+class WeedsSpec(StrictModel):
     density_per_m2: float = Field(1.0, ge=0, le=50)
     broad_fraction: float = Field(0.5, ge=0, le=1)
     patch_fraction: float = Field(0.5, ge=0, le=1)
@@ -78,7 +76,7 @@ class WeedsSpec(_Strict):
     radius_variation: float = Field(0.3, ge=0, lt=1)
 
 
-class SoilSpec(_Strict):
+class SoilSpec(StrictModel):
     colour_rgb: tuple[int, int, int] = (120, 92, 68)
     texture: float = Field(0.15, ge=0, le=1)
     clod_density_per_m2: float = Field(150.0, ge=0, le=5000)
@@ -93,7 +91,7 @@ class SoilSpec(_Strict):
         return self
 
 
-class FieldSpec(_Strict):
+class FieldSpec(StrictModel):
     name: str
     perimeter: list[tuple[float, float]] = Field(min_length=3)
     origin_wgs84: Optional[Wgs84Origin] = None

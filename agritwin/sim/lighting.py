@@ -5,13 +5,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from agritwin.strict_model import StrictModel
 
 
-class LightingSpec(BaseModel):
+class LightingSpec(StrictModel):
     """Sun azimuth is in compass degrees (0 = +y "north", 90 = +x "east") of the field's local frame."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     sun_elevation_deg: float = Field(55.0, ge=5, le=90)
     sun_azimuth_deg: float = Field(135.0, ge=0, lt=360)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from agritwin.scenario import load_field_spec
-from agritwin.sim.field import KIND_BROAD, KIND_CROP, KIND_NARROW, build_field, row_pose
+from agritwin.sim.field import KIND_BROAD, KIND_CROP, build_field, row_pose
 from agritwin.sim.field_spec import FieldSpec
 
 DEMO = "assets/fields/demo-6rows.yaml"

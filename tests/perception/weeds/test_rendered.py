@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 HELD_OUT_SEEDS = (5000, 5001, 5002)
