@@ -1,11 +1,16 @@
 """Differential spraying with real detections: rendered frames → SprayController → score_spraying.
 
 Usage: .venv/bin/python benchmarks/spray_eval.py [--rows 1 2 3 4] [--densities 5 12] [--seed 15] [--diagnose]
+                                                [--preset default|before] [--sections-per-side N]
 A weedy `demo-6rows` (15 m rows, half the weeds in patches, field seed --seed), a kinematic robot at 0.5 m/s
 weaving ±2 cm about each row (no physics, no robot body in view), frames rendered at 15 fps, the on-board chain
 (`SprayController.step`: detect_rows → row_guidance → detect_weeds → tracker → scheduler) at 10 Hz with the newest
 frame and its true pose, sprays scored against the truth over the rows. Prints one table line per density (rows
 summed); --diagnose adds, per missed weed, why (see `why_missed`). Deterministic from the seeds.
+--preset before: the boom, scheduler and tracker before issue 5's second round (four 9.75 cm sections, no
+partial-box weighting, no radius gain, no mixed-patch rule, the newest row offset as is), for the before/after
+table of docs/weeds.md; --sections-per-side: the default boom with N equal sections a side (flow per nozzle scaled
+to keep litres per sprayed m²).
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import argparse
 import math
 import sys
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -22,9 +28,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from agritwin.camera_model import CameraModel  # noqa: E402
-from agritwin.perception.weeds.regions import RegionParams, vegetation_mask  # noqa: E402
+from agritwin.perception.weeds.regions import vegetation_mask  # noqa: E402
 from agritwin.perception.weeds.unit import WeedParams  # noqa: E402
-from agritwin.robot.sprayer import NozzleParams, ScheduleParams, SpotSprayer, SprayController, to_robot_frame  # noqa: E402
+from agritwin.robot.sprayer import (NozzleParams, RowOffsetFilter, RowOffsetParams, ScheduleParams,  # noqa: E402
+                                    SpotSprayer, SprayController, symmetric_boom, to_robot_frame)
 from agritwin.robot.weed_tracker import TrackerParams, WeedTracker  # noqa: E402
 from agritwin.scenario import load_field_spec  # noqa: E402
 from agritwin.sim.camera import SimCamera, look_transform  # noqa: E402
@@ -47,6 +54,16 @@ COUNTS = ("weeds_in_band", "weeds_sprayed_right_tank", "weeds_sprayed_wrong_tank
           "crop_plants_passed", "crop_plants_sprayed", "litres_used", "litres_blanket")
 # Diagnosis: a track this close to a weed is that weed's track.
 TRACK_MATCH_M = 0.08
+BAND_INNER_M, BAND_OUTER_M = 0.18, 0.375
+# The stages as they were before the narrow boom (commit e1f8059): 4 × 9.75 cm sections, 0.4 l/min each.
+PRESETS = {
+    "default": (NozzleParams(), ScheduleParams(), TrackerParams(), RowOffsetParams()),
+    "before": (NozzleParams(section_lateral_m=(-0.32625, -0.22875, 0.22875, 0.32625), footprint_width_m=0.0975,
+                            footprint_length_m=0.05, flow_lpm=0.4),
+               ScheduleParams(margin_m=0.025, lateral_margin_m=0.01, band_tolerance_m=0.0),
+               TrackerParams(partial_weight=1.0, radius_gain=(1.0, 1.0), mixed_share=1.0),
+               RowOffsetParams(limit_m=math.inf, window=1)),
+}
 
 
 def true_pose(t: float, row_y: float) -> Pose2D:
@@ -135,11 +152,13 @@ def why_missed(i: int, fm, diag: FrameDiagnosis, tracks: dict, sprayed_ids: set,
 
 
 def drive_row(world_cam: SimCamera, fm, row: int, *, diagnose: bool, nozzle: NozzleParams,
-              schedule: ScheduleParams, tracker_params: TrackerParams) -> tuple[dict, list[str]]:
+              schedule: ScheduleParams, tracker_params: TrackerParams,
+              row_params: RowOffsetParams) -> tuple[dict, list[str]]:
     camera = world_cam.model
     row_y = float(fm.rows[row].centerline[0, 1])
     tracker = WeedTracker(camera, tracker_params)
-    ctl = SprayController(tracker, SpotSprayer(nozzle, schedule, {"broad": TANK_L, "narrow": TANK_L}))
+    ctl = SprayController(tracker, SpotSprayer(nozzle, schedule, {"broad": TANK_L, "narrow": TANK_L}),
+                          RowOffsetFilter(row_params))
     weed_params = WeedParams()
     diag = FrameDiagnosis(fm, camera, weed_params) if diagnose else None
     tracks: dict[int, tuple] = {}
@@ -180,7 +199,15 @@ def main(argv=None) -> int:
     ap.add_argument("--densities", type=float, nargs="+", default=[5.0, 12.0])
     ap.add_argument("--seed", type=int, default=15)
     ap.add_argument("--diagnose", action="store_true")
+    ap.add_argument("--preset", choices=sorted(PRESETS), default="default")
+    ap.add_argument("--sections-per-side", type=int, default=None)
     args = ap.parse_args(argv)
+    nozzle, schedule, tracker_params, row_params = PRESETS[args.preset]
+    if args.sections_per_side is not None:
+        lateral, width = symmetric_boom(inner_edge_m=BAND_INNER_M, outer_edge_m=BAND_OUTER_M,
+                                        sections_per_side=args.sections_per_side)
+        nozzle = replace(nozzle, section_lateral_m=lateral, footprint_width_m=width,
+                         flow_lpm=nozzle.flow_lpm * width / nozzle.footprint_width_m)
     print("| weeds /m² | rows | in band | right tank | wrong | missed | crop sprayed | herbicide saved | "
           "weed cover in band |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -190,8 +217,8 @@ def main(argv=None) -> int:
         with World(fm, LightingSpec()) as world:
             cam = SimCamera(world, CameraModel(), rng=np.random.default_rng(args.seed))
             for row in args.rows:
-                m, r = drive_row(cam, fm, row, diagnose=args.diagnose, nozzle=NozzleParams(),
-                                 schedule=ScheduleParams(), tracker_params=TrackerParams())
+                m, r = drive_row(cam, fm, row, diagnose=args.diagnose, nozzle=nozzle, schedule=schedule,
+                                 tracker_params=tracker_params, row_params=row_params)
                 all_m.append(m)
                 all_r += r
         s = {k: sum(x[k] for x in all_m) for k in COUNTS}

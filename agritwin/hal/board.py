@@ -13,9 +13,9 @@ from typing import Callable, Optional
 
 from .nmea_stream import NmeaStream
 from .port import ReconnectingPort
-from .protocol import (DRIVE_FULL_SCALE_PERMILLE, DRIVE_STRUCT, IMU_STRUCT, SPRAY_STRUCT, STATUS_GPS_SEEN,
+from .protocol import (DRIVE_FULL_SCALE_PERMILLE, DRIVE_STRUCT, IMU_STRUCT, SPRAY_MAX_MS, STATUS_GPS_SEEN,
                        STATUS_IMU_OK, STATUS_STRUCT, STATUS_WATCHDOG, FrameDecoder, MsgType, Sequencer,
-                       encode_frame)
+                       encode_frame, encode_spray)
 from .samples import BoardStatus, GpsFix, ImuSample
 
 STANDARD_GRAVITY_MPS2 = 9.80665
@@ -160,16 +160,16 @@ class BoardDrive:
         self.board.close()
 
 
-SPRAY_MAX_MS = 65535
-
-
 class BoardSprayer:
     def __init__(self, board: ArduinoBoard) -> None:
         self.board = board
 
     def spray(self, valve_mask: int, *, duration_s: float) -> None:
+        """Open the valves of valve_mask (up to 32) for duration_s (clipped to the frame's 0..65.535 s); valves
+        not in the mask keep their state. A mask beyond 32 bits raises ProtocolError (never truncated: a cut
+        mask would open other valves than asked)."""
         ms = max(0, min(SPRAY_MAX_MS, round(duration_s * 1000.0)))
-        self.board.send(MsgType.SPRAY, SPRAY_STRUCT.pack(valve_mask & 0xFF, ms))
+        self.board.send(MsgType.SPRAY, encode_spray(valve_mask, ms))
 
     def close(self) -> None:
         self.board.close()

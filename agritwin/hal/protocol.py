@@ -2,6 +2,10 @@
 
 Frame: 0xAA 0x55 | length (payload bytes) | type | seq | payload | CRC-16/CCITT-FALSE (little-endian) over
 length..payload. All multi-byte fields are little-endian (the AVR's byte order). Pure code, no I/O.
+
+Version 2 widened the SPRAY valve mask from 8 to 32 bits (a boom of 16 sections × 2 tanks): its payload grew from
+3 to 6 bytes, so a board and a host of different versions reject each other's SPRAY frames by their length
+(counted as bad frames) instead of opening the wrong valves.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ MAX_PAYLOAD_BYTES = 96        # the longest NMEA chunk (82) fits with room; boun
 CRC_INIT = 0xFFFF
 CRC_POLY = 0x1021
 SEQ_MODULO = 256
+PROTOCOL_VERSION = 2
 BAUD = 115200
 IMU_RATE_HZ = 100.0
 DRIVE_FULL_SCALE_PERMILLE = 1000
@@ -36,7 +41,9 @@ class MsgType(IntEnum):
 IMU_STRUCT = struct.Struct("<I3h3hh")       # board µs, gyro x y z, accel x y z, ITG-3200 temperature (raw)
 STATUS_STRUCT = struct.Struct("<IBHhh")     # uptime ms, flags, bad frames received, left, right (‰)
 DRIVE_STRUCT = struct.Struct("<hh")         # left, right (‰ of full PWM, signed)
-SPRAY_STRUCT = struct.Struct("<BH")         # valve mask, open time ms (0 closes)
+SPRAY_STRUCT = struct.Struct("<IH")         # valve mask (bit i = valve i), open time ms (0 closes)
+SPRAY_VALVES = 8 * 4                        # the mask's bits: u32
+SPRAY_MAX_MS = 0xFFFF                       # u16
 STATUS_IMU_OK, STATUS_GPS_SEEN, STATUS_WATCHDOG = 0x01, 0x02, 0x04
 
 PAYLOAD_SIZES = {MsgType.IMU: IMU_STRUCT.size, MsgType.STATUS: STATUS_STRUCT.size,
@@ -68,6 +75,25 @@ class BoardFrame:
     msg_type: int
     seq: int
     payload: bytes
+
+
+def encode_spray(valve_mask: int, open_ms: int) -> bytes:
+    """The SPRAY payload: the valves of valve_mask (bit i = valve i) open for open_ms, 0 closes them; valves not in
+    the mask keep their state."""
+    if not 0 <= valve_mask < (1 << SPRAY_VALVES):
+        raise ProtocolError(f"valve mask {valve_mask:#x} does not fit the {SPRAY_VALVES}-bit SPRAY mask")
+    if not 0 <= open_ms <= SPRAY_MAX_MS:
+        raise ProtocolError(f"spray open time {open_ms} ms is outside 0..{SPRAY_MAX_MS}")
+    return SPRAY_STRUCT.pack(valve_mask, open_ms)
+
+
+def decode_spray(payload: bytes) -> tuple[int, int]:
+    """(valve_mask, open_ms) of a SPRAY payload."""
+    if len(payload) != SPRAY_STRUCT.size:
+        raise ProtocolError(f"SPRAY payload of {len(payload)} bytes, expected {SPRAY_STRUCT.size} "
+                            f"(protocol version {PROTOCOL_VERSION})")
+    mask, ms = SPRAY_STRUCT.unpack(payload)
+    return mask, ms
 
 
 def encode_frame(msg_type: int, seq: int, payload: bytes) -> bytes:

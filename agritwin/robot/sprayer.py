@@ -1,9 +1,15 @@
 """Spot spraying on board: the nozzle boom's model and the scheduler that opens the right valve over each weed.
 
-The boom carries spray sections across the robot, each a flat-fan nozzle with one valve per herbicide tank (so a
-weed gets the broad-leaf or the grass herbicide from the nozzle above it). One nozzle on the robot's centre line
-would put herbicide on the crop row at every weed, so the default boom leaves the row strip dry: two sections on
+The boom carries spray sections across the robot, each a nozzle with one valve per herbicide tank (so a weed
+gets the broad-leaf or the grass herbicide from the nozzle above it). One nozzle on the robot's centre line
+would put herbicide on the crop row at every weed, so the default boom leaves the row strip dry: the sections on
 each side cover the inter-row half the robot straddles, and the next row's pass covers the other half.
+
+Section width decides the herbicide saved: a weed opens every section its disc (plus margin) touches, so with
+9.75 cm sections a 9 cm weed sprays 10–20 cm of width. The default boom has five 3.9 cm sections per side (ten
+sections × two tanks = 20 valves of the board's 32-bit mask), narrow-angle nozzles each spraying a 3.9 × 3 cm
+patch — the nozzle pitch of commercial spot sprayers is a few centimetres. `symmetric_boom` lays out other
+section counts.
 
 Times: a `SprayCommand` holds the instants the valve is *commanded* open and closed; the nozzle really sprays
 from open_s + open_latency_s to close_s + close_latency_s (`physical_interval`). The scheduler plans the physical
@@ -18,29 +24,47 @@ from typing import TYPE_CHECKING, Iterable
 
 import numpy as np
 
+from agritwin.hal.protocol import SPRAY_VALVES
 from agritwin.types import Pose2D
 
 if TYPE_CHECKING:
     from agritwin.robot.weed_tracker import WeedTracker
 
 SECONDS_PER_MINUTE = 60.0
-# The sprayer HAL command carries an 8-bit valve mask.
-MAX_VALVES = 8
+# The board's SPRAY frame carries a 32-bit valve mask (docs/arduino-protocol.md, version 2).
+MAX_VALVES = SPRAY_VALVES
+
+
+def symmetric_boom(*, inner_edge_m: float, outer_edge_m: float,
+                   sections_per_side: int) -> tuple[tuple[float, ...], float]:
+    """(section_lateral_m, footprint_width_m) of a boom whose equal sections tile inner_edge_m..outer_edge_m on
+    each side of the robot (right side first, outermost first, as the valves are numbered)."""
+    if not 0 <= inner_edge_m < outer_edge_m or sections_per_side < 1:
+        raise ValueError(f"a boom needs 0 <= inner edge < outer edge and >= 1 section per side, got "
+                         f"{inner_edge_m}..{outer_edge_m} m with {sections_per_side}")
+    width = (outer_edge_m - inner_edge_m) / sections_per_side
+    left = tuple(inner_edge_m + width * (i + 0.5) for i in range(sections_per_side))
+    return tuple(-y for y in reversed(left)) + left, width
+
+
+# The default boom: the inter-row half each side (0.18..0.375 m of the 0.75 m rows), five sections per side.
+DEFAULT_SECTIONS, DEFAULT_SECTION_WIDTH_M = symmetric_boom(inner_edge_m=0.18, outer_edge_m=0.375, sections_per_side=5)
 
 
 @dataclass(frozen=True)
 class NozzleParams:
     """forward_m/height_m: the boom on the robot (robot frame, as in AgribotGeometry); section_lateral_m: the
     centre of each section's footprint (left positive); footprint_width_m × footprint_length_m: one nozzle's
-    sprayed rectangle on the ground (across × along the track); flow_lpm: one open valve's flow; latencies:
-    command → spray starts / stops. tanks: the herbicides, one valve per tank on every section."""
+    sprayed rectangle on the ground (across × along the track); flow_lpm: one open valve's flow (0.16 l/min on
+    3.9 cm keeps the litres per sprayed square metre of the former 0.4 l/min on 9.75 cm sections);
+    latencies: command → spray starts / stops. tanks: the herbicides, one valve per tank on every section."""
 
     forward_m: float = 0.28
     height_m: float = 0.35
-    section_lateral_m: tuple[float, ...] = (-0.32625, -0.22875, 0.22875, 0.32625)
-    footprint_width_m: float = 0.0975
-    footprint_length_m: float = 0.05
-    flow_lpm: float = 0.4
+    section_lateral_m: tuple[float, ...] = DEFAULT_SECTIONS
+    footprint_width_m: float = DEFAULT_SECTION_WIDTH_M
+    footprint_length_m: float = 0.03
+    flow_lpm: float = 0.16
     open_latency_s: float = 0.03
     close_latency_s: float = 0.02
     tanks: tuple[str, ...] = ("broad", "narrow")
@@ -114,19 +138,23 @@ class SprayInterval:
 @dataclass(frozen=True)
 class ScheduleParams:
     """margin_m: sprayed beyond the weed's estimated radius before and after it along the track (track, odometry
-    and timing error); lateral_margin_m: the same across the track, where the sections are coarse anyway (a
-    margin there mostly opens a second section for a few millimetres of leaf);
+    and timing error; 1.5 cm ≈ 1 σ of the tracks' along-track error on rendered frames); lateral_margin_m: the same
+    across the track, kept small because the sections quantise it anyway (a margin there opens a whole 3.9 cm
+    section for a few millimetres of leaf);
     row_clearance_m: no footprint edge closer than this to the crop row line (the crop's canopy); commit_horizon_s:
     a weed's valve commands are issued once its command-open time is this close, so later frames refine its track
     first (must exceed the scheduler's call period); min_gap_s: shorter closes between two sprays of one valve
-    are bridged (a valve cannot cycle faster, and the tail of one fan meets the next). Weeds whose centre lies under no section
-that may spray (in the crop strip, beyond the boom) are left alone: the boom cannot cover them."""
+    are bridged (a valve cannot cycle faster, and the tail of one fan meets the next). Weeds whose centre lies
+    more than band_tolerance_m beyond every section that may spray (in the crop strip, beyond the boom) are left
+    alone: the boom cannot cover them; the tolerance keeps a weed just inside the band whose estimate came out
+    just outside it (the across-track error of a track, ~1 cm rms, more for plants merged into one blob)."""
 
-    margin_m: float = 0.025
-    lateral_margin_m: float = 0.01
+    margin_m: float = 0.015
+    lateral_margin_m: float = 0.005
     row_clearance_m: float = 0.13
     commit_horizon_s: float = 0.2
     min_gap_s: float = 0.05
+    band_tolerance_m: float = 0.01
 
 
 def to_robot_frame(xy: np.ndarray, pose: Pose2D) -> np.ndarray:
@@ -160,20 +188,25 @@ class SpotSprayer:
 
     def schedule(self, tracks: Iterable, *, t_s: float, pose: Pose2D, speed_mps: float,
                  row_offset_m: float = 0.0) -> list[SprayCommand]:
-        """Commands to issue now for the tracks (objects with id, xy, radius_m, kind) whose spray is due within
-        the commit horizon. row_offset_m: the crop row line's lateral position in the robot frame."""
+        """Commands to issue now for the tracks (objects with id, xy, radius_m and kinds: the herbicides it needs)
+        whose spray is due within the commit horizon. row_offset_m: the crop row line's lateral position in the
+        robot frame."""
         if speed_mps <= 0:
             return []
         n, p = self.nozzle, self.params
         fp = n.footprints()
         commands = []
         for tr in tracks:
-            if tr.id in self._done or tr.kind not in n.tanks:
+            if tr.id in self._done:
+                continue
+            tanks = [k for k in tr.kinds if k in n.tanks]
+            if not tanks:
                 continue
             x, y = to_robot_frame(np.asarray(tr.xy), pose)[0]
             reach = tr.radius_m + p.margin_m
             sections = self._sections_for(y, tr.radius_m + p.lateral_margin_m, row_offset_m, fp)
-            if not any(fp[k, 2] <= y <= fp[k, 3] for k in sections):
+            tol = p.band_tolerance_m
+            if not any(fp[k, 2] - tol <= y <= fp[k, 3] + tol for k in sections):
                 continue
             # The weed's rear edge meets the footprint's front edge first; its front edge leaves the back edge last.
             start = t_s + (x - reach - fp[0, 1]) / speed_mps
@@ -184,10 +217,11 @@ class SpotSprayer:
             if start - n.open_latency_s > t_s + p.commit_horizon_s:
                 continue
             self._done.add(tr.id)
-            for s in sections:
-                cmd = self._command(s, tr.kind, start, end, t_s=t_s, pose=pose)
-                if cmd is not None:
-                    commands.append(cmd)
+            for tank in tanks:
+                for s in sections:
+                    cmd = self._command(s, tank, start, end, t_s=t_s, pose=pose)
+                    if cmd is not None:
+                        commands.append(cmd)
         return commands
 
     def _sections_for(self, y: float, reach: float, row_offset_m: float, fp: np.ndarray) -> list[int]:
@@ -249,6 +283,29 @@ class SpotSprayer:
         self.log.append(SprayInterval(section, tank, start, end, fp, pose, litres))
 
 
+@dataclass(frozen=True)
+class RowOffsetParams:
+    """The crop row's lateral position for the row clearance, from the frames' row guidance: offsets beyond
+    limit_m are refused (the robot drives on the row within a few cm; 6–11 % of frames of weedy rows gave offsets
+    beyond 0.1 m, up to 1.25 m — a neighbouring row or a weed patch — that shut one side's sections), and the
+    estimate is the median of the last `window` accepted ones."""
+
+    limit_m: float = 0.1
+    window: int = 5
+
+
+@dataclass
+class RowOffsetFilter:
+    params: RowOffsetParams = field(default_factory=RowOffsetParams)
+    _recent: list = field(default_factory=list)
+
+    def update(self, offset_m: float | None) -> float:
+        """Feed one frame's offset (None: no row seen); returns the current estimate (0 before any)."""
+        if offset_m is not None and abs(offset_m) <= self.params.limit_m:
+            self._recent = (self._recent + [float(offset_m)])[-self.params.window:]
+        return float(np.median(self._recent)) if self._recent else 0.0
+
+
 @dataclass
 class SprayController:
     """The on-board spraying chain for the runner: each control step, detect the weeds of the newest frame (off
@@ -257,8 +314,9 @@ class SprayController:
 
     tracker: "WeedTracker"
     sprayer: SpotSprayer
+    row_filter: RowOffsetFilter = field(default_factory=RowOffsetFilter)
     _last_frame_s: float = float("-inf")
-    # The crop row's lateral position in the robot frame, from the newest frame with a row in view.
+    # The crop row's lateral position in the robot frame (row_filter's estimate).
     _row_offset_m: float = 0.0
 
     def step(self, t_s: float, frame_rgb, frame_pose: Pose2D, pose_now: Pose2D, speed_mps: float, *,
@@ -274,8 +332,7 @@ class SprayController:
             self._last_frame_s = stamp
             rows = detect_rows(frame_rgb)
             guidance = row_guidance(rows, self.tracker.camera)
-            if guidance.confidence > 0:
-                self._row_offset_m = guidance.lateral_offset_m
+            self._row_offset_m = self.row_filter.update(guidance.lateral_offset_m if guidance.confidence > 0 else None)
             self.tracker.update(detect_weeds(frame_rgb, rows=rows), frame_pose=frame_pose, t_s=stamp)
         self.tracker.prune(pose_now)
         return self.sprayer.schedule(self.tracker.confirmed(), t_s=t_s, pose=pose_now, speed_mps=speed_mps,

@@ -1,10 +1,17 @@
 """Weed tracks in field coordinates: detections of many frames merged into one track per weed.
 
-Each detection's box is projected to the ground (its bottom edge, the plant's nearest ground point) with the camera model and placed in the field frame with
-the pose the robot had when the frame was taken (from odometry or the estimator), so tracks stay put while the
-robot moves. A detection joins the nearest track within the gate, otherwise it starts a new one; a track's
-position is the mean of its observations weighted by how close the camera was (near views are sharper and
-suffer less from the plant's height), its class the score-weighted vote. Pure numpy, no PyBullet.
+Each detection's box is projected to the ground (its bottom edge, the plant's nearest ground point) with the
+camera model and placed in the field frame with the pose the robot had when the frame was taken (from odometry or
+the estimator), so tracks stay put while the robot moves. A detection joins the nearest track within the gate,
+otherwise it starts a new one; a track's position is the mean of its observations weighted by how close the
+camera was (near views are sharper and suffer less from the plant's height), its class the vote of its
+detections (a track whose vote is split gets both herbicides, `WeedTrack.kinds`).
+
+A box touching the image border holds only part of the plant: its projection is short and off-centre (the last
+views before the boom, at the bottom of the frame, are such boxes and would weigh most), and its class is wrong
+far more often (11 % vs 1.2 % of weed detections in `benchmarks/spray_eval.py` frames). Such *partial*
+detections keep a track alive and count as hits, but move its position and size and vote on its class only
+with a small weight, so a track seen whole is placed and classified by its whole views. Pure numpy, no PyBullet.
 """
 
 from __future__ import annotations
@@ -31,25 +38,39 @@ class TrackerParams:
     nearest views; edge_height_m: per class (KINDS order), the height above the ground of the leaves that make
     the box's bottom and side edges (rendered weeds: rosettes ~2 cm up, grass blades leaning out higher), so the
     edges are cut with that plane rather than the ground (measured on rendered frames: with 0 the tracks sat
-    2.2 cm too far ahead and 1.2 cm too far out, `benchmarks/spray_eval.py --diagnose`)."""
+    2.2 cm too far ahead and 1.2 cm too far out, `benchmarks/spray_eval.py --diagnose`).
+    border_px: a box within this many pixels of the image border is partial; partial_weight: the factor on a
+    partial detection's position weight and class vote. radius_gain: per class (KINDS order), true radius over
+    the box's half ground width (leaves and blades do not fill the plant's disc, and a grass tuft's thin blade
+    tips fall below the vegetation threshold: on rendered frames the box gives 0.92 of a broad weed's radius and
+    0.65 of a grass's; the narrow gain 1.25 corrects half of it, the scheduler's margins the rest — the full 1.54
+    cost 2 points of saving for no more weeds hit in `benchmarks/spray_eval.py`).
+    mixed_share: a track whose minority class holds at least this share of the vote is taken for a mixed patch
+    (a grass plant inside a broad-leaf rosette makes one blob whose class flips between views) and gets both
+    herbicides (`WeedTrack.kinds`); above 0.5 never."""
 
     gate_m: float = 0.08
     min_hits: int = 2
     forget_behind_m: float = 0.5
     min_range_m: float = 0.3
     edge_height_m: tuple[float, float] = (0.02, 0.05)
+    border_px: int = 1
+    partial_weight: float = 0.01
+    radius_gain: tuple[float, float] = (1.0, 1.25)
+    mixed_share: float = 0.25
 
 
 @dataclass(frozen=True)
 class GroundDetections:
     """Detections of one frame on the ground: field xy (N×2), radius (m, half the box's ground width), class,
-    score, and the distance from the camera's foot to each (m)."""
+    score, the distance from the camera's foot to each (m), and whether its box touches the image border."""
 
     xy: np.ndarray
     radius_m: np.ndarray
     kind: tuple[str, ...]
     score: np.ndarray
     range_m: np.ndarray
+    partial: np.ndarray
 
 
 @dataclass
@@ -61,11 +82,19 @@ class WeedTrack:
     votes: dict
     last_seen_s: float
     weight: float
+    mixed_share: float = 1.0
 
     @property
     def kind(self) -> str:
-        """The class with the larger score-weighted vote."""
+        """The class with the larger vote (each detection votes its score, a partial one a small share of it)."""
         return max(KINDS, key=lambda k: self.votes.get(k, 0.0))
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The herbicides to spray: the winning class, and the other one too when it holds mixed_share of the vote."""
+        total = sum(self.votes.values())
+        return tuple(k for k in KINDS
+                     if k == self.kind or (total > 0 and self.votes.get(k, 0.0) >= self.mixed_share * total))
 
 
 def lift(ground_xy: np.ndarray, height_m: np.ndarray, camera: CameraModel) -> np.ndarray:
@@ -75,14 +104,18 @@ def lift(ground_xy: np.ndarray, height_m: np.ndarray, camera: CameraModel) -> np
 
 
 def detections_to_ground(detections: Sequence, *, camera: CameraModel, frame_pose: Pose2D,
-                         edge_height_m: tuple[float, ...] = (0.0, 0.0)) -> GroundDetections:
+                         edge_height_m: tuple[float, ...] = (0.0, 0.0), border_px: int = 0) -> GroundDetections:
     """Project WeedDetection-like boxes (x_px, y_px, width_px, height_px, kind, score) to the field frame; the
-    box edges are taken at edge_height_m (per class, KINDS order) above the ground."""
+    box edges are taken at edge_height_m (per class, KINDS order) above the ground. A box within border_px of
+    the image border is flagged partial."""
     n = len(detections)
     if n == 0:
         z = np.zeros(0)
-        return GroundDetections(np.zeros((0, 2)), z, (), z, z)
+        return GroundDetections(np.zeros((0, 2)), z, (), z, z, np.zeros(0, dtype=bool))
     box = np.array([[d.x_px, d.y_px, d.width_px, d.height_px] for d in detections], dtype=float)
+    partial = ((box[:, 0] <= border_px) | (box[:, 1] <= border_px)
+               | (box[:, 0] + box[:, 2] >= camera.width_px - border_px)
+               | (box[:, 1] + box[:, 3] >= camera.height_px - border_px))
     # Without camera roll an image row is a line of constant forward distance on the ground, so the box's bottom
     # edge gives the plant's nearest ground point (its top projects higher, i.e. farther away) and the centre is
     # one radius beyond it. The radius and the lateral position come from the box's side edges at the centre's
@@ -111,7 +144,7 @@ def detections_to_ground(detections: Sequence, *, camera: CameraModel, frame_pos
     ok = np.isfinite(xy).all(axis=1) & np.isfinite(width_m)
     kinds = tuple(d.kind for d, k in zip(detections, ok) if k)
     score = np.array([d.score for d in detections], dtype=float)
-    return GroundDetections(xy[ok], width_m[ok] / 2, kinds, score[ok], rng[ok])
+    return GroundDetections(xy[ok], width_m[ok] / 2, kinds, score[ok], rng[ok], partial[ok])
 
 
 @dataclass
@@ -125,11 +158,14 @@ class WeedTracker:
 
     def update(self, detections: Sequence, *, frame_pose: Pose2D, t_s: float) -> GroundDetections:
         """Merge one frame's detections into the tracks; returns them on the ground."""
+        p = self.params
         g = detections_to_ground(detections, camera=self.camera, frame_pose=frame_pose,
-                                 edge_height_m=self.params.edge_height_m)
+                                 edge_height_m=p.edge_height_m, border_px=p.border_px)
         if len(g.xy) == 0:
             return g
-        weights = 1.0 / np.maximum(g.range_m, self.params.min_range_m) ** 2
+        share = np.where(g.partial, p.partial_weight, 1.0)
+        radius = g.radius_m * np.array([p.radius_gain[KINDS.index(k)] if k in KINDS else 1.0 for k in g.kind])
+        weights = share / np.maximum(g.range_m, p.min_range_m) ** 2
         taken: set[int] = set()
         pos = np.array([t.xy for t in self.tracks]).reshape(-1, 2)
         # Greedy nearest-first association: each track takes at most one detection per frame.
@@ -145,22 +181,24 @@ class WeedTracker:
                 continue
             used.add(i)
             taken.add(j)
-            self._merge(self.tracks[j], g, i, float(weights[i]), t_s)
+            self._merge(self.tracks[j], g, i, float(radius[i]), float(weights[i]), float(share[i]) * float(g.score[i]),
+                        t_s)
         for i in range(len(g.xy)):
             if i not in used:
-                self.tracks.append(WeedTrack(self._next_id, g.xy[i].copy(), float(g.radius_m[i]), 1,
-                                             {g.kind[i]: float(g.score[i])}, t_s, float(weights[i])))
+                self.tracks.append(WeedTrack(self._next_id, g.xy[i].copy(), float(radius[i]), 1,
+                                             {g.kind[i]: float(share[i]) * float(g.score[i])}, t_s,
+                                             float(weights[i]), p.mixed_share))
                 self._next_id += 1
         return g
 
     @staticmethod
-    def _merge(tr: WeedTrack, g: GroundDetections, i: int, w: float, t_s: float) -> None:
+    def _merge(tr: WeedTrack, g: GroundDetections, i: int, radius_m: float, w: float, vote: float, t_s: float) -> None:
         total = tr.weight + w
         tr.xy = (tr.xy * tr.weight + g.xy[i] * w) / total
-        tr.radius_m = (tr.radius_m * tr.weight + float(g.radius_m[i]) * w) / total
+        tr.radius_m = (tr.radius_m * tr.weight + radius_m * w) / total
         tr.weight = total
         tr.hits += 1
-        tr.votes[g.kind[i]] = tr.votes.get(g.kind[i], 0.0) + float(g.score[i])
+        tr.votes[g.kind[i]] = tr.votes.get(g.kind[i], 0.0) + vote
         tr.last_seen_s = t_s
 
     def confirmed(self) -> list[WeedTrack]:

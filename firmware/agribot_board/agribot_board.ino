@@ -1,9 +1,10 @@
-// agribot board firmware: the board side of docs/arduino-protocol.md (version 1).
+// agribot board firmware: the board side of docs/arduino-protocol.md (version 2).
 //
 // Target: Arduino Mega 2560 (Serial = host over USB at 115200 baud, Serial1 = GPS receiver at 9600 baud).
 // Sensors on I2C (Wire): ITG-3200 gyro at 0x68, ADXL345 accelerometer at 0x53, axes mounted along the body
-// (x forward, y left, z up). Two H-bridge channels drive the left and right wheel pairs; two MOSFETs switch the
-// spray valves (bit 0 broad-leaf tank, bit 1 narrow-leaf tank).
+// (x forward, y left, z up). Two H-bridge channels drive the left and right wheel pairs; 32 MOSFETs (low-side
+// drivers, e.g. four ULN2803 or TPIC6B273) switch the spray valves on pins 22..53: valve i = section (i / 2) with
+// the broad-leaf (even i) or the grass herbicide (odd i), the host's NozzleParams.valve().
 //
 // Not compiled in this repository's CI (no Arduino toolchain there): it is kept faithful to the protocol
 // document and to the Python codec (agritwin/hal/protocol.py), whose tests pin the byte layout and CRC.
@@ -14,7 +15,7 @@
 const uint8_t SYNC0 = 0xAA, SYNC1 = 0x55;
 const uint8_t MAX_PAYLOAD = 96;
 const uint8_t MSG_IMU = 0x01, MSG_GPS_NMEA = 0x02, MSG_STATUS = 0x03, MSG_DRIVE = 0x10, MSG_SPRAY = 0x11;
-const uint8_t IMU_PAYLOAD = 18, STATUS_PAYLOAD = 11, DRIVE_PAYLOAD = 4, SPRAY_PAYLOAD = 3;
+const uint8_t IMU_PAYLOAD = 18, STATUS_PAYLOAD = 11, DRIVE_PAYLOAD = 4, SPRAY_PAYLOAD = 6;  // SPRAY: u32 mask, u16 ms
 const uint8_t FLAG_IMU_OK = 0x01, FLAG_GPS_SEEN = 0x02, FLAG_WATCHDOG = 0x04;
 const long HOST_BAUD = 115200, GPS_BAUD = 9600;
 const unsigned long IMU_PERIOD_US = 10000UL;     // 100 Hz
@@ -37,8 +38,8 @@ const uint8_t ADXL_DEVID_VALUE = 0xE5, ADXL_RATE_100HZ = 0x0A, ADXL_MEASURE = 0x
 
 // ---- pins ----
 const uint8_t PIN_LEFT_PWM = 5, PIN_LEFT_DIR = 4, PIN_RIGHT_PWM = 6, PIN_RIGHT_DIR = 7;
-const uint8_t PIN_VALVE[2] = {8, 9};
-const uint8_t VALVES = 2;
+const uint8_t VALVES = 32;                       // the SPRAY mask's bits
+const uint8_t PIN_FIRST_VALVE = 22;              // Mega pins 22..53: valve i on pin 22 + i
 const int PWM_MAX = 255;
 
 uint8_t txSeq = 0;
@@ -47,8 +48,8 @@ bool watchdogStopped = true;
 uint16_t rxBadFrames = 0;
 int16_t leftPermille = 0, rightPermille = 0;
 unsigned long lastDriveMs = 0, lastGpsMs = 0, lastStatusMs = 0, nextImuUs = 0;
-unsigned long valveCloseMs[2] = {0, 0};
-bool valveOpen[2] = {false, false};
+unsigned long valveCloseMs[VALVES];
+bool valveOpen[VALVES];
 
 // CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF ("123456789" -> 0x29B1).
 uint16_t crc16(uint16_t crc, uint8_t b) {
@@ -71,6 +72,11 @@ void sendFrame(uint8_t type, const uint8_t *payload, uint8_t len) {
 void put16(uint8_t *p, int16_t v) { p[0] = v & 0xFF; p[1] = (v >> 8) & 0xFF; }
 void put32(uint8_t *p, uint32_t v) { for (uint8_t i = 0; i < 4; i++) p[i] = (v >> (8 * i)) & 0xFF; }
 int16_t get16(const uint8_t *p) { return (int16_t)(p[0] | ((uint16_t)p[1] << 8)); }
+uint32_t get32(const uint8_t *p) {
+  uint32_t v = 0;
+  for (uint8_t i = 0; i < 4; i++) v |= (uint32_t)p[i] << (8 * i);
+  return v;
+}
 
 void writeReg(uint8_t addr, uint8_t reg, uint8_t value) {
   Wire.beginTransmission(addr);
@@ -138,12 +144,16 @@ void handleFrame(uint8_t type, const uint8_t *p, uint8_t len) {
     watchdogStopped = false;
     applyDrive(get16(p), get16(p + 2));
   } else if (type == MSG_SPRAY && len == SPRAY_PAYLOAD) {
-    uint16_t openMs = p[1] | ((uint16_t)p[2] << 8);
+    // Only the valves in the mask change: each section's valves are timed on their own by the host.
+    uint32_t mask = get32(p);
+    uint16_t openMs = p[4] | ((uint16_t)p[5] << 8);
+    unsigned long now = millis();
     for (uint8_t v = 0; v < VALVES; v++) {
-      bool on = (p[0] >> v) & 1 && openMs > 0;
+      if (!((mask >> v) & 1UL)) continue;
+      bool on = openMs > 0;
       valveOpen[v] = on;
-      valveCloseMs[v] = millis() + openMs;
-      digitalWrite(PIN_VALVE[v], on ? HIGH : LOW);
+      valveCloseMs[v] = now + openMs;
+      digitalWrite(PIN_FIRST_VALVE + v, on ? HIGH : LOW);
     }
   }
 }
@@ -214,7 +224,12 @@ void sendStatus(unsigned long now) {
 void setup() {
   pinMode(PIN_LEFT_PWM, OUTPUT); pinMode(PIN_LEFT_DIR, OUTPUT);
   pinMode(PIN_RIGHT_PWM, OUTPUT); pinMode(PIN_RIGHT_DIR, OUTPUT);
-  for (uint8_t v = 0; v < VALVES; v++) { pinMode(PIN_VALVE[v], OUTPUT); digitalWrite(PIN_VALVE[v], LOW); }
+  for (uint8_t v = 0; v < VALVES; v++) {
+    pinMode(PIN_FIRST_VALVE + v, OUTPUT);
+    digitalWrite(PIN_FIRST_VALVE + v, LOW);
+    valveOpen[v] = false;
+    valveCloseMs[v] = 0;
+  }
   applyDrive(0, 0);
   Serial.begin(HOST_BAUD);
   Serial1.begin(GPS_BAUD);
@@ -237,7 +252,10 @@ void loop() {
     applyDrive(0, 0);
   }
   for (uint8_t v = 0; v < VALVES; v++) {
-    if (valveOpen[v] && (long)(now - valveCloseMs[v]) >= 0) { valveOpen[v] = false; digitalWrite(PIN_VALVE[v], LOW); }
+    if (valveOpen[v] && (long)(now - valveCloseMs[v]) >= 0) {
+      valveOpen[v] = false;
+      digitalWrite(PIN_FIRST_VALVE + v, LOW);
+    }
   }
   if (now - lastStatusMs >= STATUS_PERIOD_MS) {
     lastStatusMs = now;

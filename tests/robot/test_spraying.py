@@ -24,6 +24,9 @@ SPEED_MPS = 0.5
 CONTROL_HZ = 10.0
 TRUTH_HZ = 100.0
 RIM_SAMPLES = 12
+# The four-section boom of the scheduler's unit tests below (the default boom has ten narrower sections).
+FOUR_SECTIONS = dict(section_lateral_m=(-0.32625, -0.22875, 0.22875, 0.32625), footprint_width_m=0.0975,
+                     footprint_length_m=0.05, flow_lpm=0.4)
 
 
 def weedy_field(seed: int, density: float = 5.0):
@@ -176,7 +179,9 @@ def test_a_small_tank_runs_dry_is_reported_and_stops_spraying():
         assert sum(i.litres for i in sprayer.log if i.tank == tank) == pytest.approx(0.01)
         t_empty = min(t for t, e in sprayer.events if tank in e)
         assert all(i.end_s <= t_empty + 1e-9 for i in sprayer.log if i.tank == tank)
-    assert m["litres_used"] == pytest.approx(0.02, abs=1e-4) and m["weeds_missed"] > m["weeds_in_band"] // 2
+    # The score counts only the sprays inside the scored stretch (the row); a weed near the row start is sprayed
+    # before it.
+    assert 0.015 < m["litres_used"] <= 0.02 + 1e-4 and m["weeds_missed"] > m["weeds_in_band"] // 2
 
 
 def test_odometry_scale_error_of_one_percent_keeps_the_acceptance():
@@ -245,10 +250,11 @@ def test_tracker_merges_frames_gates_and_votes():
 class _Track:
     def __init__(self, xy, kind="broad", radius=0.05, id_=0):
         self.id, self.xy, self.kind, self.radius_m = id_, np.asarray(xy, float), kind, radius
+        self.kinds = (kind,)
 
 
 def test_scheduler_opens_early_by_the_latency_and_covers_the_weed():
-    nozzle = NozzleParams(open_latency_s=0.05, close_latency_s=0.02)
+    nozzle = NozzleParams(open_latency_s=0.05, close_latency_s=0.02, **FOUR_SECTIONS)
     sp = SpotSprayer(nozzle, ScheduleParams(margin_m=0.02, lateral_margin_m=0.0, commit_horizon_s=10.0),
                      {"broad": 1.0, "narrow": 1.0})
     weed = _Track([1.28, 0.225])  # 1 m ahead of the boom, over section 2 (0.18..0.2775)
@@ -264,14 +270,16 @@ def test_scheduler_opens_early_by_the_latency_and_covers_the_weed():
 
 
 def test_scheduler_waits_for_the_horizon_and_keeps_off_the_crop_row():
-    sp = SpotSprayer(NozzleParams(), ScheduleParams(commit_horizon_s=0.2, row_clearance_m=0.12),
+    sp = SpotSprayer(NozzleParams(**FOUR_SECTIONS), ScheduleParams(commit_horizon_s=0.2, row_clearance_m=0.12,
+                                                                  lateral_margin_m=0.01),
                      {"broad": 1.0, "narrow": 1.0})
     far = _Track([2.0, -0.3], kind="narrow", id_=1)
     assert sp.schedule([far], t_s=0.0, pose=Pose2D(0.0, 0.0, 0.0), speed_mps=0.5) == []
     cmds = sp.schedule([far], t_s=3.3, pose=Pose2D(1.65, 0.0, 0.0), speed_mps=0.5)
     assert {(c.section, c.tank) for c in cmds} == {(0, "narrow"), (1, "narrow")}
     # The robot is 6 cm left of the row: the row line is at y = -0.06, section 1 (-0.27..-0.165) gets too close.
-    sp2 = SpotSprayer(NozzleParams(), ScheduleParams(commit_horizon_s=10.0), {"broad": 1.0, "narrow": 1.0})
+    sp2 = SpotSprayer(NozzleParams(**FOUR_SECTIONS), ScheduleParams(commit_horizon_s=10.0, band_tolerance_m=0.0),
+                      {"broad": 1.0, "narrow": 1.0})
     cmds = sp2.schedule([_Track([1.0, -0.2])], t_s=0.0, pose=Pose2D(0.0, 0.0, 0.0), speed_mps=0.5, row_offset_m=-0.06)
     assert cmds == []
 
@@ -279,11 +287,11 @@ def test_scheduler_waits_for_the_horizon_and_keeps_off_the_crop_row():
 def test_footprint_geometry_and_valves():
     n = NozzleParams()
     fp = n.footprints()
-    assert fp.shape == (4, 4) and np.allclose(fp[:, 1] - fp[:, 0], 0.05) and np.allclose(fp[:, 3] - fp[:, 2], 0.0975)
-    assert fp[2, 2] == pytest.approx(0.18) and fp[3, 3] == pytest.approx(0.375)
-    assert [n.valve(s, t) for s in range(4) for t in n.tanks] == list(range(8))
-    with pytest.raises(ValueError, match="8 valves"):
-        NozzleParams(section_lateral_m=(0.1, 0.2, 0.3, 0.4, 0.5))
+    assert fp.shape == (10, 4) and np.allclose(fp[:, 1] - fp[:, 0], 0.03) and np.allclose(fp[:, 3] - fp[:, 2], 0.039)
+    assert fp[5, 2] == pytest.approx(0.18) and fp[9, 3] == pytest.approx(0.375) and fp[0, 2] == pytest.approx(-0.375)
+    assert [n.valve(s, t) for s in range(10) for t in n.tanks] == list(range(20))
+    with pytest.raises(ValueError, match="32 valves"):
+        NozzleParams(section_lateral_m=tuple(0.01 * i for i in range(17)))
     with pytest.raises(ValueError, match="unknown tank"):
         n.valve(0, "fungicide")
     with pytest.raises(ValueError, match="no level"):

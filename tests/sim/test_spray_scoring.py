@@ -10,7 +10,9 @@ from agritwin.sim.field import KIND_BROAD, KIND_CROP, KIND_NARROW, Plants
 from agritwin.sim.spray_scoring import ScoringParams, Trajectory, resample, score_spraying
 from agritwin.types import Pose2D
 
-NOZZLE = NozzleParams()  # sections at y = ±0.22875, ±0.32625, 0.0975 wide; footprint x 0.255..0.305
+# The four-section boom these cases were laid out on (the default boom has ten narrower sections).
+NOZZLE = NozzleParams(section_lateral_m=(-0.32625, -0.22875, 0.22875, 0.32625), footprint_width_m=0.0975,
+                      footprint_length_m=0.05, flow_lpm=0.4)  # sections 0.0975 wide; footprint x 0.255..0.305
 SPEED = 0.5
 
 
