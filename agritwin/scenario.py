@@ -171,12 +171,13 @@ def robot_hal_config(scenario: Scenario, field: FieldSpec, robot: RobotSpec, *, 
         config = parse_hal(data, source=source)
         for kind in ("imu", "gps"):
             spec = config.spec(kind)
-            if spec is None or spec.driver != "sim":
+            # The IMU is required (the estimator runs on gyro + wheels); a GPS is optional.
+            if (spec is None and kind == "imu") or (spec is not None and spec.driver != "sim"):
                 raise DeviceError(f"{source}: hal.{kind}: a simulated robot needs {{driver: sim}} here")
         for kind in ("camera", "drive", "sprayer"):
             if config.spec(kind) is not None:
                 raise DeviceError(f"{source}: hal.{kind}: the simulation provides it; leave it out")
-        if config.origin_wgs84 is None:
+        if config.origin_wgs84 is None and config.spec("gps") is not None:
             raise DeviceError(f"{source}: hal.origin_wgs84: missing (and the field has no origin_wgs84)")
     except DeviceError as exc:
         raise ScenarioError(str(exc)) from None

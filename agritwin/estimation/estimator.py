@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -31,7 +31,7 @@ def mean_yaw_rate(samples: Sequence[ImuSample]) -> float | None:
 
 
 class PoseEstimator:
-    def __init__(self, state: EkfState, *, origin: GeoOrigin, params: EstimatorParams = EstimatorParams()) -> None:
+    def __init__(self, state: EkfState, *, origin: Optional[GeoOrigin], params: EstimatorParams = EstimatorParams()) -> None:
         self.state = state
         self.origin = origin
         self.params = params

@@ -98,12 +98,14 @@ class DirectDrive:
 def open_sim_hal(config: HalConfig, *, transport: Transport, rng: np.random.Generator, clock: Callable[[], float],
                  on_drive_mps: Callable[[float, float], None], frame_source: Callable[[], Optional[Frame]],
                  max_wheel_speed_mps: float) -> Hal:
-    """A robot's HAL in simulation: IMU and GPS simulated (both required), camera and drive from the world."""
+    """A robot's HAL in simulation: IMU simulated (required), GPS simulated (optional: without one the estimator
+    dead-reckons on gyro + wheels), camera and drive from the world."""
     for kind in ("imu", "gps"):
         spec = config.spec(kind)
-        if spec is None or spec.driver != "sim":
+        if (spec is None and kind == "imu") or (spec is not None and spec.driver != "sim"):
             raise DeviceError(f"hal.{kind}: a simulated robot needs {{driver: sim}} here")
-    if config.origin_wgs84 is None:
+    has_gps = config.spec("gps") is not None
+    if has_gps and config.origin_wgs84 is None:
         raise DeviceError("hal.origin_wgs84: missing required key (the simulated GPS needs the field's WGS84 origin)")
     if transport == "wire":
         devices = {**config.devices, "camera": SimSpec(driver="sim"),
@@ -114,6 +116,7 @@ def open_sim_hal(config: HalConfig, *, transport: Transport, rng: np.random.Gene
                         on_drive=lambda left, right: on_drive_mps(left * scale, right * scale))
     imu_rng, gps_rng = rng.spawn(2)
     imu = DirectImu(sim_imu_params(config.spec("imu")), rng=imu_rng)
-    gps = DirectGps(SimGps(sim_gps_params(config.spec("gps")), origin=config.origin_wgs84.origin(), rng=gps_rng))
+    gps = (DirectGps(SimGps(sim_gps_params(config.spec("gps")), origin=config.origin_wgs84.origin(), rng=gps_rng))
+           if has_gps else None)
     return Hal(imu=imu, gps=gps, camera=SourceCamera(frame_source), drive=DirectDrive(on_drive_mps),
-               sim_feeds=[imu, gps])
+               sim_feeds=[imu] + ([gps] if gps is not None else []))

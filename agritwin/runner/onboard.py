@@ -57,7 +57,8 @@ class OnboardHarness:
             state = initial_state(start_pose.x_m, start_pose.y_m, start_pose.yaw_rad,
                                   position_sigma_m=START_POSITION_SIGMA_M, yaw_sigma_rad=START_YAW_SIGMA_RAD,
                                   bias_sigma_radps=START_GYRO_BIAS_SIGMA_RADPS)
-            self.estimator = PoseEstimator(state, origin=hal_config.origin_wgs84.origin())
+            origin = hal_config.origin_wgs84.origin() if hal_config.origin_wgs84 is not None else None
+            self.estimator = PoseEstimator(state, origin=origin)
 
     def _drive_wheels(self, left_mps: float, right_mps: float) -> None:
         track = self.robot.params.effective_track_m
@@ -80,12 +81,25 @@ class OnboardHarness:
         return Pose2D(s.x_m, s.y_m, s.yaw_rad)
 
     def _frame_pose(self, stamp_s: float) -> Pose2D:
-        """The (estimated) pose at the newest control tick not after the frame's time."""
-        best = self._poses[-1][1] if self._poses else self.estimated_pose()
+        """The (estimated) pose at the frame's time, interpolated between the control ticks around it: the camera
+        (15 fps) and the loop (10 Hz) do not tick together, and the tick before a frame can be 1/15 s older (3 cm
+        at 0.5 m/s, which would place every weed of that frame 3 cm behind)."""
+        if not self._poses:
+            return self.estimated_pose()
+        before = after = None
         for t, pose in self._poses:
             if t <= stamp_s + 1e-9:
-                best = pose
-        return best
+                before = (t, pose)
+            elif after is None:
+                after = (t, pose)
+        if before is None:
+            return self._poses[0][1]
+        if after is None or after[0] - before[0] <= 0:
+            return before[1]
+        (t0, p0), (t1, p1) = before, after
+        f = (stamp_s - t0) / (t1 - t0)
+        dyaw = math.atan2(math.sin(p1.yaw_rad - p0.yaw_rad), math.cos(p1.yaw_rad - p0.yaw_rad))
+        return Pose2D(p0.x_m + f * (p1.x_m - p0.x_m), p0.y_m + f * (p1.y_m - p0.y_m), p0.yaw_rad + f * dyaw)
 
     def _spray_step(self, t_s: float, frame: Optional[Frame], cmd: Command) -> None:
         """Weeds of the frame → tracks → valve commands; the physical tanks give what the sprayer has used."""
@@ -116,7 +130,8 @@ class OnboardHarness:
         self.estimator.step(dt_s=dt_s, distance_m=distance - self._last_distance_m, imu=self.hal.imu.read(),
                             stationary=self._stopped)
         self._last_distance_m = distance
-        self.estimator.gps(self.hal.gps.read())
+        if self.hal.gps is not None:
+            self.estimator.gps(self.hal.gps.read())
         cmd = self.loop.step(t_s, frame, self.estimated_pose())
         half = self.robot.params.effective_track_m / 2.0
         self.hal.drive.command(cmd.speed_mps - cmd.yaw_rate_radps * half, cmd.speed_mps + cmd.yaw_rate_radps * half)

@@ -49,3 +49,21 @@ def test_bad_robot_hal_is_one_line_naming_the_key(tmp_path, hal, expected):
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)
     assert expected in str(info.value) and str(path) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_without_gps_the_estimator_dead_reckons_on_gyro_and_wheels(tmp_path):
+    """A robot with an IMU and no GPS: the estimator runs on gyro + wheel distance alone, in a field without a WGS84
+    origin too, and the loop still follows its row on vision."""
+    import yaml
+
+    data = yaml.safe_load(open("scenarios/gnss-ekf.yaml"))
+    data["robots"][0]["hal"] = {"imu": {"driver": "sim"}}
+    data["transport"] = "direct"
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    scenario, field = load_scenario(path)
+    field = field.model_copy(update={"origin_wgs84": None})
+    m = run_scenario(scenario, field, duration_s=10.0).metrics()["robots"]["r1"]
+    assert m["samples"] > 80 and m["cte_rms_m"] < 0.03 and m["plants_damaged"] == 0
+    # Dead reckoning drifts (the gyro's bias is learnt only while the robot stands still): decimetres over 5 m.
+    assert m["pose_estimate_rms_m"] is not None and m["pose_estimate_rms_m"] < 0.3
