@@ -46,7 +46,7 @@ class BaselinePolicy:
                                  guidance_fn=guidance_fn)
         self._episode = env.episode
 
-    def _given_guidance(self, frame: Frame, camera: CameraModel) -> RowGuidance:
+    def _given_guidance(self, frame: Frame, camera: CameraModel, prior: RowGuidance | None = None) -> RowGuidance:
         return self._guidance
 
     def __call__(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:

@@ -68,7 +68,7 @@ class RobotRecord:
 class Event:
     t_s: float
     robot_id: str
-    kind: str  # "status" | "assign" | "reassign" | "revoke"
+    kind: str  # "status" | "assign" | "reassign" | "revoke" | "complete"
     detail: str
     row_id: Optional[int] = None
 
@@ -187,7 +187,14 @@ class CentralUnit:
         if not takers:
             return
         moved: dict[str, list[int]] = {}
-        for row in [r for r in self._unfinished(rec) if now >= self.free_at_s(rec, r)]:
+        unfinished = self._unfinished(rec)
+        free = [r for r in unfinished if now >= self.free_at_s(rec, r)]
+        # The robot works its rows in order: the first unfinished one it was on (or turning into) when last heard,
+        # and may well have finished since, its report held up with it. That row goes last, so a late report can
+        # still take it back (`_take_back`) before anyone starts it.
+        if free and free[0] == unfinished[0]:
+            free = free[1:] + free[:1]
+        for row in free:
             taker = min(takers, key=lambda t: (self.remaining_m(t.robot_id), t.robot_id))
             rec.order.remove(row)
             rec.released.pop(row, None)
@@ -213,10 +220,26 @@ class CentralUnit:
         for row in new:
             rec.completed.append(row)
             self.completed_by.setdefault(row, []).append(rec.robot_id)
+            # Stamped with the robot's time of the report (it may arrive much later, after an outage).
+            self.events.append(Event(msg.stamp_s, rec.robot_id, "complete", "reported", row))
+            self._take_back(row, done_by=rec, now=now)
         releases = self._new_releases(rec, now)
         if releases:
             self._queue(rec, Reassign(robot_id=rec.robot_id, seq=self._take_seq(rec), add=(), revoke=(),
                                       released=releases))
+
+    def _take_back(self, row: int, *, done_by: RobotRecord, now: float) -> None:
+        """A row reported done by its former owner after it was handed over: the new owner is told to drop it (if
+        it has already started it, the row is covered twice; nothing can be done about that)."""
+        owner = self.robots.get(self.owner.get(row, done_by.robot_id))
+        if owner is None or owner is done_by or row not in owner.order:
+            return
+        owner.order.remove(row)
+        owner.released.pop(row, None)
+        self.owner[row] = done_by.robot_id
+        self.events.append(Event(now, owner.robot_id, "revoke", f"done by {done_by.robot_id}", row))
+        self._queue(owner, Reassign(robot_id=owner.robot_id, seq=self._take_seq(owner), add=(), revoke=(row,),
+                                    released=()))
 
     def _new_releases(self, rec: RobotRecord, now: float) -> tuple[Release, ...]:
         """Release the robot's next unfinished rows that are not released yet."""

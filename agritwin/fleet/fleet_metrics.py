@@ -31,10 +31,16 @@ def fleet_metrics(central: CentralUnit, *, links: Optional[Mapping[str, DuplexLi
         robots[robot_id] = {"status": rec.status, "rows_completed": len(rec.completed), "rows_assigned": len(rec.order),
                             "idle_s": round(_idle_s(rec.telemetry, fleet_end), 3), "messages": counts}
     completions = central.completed_by
+    done = [r for r in central.rows if completions.get(r)]
+    total_m = sum(row.length_m for row in central.rows.values())
+    finished = [e.t_s for e in central.events if e.kind == "complete"]
     out = {
-        "rows": {"total": len(central.rows), "completed": sum(1 for r in central.rows if completions.get(r)),
+        "rows": {"total": len(central.rows), "completed": len(done),
                  "covered_twice": sum(1 for r in central.rows if len(completions.get(r, ())) > 1),
                  "reassigned": sum(1 for e in central.events if e.kind == "reassign")},
+        # Share of the rows' length done; makespan: when the last row was reported done (None until all are).
+        "coverage_fraction": round(sum(central.rows[r].length_m for r in done) / total_m, 4) if total_m > 0 else 0.0,
+        "makespan_s": round(max(finished), 3) if finished and len(done) == len(central.rows) else None,
         "messages": totals,
         "rejected": central.rejected + transport_rejected,
         "robots": robots,

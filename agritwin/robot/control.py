@@ -29,7 +29,9 @@ class ControlParams:
     bounds the approach angle; curvature_preview_s looks the map curvature up that far ahead (loop period plus
     drive lag) so the feed-forward is not late; max_yaw_rate_radps clamps every command.
     Vision: min_confidence accepts a guidance; vision_gate_m / vision_gate_rad reject guidance that disagrees with
-    the odometry prediction by more (a neighbour row is 0.75 m away); vision_smoothing is the per-frame gain of
+    the odometry prediction by more (a neighbour row is 0.75 m away); acquire_gate_m replaces vision_gate_m until
+    the first frame of a row is accepted (after a headland turn odometry may be a few decimetres off, skid-steer
+    slip; under half the row spacing the nearest row is still the robot's own); vision_smoothing is the per-frame gain of
     the vision-vs-odometry correction (1 = take each frame as is); max_blind_m is how far the robot drives on
     odometry alone inside a row before it stops in mode "lost"; end_window_m is the stretch before a row end where
     losing the crop is expected (the camera sees up to ~1.7 m ahead). Re-anchoring: at a row end odometry is moved
@@ -48,7 +50,10 @@ class ControlParams:
     start; turn_settle_distance_m / turn_damping_ratio the law's gains on the turn path; turn_yaw_rate_share caps
     v·κ to that share of max_yaw_rate_radps; pivot_heading_rad: beyond this heading error the robot turns in place;
     antiparallel_tolerance_rad: how far from opposite directions consecutive legs may be; turn_path_step_m is the
-    turn path's sampling; turn_end_tolerance_m ends the turn that close to the path's end.
+    turn path's sampling; turn_end_tolerance_m ends the turn that close to the path's end. turn_slip_m: a skid-steer
+    slides outwards in a headland turn, beyond where its wheels say it is (measured in the PyBullet world: 0.03–0.41 m,
+    about 0.2 m, for U-turns of 0.375–0.5 m radius at 0.5 m/s); the turn aims that much short of the next row and, at
+    its end, odometry is moved that much on, so the robot lands on the row and believes so (vision takes the rest).
     Geometry: leg_extension_m extends each row's line straight beyond its ends (exit, entry, the camera window);
     projection_window_m is how far ahead of the last progress the path is searched.
     """
@@ -63,6 +68,7 @@ class ControlParams:
     min_confidence: float = 0.5
     vision_gate_m: float = 0.25
     vision_gate_rad: float = 0.25
+    acquire_gate_m: float = 0.35
     vision_smoothing: float = 0.5
     max_blind_m: float = 3.0
     end_window_m: float = 2.0
@@ -86,6 +92,7 @@ class ControlParams:
     antiparallel_tolerance_rad: float = 0.35
     turn_path_step_m: float = 0.02
     turn_end_tolerance_m: float = 0.05
+    turn_slip_m: float = 0.2
     leg_extension_m: float = 10.0
     projection_window_m: float = 2.0
 

@@ -18,6 +18,12 @@ still sees crop the row is followed up to max_overrun_m further. The robot then 
 on (mode "exit", wheels clearing the last plants) and plans the headland turn from there to entry_approach_m before
 the next leg's start, inside headland_width_m − robot_half_length_m of the row end; the turn is tracked on
 odometry with the same law. The correction is reset at each new leg: it belongs to one row.
+
+Fleet (dispatched) robots park while they wait: past the exit point they drive on along the row's line (mode
+"park") to a spot park_m beyond the mapped row end, chosen by the fleet harness at release, and wait there. On the
+next release they reverse (mode "unpark") to the exit point and turn from there. Parked robots stand deeper in the
+headland than any turn reaches (turn_zone_m caps how far beyond the row end a turn may go), so a robot that waits, is
+done, or has broken down does not block its neighbours' row ends: a robot is wider than the row spacing.
 """
 
 from __future__ import annotations
@@ -46,12 +52,16 @@ _PROJECTION_BACK_M = 0.3
 class OnboardLoop:
     def __init__(self, mission: Mission, camera: CameraModel, start_pose: Pose2D, *,
                  params: ControlParams = ControlParams(), guidance_fn: GuidanceFn = camera_guidance,
-                 dispatched: bool = False):
+                 dispatched: bool = False, turn_zone_m: float | None = None):
         """dispatched: rows are released one at a time from outside (the fleet's central unit, through the robot's
-        link agent): the robot waits (mode "wait") at its start and at each row end until `release()`."""
+        link agent): the robot waits (mode "wait") at its start and at each row end until `release()`.
+        turn_zone_m: headland turns reach at most this far beyond the mapped row end (None: the whole headland)."""
         self.mission = mission
         self._legs = list(mission.legs)
         self.dispatched = dispatched
+        self.turn_zone_m = turn_zone_m
+        self._park_m: float | None = None
+        self._turn_slip_xy = np.zeros(2)
         self.camera = camera
         self.params = params
         self._guidance_fn = guidance_fn
@@ -108,11 +118,14 @@ class OnboardLoop:
         taken while the crop still filled the view (near the row end it leaves the view and readings degrade)."""
         p = self.params
         length = self._lengths[self._leg]
-        recent = [d for s_m, d in self._corrections if length - p.reanchor_window_m - p.reanchor_end_margin_m <= s_m
-                  <= length - p.reanchor_end_margin_m]
+        recent = [(d, h) for s_m, d, h in self._corrections
+                  if length - p.reanchor_window_m - p.reanchor_end_margin_m <= s_m <= length - p.reanchor_end_margin_m]
         if not recent:
+            self._row_heading_bias_rad = 0.0
             return
-        lateral = float(np.median(recent))
+        lateral = float(np.median([d for d, _ in recent]))
+        # The row's direction in the odometry frame, for driving along its line beyond the crop (parking).
+        self._row_heading_bias_rad = float(np.median([h for _, h in recent]))
         normal = np.array([-math.sin(foot.heading_rad), math.cos(foot.heading_rad)])
         target = np.array([pose.x_m, pose.y_m]) - lateral * normal
         # Heading is left to odometry: over the short stretch vision sees, its heading correction mixes in the
@@ -132,10 +145,14 @@ class OnboardLoop:
             return Command(0.0, 0.0, "done", None, None)
         if self._mode == "wait":
             return Command(0.0, 0.0, "wait", None, None, "none", self._leg)
+        if self._mode in ("park", "unpark"):
+            return self._park_step(odom_pose)
         if self._mode == "turn":
             cmd = self._turn_step(odom_pose)
             if cmd is not None:
                 return cmd
+            odom_pose = self._corrected(raw_odom)  # the turn's end moved odometry on
+            xy = (odom_pose.x_m, odom_pose.y_m)
         path = self._paths[self._leg]
         foot = path.project(xy, s_hint_m=self._s, window_back_m=_PROJECTION_BACK_M,
                             window_ahead_m=p.projection_window_m)
@@ -143,8 +160,9 @@ class OnboardLoop:
         guidance = None
         if self._mode in ("row", "lost") and frame is not None and frame.stamp_s != self._last_stamp:
             self._last_stamp = frame.stamp_s
-            guidance = self._guidance_fn(frame, self.camera)
-            self._update_vision(guidance, frame.stamp_s)
+            seen_from = self._frame_view(frame.stamp_s)
+            guidance = self._guidance_fn(frame, self.camera, prior=self._prior(seen_from))
+            self._update_vision(guidance, frame.stamp_s, seen_from)
         length = self._lengths[self._leg]
         blind_m = self._s - self._last_good_s
         if self._mode == "row":
@@ -170,8 +188,8 @@ class OnboardLoop:
             self._history.append((t_s, self._corrected(raw_odom)))
             self.legs_completed = self._leg + 1
             if self.dispatched:
-                self._mode = "wait"
-                return Command(0.0, 0.0, "wait", None, guidance, "none", self._leg)
+                self._mode = "park" if self._park_target_m() > self._s else "wait"
+                return Command(0.0, 0.0, self._mode, None, guidance, "none", self._leg)
             if self._leg == len(self._paths) - 1:
                 self._mode = "done"
                 return Command(0.0, 0.0, "done", None, guidance)
@@ -186,22 +204,69 @@ class OnboardLoop:
     def waiting(self) -> bool:
         return self._mode == "wait"
 
-    def release(self, leg: RowLeg) -> None:
+    def release(self, leg: RowLeg, *, park_m: float | None = None) -> None:
         """Go on with `leg` (driven in its centre-line's direction): the first row from the start, or the next one
-        after the row just finished, through a headland turn."""
+        after the row just finished, through a headland turn (reversing out of the parking spot first).
+        park_m: at the end of `leg`, wait that far beyond its mapped end (None: at the exit point)."""
         if self._mode != "wait":
             raise MissionError(f"robot {self.mission.robot_id}: release while {self._mode}")
         if self.legs_completed == 0:
             if leg.row_id != self._legs[0].row_id:
                 raise MissionError(f"robot {self.mission.robot_id}: starts at row {self._legs[0].row_id}, "
                                    f"released row {leg.row_id}")
+            self._park_m = park_m
             self._mode = "row"
             return
         del self._legs[self._leg + 1:], self._paths[self._leg + 1:], self._lengths[self._leg + 1:]
         self._legs.append(leg)
         self._paths.append(Path.from_polyline(leg.centerline, extend_m=self.params.leg_extension_m))
         self._lengths.append(leg.length_m)
-        self._start_turn()
+        self._park_m = park_m
+        if self._s > self._exit_s() + self.params.turn_end_tolerance_m:
+            self._mode = "unpark"
+        else:
+            self._start_turn()
+
+    def _exit_s(self) -> float:
+        return self._s_end + self.params.exit_clearance_m
+
+    def _park_target_m(self) -> float:
+        """Where on the current leg the robot waits: park_m beyond the row end where the camera saw it (odometry
+        may be decimetres off along the row by now; the seen end is in odometry's own frame), never short of the
+        exit point."""
+        exit_s = self._exit_s()
+        if self._park_m is None:
+            return exit_s
+        return max(exit_s, self._s_end + self._park_m)
+
+    def _park_step(self, pose: Pose2D) -> Command:
+        """Straight along the row's line, slowly: forward to the parking spot ("park") or back to the exit point
+        ("unpark", then the headland turn). The camera sees no crop out here, and odometry may be decimetres off
+        across the row and degrees off in heading after a slipping turn (the re-anchoring at the row end takes out
+        part of the first): the robot keeps the row's direction as vision saw it over the row's last metres (the
+        median heading correction of the re-anchoring frames) and does not steer on its lateral estimate, so it
+        stays on the line it left the row on."""
+        p = self.params
+        path = self._paths[self._leg]
+        foot = path.project((pose.x_m, pose.y_m), s_hint_m=self._s, window_back_m=p.projection_window_m,
+                            window_ahead_m=p.projection_window_m)
+        self._s = foot.s_m
+        lateral = 0.0
+        heading = wrap_angle(foot.heading_rad - pose.yaw_rad + self._row_heading_bias_rad)
+        v = min(p.turn_speed_mps, self.mission.speed_mps)
+        if self._mode == "park":
+            if self._s >= self._park_target_m() - p.turn_end_tolerance_m:
+                self._mode = "wait"
+                return Command(0.0, 0.0, "wait", None, None, "none", self._leg)
+            yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=0.0, speed_mps=v, gains=p.turn_gains)
+            return Command(v, yaw_rate, "park", None, None, "odometry", self._leg, None, lateral, heading)
+        if self._s <= self._exit_s() + p.turn_end_tolerance_m:
+            self._start_turn()
+            return self._turn_step(pose) or Command(0.0, 0.0, "turn", None, None, "odometry", self._leg)
+        # Reversing is driving forward, facing backwards, on the reversed path: the heading error is the same and
+        # left and right swap.
+        yaw_rate = tracking_yaw_rate(-lateral, heading, curvature_1pm=0.0, speed_mps=v, gains=p.turn_gains)
+        return Command(-v, yaw_rate, "unpark", None, None, "odometry", self._leg, None, lateral, heading)
 
     def preview_turn(self, leg: RowLeg) -> TurnPlan:
         """The headland turn `release(leg)` would drive now (field frame, on the loop's corrected odometry), without
@@ -212,9 +277,9 @@ class OnboardLoop:
         start = self._paths[self._leg].pose(self._s_end + p.exit_clearance_m)
         goal = Path.from_polyline(leg.centerline, extend_m=p.leg_extension_m).pose(-p.entry_approach_m)
         overrun = self._s_end + p.exit_clearance_m - self._lengths[self._leg]
-        budget = self.mission.headland_width_m - p.robot_half_length_m - p.turn_overshoot_margin_m - overrun
+        budget = self._turn_budget_m(overrun)
         try:
-            return plan_turn(start, goal, max_forward_m=budget, params=self._turn_params)
+            return plan_turn(start, self._aim_short(start, goal)[0], max_forward_m=budget, params=self._turn_params)
         except MissionError as exc:
             raise MissionError(f"robot {self.mission.robot_id}: turn from row {self._legs[self._leg].row_id} to row "
                                f"{leg.row_id}: {exc}") from exc
@@ -255,27 +320,41 @@ class OnboardLoop:
 
     def _reset_vision(self) -> None:
         self._bias_m, self._bias_rad, self._bias_valid = 0.0, 0.0, False
-        self._corrections: deque[tuple[float, float]] = deque(maxlen=REANCHOR_FRAMES)
+        self._corrections: deque[tuple[float, float, float]] = deque(maxlen=REANCHOR_FRAMES)
+        self._row_heading_bias_rad = 0.0
         self._lost_frames = 0
         self._s_end_seen: float | None = None
         self._last_good_s = self._s
 
-    def _update_vision(self, g: RowGuidance, stamp_s: float) -> None:
+    def _frame_view(self, stamp_s: float):
+        """Where odometry had the robot when the frame was taken, its foot on the row's path, and the guidance
+        odometry + map predict from there."""
         p = self.params
         pose_f = self._pose_at(stamp_s)
         path = self._paths[self._leg]
         foot_f = path.project((pose_f.x_m, pose_f.y_m), s_hint_m=self._s, window_back_m=p.projection_window_m,
                               window_ahead_m=p.projection_window_m)
+        return pose_f, foot_f, expected_guidance(path, pose_f, foot_f.s_m, self._window_x)
+
+    def _prior(self, seen_from) -> RowGuidance:
+        """Where the row should appear in the frame: the prediction plus the current vision correction."""
+        _, _, expected = seen_from
+        bias_m, bias_rad = (self._bias_m, self._bias_rad) if self._bias_valid else (0.0, 0.0)
+        return RowGuidance(expected.lateral_offset_m + bias_m, expected.heading_error_rad + bias_rad, 1.0)
+
+    def _update_vision(self, g: RowGuidance, stamp_s: float, seen_from) -> None:
+        p = self.params
+        pose_f, foot_f, expected = seen_from
         if self._s_end_seen is not None and foot_f.s_m + float(self._window_x[0]) > self._s_end_seen:
             # The row's last plant has passed below the image: whatever the camera sees now is not this row.
             return
-        expected = expected_guidance(path, pose_f, foot_f.s_m, self._window_x)
         d_m = g.lateral_offset_m - expected.lateral_offset_m
         d_rad = wrap_angle(g.heading_error_rad - expected.heading_error_rad)
         ok = g.confidence >= p.min_confidence
         if ok:
             ref_m, ref_rad = (self._bias_m, self._bias_rad) if self._bias_valid else (0.0, 0.0)
-            ok = abs(d_m - ref_m) <= p.vision_gate_m and abs(d_rad - ref_rad) <= p.vision_gate_rad
+            gate_m = p.vision_gate_m if self._bias_valid else p.acquire_gate_m
+            ok = abs(d_m - ref_m) <= gate_m and abs(d_rad - ref_rad) <= p.vision_gate_rad
         if not ok:
             self._lost_frames += 1
             return
@@ -287,7 +366,7 @@ class OnboardLoop:
         self._lost_frames = 0
         self._last_good_s = max(self._last_good_s, foot_f.s_m)
         self._note_row_end(g, foot_f.s_m)
-        self._corrections.append((foot_f.s_m, d_m))
+        self._corrections.append((foot_f.s_m, d_m, d_rad))
 
     def _note_row_end(self, g: RowGuidance, s_frame_m: float) -> None:
         """Where the camera sees the robot's own row end (accepted frames only: once past its end the robot's row
@@ -334,9 +413,9 @@ class OnboardLoop:
     def _plan_turn_after(self, leg: int, s_m: float) -> TurnPlan:
         p = self.params
         start = self._paths[leg].pose(s_m)
-        goal = self._paths[leg + 1].pose(-p.entry_approach_m)
+        goal, self._turn_slip_xy = self._aim_short(start, self._paths[leg + 1].pose(-p.entry_approach_m))
         overrun = s_m - self._lengths[leg]
-        budget = self.mission.headland_width_m - p.robot_half_length_m - p.turn_overshoot_margin_m - overrun
+        budget = self._turn_budget_m(overrun)
         try:
             plan = plan_turn(start, goal, max_forward_m=budget, params=self._turn_params)
         except MissionError as exc:
@@ -348,6 +427,24 @@ class OnboardLoop:
             self.turn_plans[leg] = plan
         return plan
 
+    def _aim_short(self, start: Pose2D, goal: Pose2D) -> tuple[Pose2D, np.ndarray]:
+        """The turn's goal moved turn_slip_m back across the next row towards the start (at most half the way), and
+        that shift, undone on odometry when the turn ends."""
+        normal = np.array([-math.sin(goal.yaw_rad), math.cos(goal.yaw_rad)])
+        back = float(np.dot([start.x_m - goal.x_m, start.y_m - goal.y_m], normal))
+        shift = math.copysign(min(self.params.turn_slip_m, abs(back) / 2.0), back) * normal
+        return Pose2D(goal.x_m + shift[0], goal.y_m + shift[1], goal.yaw_rad), -shift
+
+    def _turn_budget_m(self, overrun_m: float) -> float:
+        """How far ahead of its start (overrun_m beyond the mapped row end, in odometry) a turn may reach."""
+        p = self.params
+        budget = self.mission.headland_width_m - p.robot_half_length_m - p.turn_overshoot_margin_m - overrun_m
+        if self.turn_zone_m is not None:
+            # Turns start exit_clearance_m past the row end as the camera saw it: odometry may place that
+            # decimetres off the mapped end, while the zone is about where the robot really is.
+            budget = min(budget, self.turn_zone_m - p.exit_clearance_m)
+        return budget
+
     def _turn_step(self, pose: Pose2D) -> Command | None:
         """Track the turn path; at its end switch to the next leg and return None (the row branch takes over)."""
         p = self.params
@@ -356,6 +453,12 @@ class OnboardLoop:
                             window_ahead_m=p.projection_window_m / 4)
         self._turn_s = foot.s_m
         if self._turn_s >= path.end_s_m - p.turn_end_tolerance_m:
+            # The robot slid outwards by about what the turn aimed short: odometry is moved on by as much.
+            self._corr_xy = self._corr_xy + self._turn_slip_xy
+            pose = Pose2D(pose.x_m + self._turn_slip_xy[0], pose.y_m + self._turn_slip_xy[1], pose.yaw_rad)
+            dx, dy = self._turn_slip_xy
+            self._history = deque(((t, Pose2D(h.x_m + dx, h.y_m + dy, h.yaw_rad)) for t, h in self._history),
+                                  maxlen=self._history.maxlen)
             self._leg += 1
             self._mode = "row"
             self._s = self._paths[self._leg].project((pose.x_m, pose.y_m), s_hint_m=-p.entry_approach_m,

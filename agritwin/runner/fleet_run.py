@@ -16,6 +16,7 @@ from typing import Optional
 
 import numpy as np
 from shapely.geometry import LineString, Point
+from shapely.ops import substring
 
 from agritwin.errors import ProtocolError
 from agritwin.fleet.central import CentralParams, CentralUnit, rows_from_plan
@@ -25,30 +26,66 @@ from agritwin.fleet.messages import RowSpec
 from agritwin.fleet.plan import plan_dict, plan_field
 from agritwin.fleet.robot_link import RobotLinkAgent, RobotLinkParams
 from agritwin.fleet.transport import CentralEndpoint, RobotEndpoint
-from agritwin.robot.mission import RowLeg
+from agritwin.robot.control import ControlParams
+from agritwin.robot.mission import MissionError, RowLeg
 from agritwin.sim.field_spec import FieldSpec
 
-# The loop's "wait" (at a row end, for the next row) is the protocol's "hold".
-TELEMETRY_MODE = {"wait": "hold"}
+# The loop's "wait" (parked in the headland, for the next row) is the protocol's "hold"; moving into and out of the
+# parking spot are headland manoeuvres.
+TELEMETRY_MODE = {"wait": "hold", "park": "turn", "unpark": "turn"}
 # Legs joined by a headland turn run in opposite directions: a released row pointing the same way is reversed.
 SAME_DIRECTION_COS = 0.0
 
 
 @dataclass(frozen=True)
 class HeadlandParams:
-    """Headland traffic. A robot about to start a row reserves the path it will drive until it waits again: the
-    headland turn, the row, and exit_clearance past the row end. The reservation must keep clearance_m (centre to
-    centre) from every other robot's position and reserved path, else the robot keeps waiting and retries next tick.
+    """Headland traffic. A robot about to start a row reserves the path it will drive until it waits again: out of
+    its parking spot, the headland turn, the row, and on to its next parking spot. The reservation must keep
+    clearance_m (centre to centre) from every other robot's position and reserved path, else the robot keeps waiting
+    and retries next tick.
     clearance_m: the agribot's outer width (0.75 m track + 0.08 m tyre) plus 0.07 m for path-tracking error; it is
-    more than the 0.75 m row spacing, so robots never work neighbouring rows side by side (they would touch)."""
+    more than the 0.75 m row spacing, so robots never work neighbouring rows side by side (they would touch).
+    Parking: a robot waits on its row's line, deep in the headland (its far end edge_margin_m inside the headland's
+    outer edge), or park_stagger_m shallower when a neighbour is parked deep (a robot is wider than the row spacing,
+    so neighbours parked side by side would touch; staggered by more than a robot's length, they do not); turns are
+    kept clearance_m short of the shallow spot (HeadlandLayout.turn_zone_m), so parked robots block no turn."""
 
     clearance_m: float = 0.9
     own_start_m: float = 0.9  # path near the robot's own position is where it already is: not checked
+    park_stagger_m: float = 0.75  # the 0.6 m chassis plus 0.15 m: staggered neighbours never overlap along the row
+    edge_margin_m: float = 0.05
+    # Trimming a reservation to what is still ahead: search this far ahead of the last progress, in these steps,
+    # for the point nearest the robot, accepted when the robot is that close to it (else the robot is off its
+    # path: keep the whole reservation).
+    progress_window_m: float = 1.0
+    progress_step_m: float = 0.05
+    progress_match_m: float = 0.3
 
     def __post_init__(self) -> None:
         if not self.clearance_m > 0 or self.own_start_m < 0:
             raise ProtocolError(f"headland: clearance_m must be > 0 and own_start_m >= 0, got {self.clearance_m}, "
                                 f"{self.own_start_m}")
+        if self.park_stagger_m < 0 or self.edge_margin_m < 0:
+            raise ProtocolError("headland: park_stagger_m and edge_margin_m must be >= 0")
+
+
+@dataclass(frozen=True)
+class HeadlandLayout:
+    """Where robots park (distances beyond the mapped row end, deepest first) and how far turns may reach; parking
+    is off (park_m empty, turn_zone_m None) when the headland is too narrow for turns and parked robots both."""
+
+    park_m: tuple[float, ...]
+    turn_zone_m: Optional[float]
+
+
+def headland_layout(params: HeadlandParams, *, headland_width_m: float, control: ControlParams) -> HeadlandLayout:
+    deep = headland_width_m - control.robot_half_length_m - params.edge_margin_m
+    shallow = deep - params.park_stagger_m
+    zone = shallow - params.clearance_m
+    # A turn needs the exit stretch and at least a U of the smallest radius inside the zone.
+    if zone < control.exit_clearance_m + control.min_turn_radius_m:
+        return HeadlandLayout(park_m=(), turn_zone_m=None)
+    return HeadlandLayout(park_m=(deep, shallow), turn_zone_m=zone)
 
 
 @dataclass(frozen=True)
@@ -83,11 +120,14 @@ class FleetHarness:
     def __init__(self, plan: FleetPlan, *, speed_mps: float, headland_width_m: float, link: LinkParams,
                  outages_s: dict[str, list[tuple[float, float]]], failures_s: dict[str, float],
                  rng: np.random.Generator, central: CentralParams, robot: RobotLinkParams,
-                 headland: HeadlandParams = HeadlandParams()) -> None:
+                 headland: HeadlandParams = HeadlandParams(), control: ControlParams = ControlParams()) -> None:
         self.plan = plan
         self.headland = headland
+        self.layout = headland_layout(headland, headland_width_m=headland_width_m, control=control)
         self._position: dict[str, Point] = {}
         self._reserved: dict[str, LineString] = {}
+        self._full_path: dict[str, LineString] = {}  # each robot's last reservation, as it was made
+        self._progress_m: dict[str, float] = {}  # how far along it the robot has got
         self.blocked_ticks: dict[str, int] = {r: 0 for r in sorted(plan.assignments)}
         ids = sorted(plan.assignments)
         self.links = {r: DuplexLink.create(LinkParams(link.latency_s, link.jitter_s, link.loss,
@@ -110,12 +150,13 @@ class FleetHarness:
     def failed(self, robot_id: str, now: float) -> bool:
         return robot_id in self._failed and now >= self._failed[robot_id]
 
-    def _maybe_fail(self, robot_id: str, now: float, loop) -> None:
-        """A scheduled breakdown happens at the robot's first headland stop from its time on: a robot dead in
-        the middle of a row would block that row for every other robot (a case the central unit does not handle)."""
+    def _breaking_down(self, robot_id: str, now: float, loop) -> bool:
+        """A scheduled breakdown happens at the robot's first headland stop from its time on, once the central unit
+        has its completions (a robot dead in the middle of a row would block that row for every other robot, and
+        one dead with a completion unreported would have its row driven twice: cases the central unit cannot
+        handle). Until then the robot starts no new row."""
         t = self.failures_s.get(robot_id)
-        if t is not None and robot_id not in self._failed and now >= t and loop.waiting:
-            self._failed[robot_id] = now
+        return t is not None and robot_id not in self._failed and now >= t and loop.waiting
 
     def robot_step(self, robot_id: str, now: float, loop, pose) -> None:
         """Before the robot's loop steps: messages in, row dispatch at the headland, telemetry and messages out."""
@@ -123,23 +164,33 @@ class FleetHarness:
         self._position[robot_id] = Point(est.x_m, est.y_m)
         if loop.waiting or loop.done:
             self._reserved.pop(robot_id, None)
-        self._maybe_fail(robot_id, now, loop)
+        elif robot_id in self._reserved:
+            self._trim_reservation(robot_id)
         if self.failed(robot_id, now):
             return
         agent, endpoint = self.agents[robot_id], self.endpoints[robot_id]
         for msg in endpoint.poll(now):
             agent.receive(msg, now)
+        breaking = self._breaking_down(robot_id, now, loop)
+        if breaking and loop.legs_completed == self._reported[robot_id] and self._confirmed(agent):
+            self._failed[robot_id] = now
+            return
         if loop.waiting:
             if loop.legs_completed > self._reported[robot_id] and agent.current_row is not None:
                 agent.complete_row(agent.current_row)
                 self._reported[robot_id] = loop.legs_completed
-            decision = agent.next_action(now)
-            if decision.action == "start":
+            decision = None if breaking else agent.next_action(now)
+            if decision is not None and decision.action == "start":
                 self._dispatch(robot_id, now, loop, agent)
-            elif decision.action == "done" and agent.mission is not None and self._confirmed(agent):
+            elif decision is not None and decision.action == "done" and agent.mission is not None \
+                    and self._confirmed(agent) and self.all_rows_done():
+                # Out of rows, the robot waits parked: rows of a robot that gets lost may still come its way. The
+                # run (not the robot) knows when the field is done.
                 loop.finish()
         mission = agent.mission
-        if mission is not None and now >= self._next_telemetry_s[robot_id]:
+        # A robot done has signed off: it sends nothing new (the run ends when all are done, and a last telemetry
+        # then in flight would never arrive), only retransmits what is not yet acknowledged.
+        if mission is not None and not loop.done and now >= self._next_telemetry_s[robot_id]:
             agent.queue_telemetry(now, x_m=pose.x_m, y_m=pose.y_m, heading_rad=pose.yaw_rad,
                                   mode=TELEMETRY_MODE.get(loop.mode, loop.mode))
             self._next_telemetry_s[robot_id] = now + 1.0 / mission.telemetry_rate_hz
@@ -147,33 +198,61 @@ class FleetHarness:
             endpoint.send(msg, now)
 
     def _confirmed(self, agent) -> bool:
-        """The central unit has the robot's completions: until then it keeps reporting (a run ends when every
-        robot is done, and a completion still in flight would be lost with it)."""
-        return all(self.central.completed_by.get(r) for r in agent.completed)
+        """The central unit has the robot's completions and has acknowledged every message it sent: until then it
+        keeps reporting (a run ends when every robot is done, and a robot that breaks down stops talking: a message
+        still in flight would be lost with it)."""
+        return agent.unacked == 0 and all(self.central.completed_by.get(r) for r in agent.completed)
 
     def _dispatch(self, robot_id: str, now: float, loop, agent) -> None:
-        """Start the first startable row (in the agent's order) whose path is clear; else wait for the next tick.
-        At its start a robot stands on its first row: that one or none."""
+        """Start the first startable row (in the agent's order) whose path is clear, parking at its end as deep as
+        is clear; else wait for the next tick. At its start a robot stands on its first row: that one or none."""
         startable = [r for r in agent.order if r not in agent.started and agent.may_start(r, now)]
         for row_id in startable[:1] if loop.legs_completed == 0 else startable:
             leg = self._leg(robot_id, agent.rows[row_id])
-            path = self._reservation(loop, leg)
-            if not self._clear(robot_id, path):
-                continue
-            agent.start_row(row_id, now)
-            loop.release(leg)
-            self._last_leg[robot_id] = leg
-            self._reserved[robot_id] = path
-            return
+            for park_m in self.layout.park_m or (None,):
+                try:
+                    path = self._reservation(robot_id, loop, leg, park_m)
+                except MissionError:
+                    break  # no turn fits from where the robot stands to this row: try the next row
+                if not self._clear(robot_id, path):
+                    continue
+                agent.start_row(row_id, now)
+                loop.release(leg, park_m=park_m)
+                self._last_leg[robot_id] = leg
+                self._reserved[robot_id] = self._full_path[robot_id] = path
+                self._progress_m[robot_id] = 0.0
+                return
         self.blocked_ticks[robot_id] += 1
 
-    def _reservation(self, loop, leg: RowLeg) -> LineString:
-        """The path from the robot's waiting spot (or start) through the turn and the row to its next waiting spot."""
+    def _reservation(self, robot_id: str, loop, leg: RowLeg, park_m: Optional[float]) -> LineString:
+        """The path from where the robot waits (back out of its parking spot), through the turn and the row to its
+        next waiting spot: park_m beyond the row's end, or the exit point."""
         line = leg.centerline
         end_dir = (line[-1] - line[-2]) / np.linalg.norm(line[-1] - line[-2])
-        parts = [] if loop.legs_completed == 0 else [loop.preview_turn(leg).path.points]
-        parts += [line, (line[-1] + end_dir * loop.params.exit_clearance_m)[None]]
+        parts = []
+        if loop.legs_completed > 0:
+            here = self._position[robot_id]
+            parts = [np.array([[here.x, here.y]]), loop.preview_turn(leg).path.points]
+        beyond = max(loop.params.exit_clearance_m, park_m or 0.0)
+        parts += [line, (line[-1] + end_dir * beyond)[None]]
         return LineString(np.concatenate(parts))
+
+    def _trim_reservation(self, robot_id: str) -> None:
+        """Free the part of a robot's reserved path it has driven: a reservation held whole until the robot parks
+        would keep its neighbours off the headland it has long left. Progress only moves forward, found near the
+        last progress (the path doubles back on itself where the robot reverses out of its parking spot)."""
+        h = self.headland
+        path, done_m = self._full_path[robot_id], self._progress_m.get(robot_id, 0.0)
+        here = self._position[robot_id]
+        ahead = np.arange(done_m, min(done_m + h.progress_window_m, path.length), h.progress_step_m)
+        if len(ahead) == 0:
+            return
+        d = [path.interpolate(a).distance(here) for a in ahead]
+        k = int(np.argmin(d))
+        if d[k] > h.progress_match_m or ahead[k] <= done_m:
+            return
+        self._progress_m[robot_id] = float(ahead[k])
+        self._reserved[robot_id] = substring(path, float(ahead[k]), path.length)
 
     def _clear(self, robot_id: str, path: LineString) -> bool:
         h = self.headland

@@ -51,6 +51,18 @@ class RobotRecord:
     max_along: dict[int, float] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class RunView:
+    """What a run's observer (e.g. the mirror's feed) sees at each control tick: live objects, to read only."""
+
+    field: FieldModel
+    records: dict[str, RobotRecord]
+    harnesses: dict[str, OnboardHarness]
+    frames: dict[str, Frame]  # each robot's newest rendered frame
+    missions: dict[str, Mission]
+    fleet: Optional[FleetHarness]
+
+
 @dataclass
 class RunResult:
     scenario: Scenario
@@ -88,7 +100,13 @@ class RunResult:
         rtf = self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("nan")
         extra = {}
         if self.fleet is not None:
-            extra["fleet"] = self.fleet
+            # The central unit counts the completions it was told of; the truth counts the rows really driven.
+            lengths = {r.index: r.length_m for r in self.field.rows}
+            drivers = {row: sum(1 for rec in self.records.values()
+                                if rec.max_along.get(row, 0.0) >= lengths[row] - ROW_DONE_MARGIN_M) for row in lengths}
+            extra["fleet"] = {**self.fleet, "rows": {**self.fleet["rows"],
+                                                     "driven": sum(1 for n in drivers.values() if n >= 1),
+                                                     "driven_twice": sum(1 for n in drivers.values() if n >= 2)}}
         if self.clearance is not None and len(self.records) > 1:
             extra["clearance"] = self.clearance.as_dict()
         return {**extra,
@@ -113,7 +131,8 @@ def build_missions(scenario: Scenario, fm: FieldModel) -> dict[str, Mission]:
 
 def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[int] = None,
                  duration_s: Optional[float] = None,
-                 progress: Optional[Callable[[float, float, float], None]] = None) -> RunResult:
+                 progress: Optional[Callable[[float, float, float], None]] = None,
+                 observer: Optional[Callable[[float, RunView], None]] = None) -> RunResult:
     seed = scenario.seed if seed is None else seed
     duration = scenario.duration_s if duration_s is None else duration_s
     params = control_params(scenario)
@@ -128,9 +147,6 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     setup = build_sim(scenario, field_spec, seed=seed)
     world, fm = setup.world, setup.field
     missions = build_missions(scenario, fm)
-    loops = {rid: OnboardLoop(missions[rid], setup.cameras[rid].model, setup.start_poses[rid], params=params,
-                              dispatched=plan is not None)
-             for rid in setup.robots}
     fleet = None
     if plan is not None:
         fs = scenario.fleet
@@ -139,8 +155,16 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
             link=LinkParams(fs.link.latency_s, fs.link.jitter_s, fs.link.loss), outages_s=fs.outages_s,
             failures_s=fs.failures_s, rng=setup.fleet_rng,
             central=CentralParams(stale_after_s=fs.stale_after_s, lost_after_s=fs.lost_after_s,
-                                  offline_after_s=fs.offline_after_s, telemetry_rate_hz=fs.telemetry_rate_hz),
-            robot=RobotLinkParams(offline_policy=fs.offline_policy))
+                                  offline_after_s=fs.offline_after_s, telemetry_rate_hz=fs.telemetry_rate_hz,
+                                  # Holding robots never use rows released in advance; releasing them would only
+                                  # keep those rows from the others when their robot is lost.
+                                  release_ahead_rows=(CentralParams.release_ahead_rows
+                                                      if fs.offline_policy == "continue_released" else 0)),
+            robot=RobotLinkParams(offline_policy=fs.offline_policy), control=params)
+    loops = {rid: OnboardLoop(missions[rid], setup.cameras[rid].model, setup.start_poses[rid], params=params,
+                              dispatched=plan is not None,
+                              turn_zone_m=fleet.layout.turn_zone_m if fleet is not None else None)
+             for rid in setup.robots}
     clearance = RobotClearance()
     records = {rid: RobotRecord(rid, CropDamage(fm, r.wheel_contact_points())) for rid, r in setup.robots.items()}
     row_lines = {r.index: r.centerline for r in fm.rows}
@@ -185,6 +209,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
             clock=lambda: clock[0], hal_config=hal_config, transport=scenario.transport, rng=setup.hal_rngs[spec.id],
             spraying=scenario.spraying, camera=setup.cameras[spec.id].model)
     last_xy = {rid: np.array([r.pose().x_m, r.pose().y_m]) for rid, r in setup.robots.items()}
+    view = RunView(fm, records, harnesses, rendered, missions, fleet)
     wall0 = time.perf_counter()
     interrupted = False
     t = 0.0
@@ -211,6 +236,8 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                 if fleet is not None:
                     fleet.central_step(t)
                 clearance.update(setup.robots)
+                if observer is not None:
+                    observer(t, view)
                 next_ctl += ctl_period
                 alive = [rid for rid in loops if fleet is None or not fleet.failed(rid, t)]
                 if all(loops[rid].done for rid in alive):

@@ -114,6 +114,27 @@ def test_outage_longer_than_lost_after_hands_rows_over_without_double_work():
             assert e.t_s >= OUTAGE_S[0] + 60.0
 
 
+def test_row_reported_done_after_its_hand_over_is_taken_back_from_the_taker():
+    """Without rows released in advance (the runner's setting for holding robots), the row r2 was on when its link
+    dropped goes to another robot; r2 finished it meanwhile, and when that report arrives the taker drops it."""
+    params = FleetSimParams(central=CentralParams(lost_after_s=60.0, release_ahead_rows=0),
+                            robot=RobotLinkParams(offline_policy="hold"))
+    run = simulate_fleet(_assignments(), links=_links(), duration_s=1200.0, rng=np.random.default_rng(1),
+                         params=params)
+    _check_exactly_once(run)
+    _check_one_robot_per_row(run)
+    events = run.central.events
+    in_progress = 5  # r2's second row, half done when the outage starts
+    handed = [e for e in events if e.kind == "reassign" and e.row_id == in_progress]
+    back = [e for e in events if e.kind == "revoke" and e.row_id == in_progress and e.detail == "done by r2"]
+    assert handed and back and back[0].t_s > handed[0].t_s
+    assert run.central.completed_by[in_progress] == ["r2"]
+    # It was queued last in the taker's order, behind the rows r2 had not begun.
+    taker = handed[0].robot_id
+    moved = [e.row_id for e in events if e.kind == "reassign" and e.robot_id == taker]
+    assert moved[-1] == in_progress
+
+
 def test_robot_that_never_returns_is_lost_and_others_finish_its_rows():
     run = _run(lost_after_s=60.0, dies={"r2": 50.0})
     _check_exactly_once(run)

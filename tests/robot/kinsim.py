@@ -19,6 +19,8 @@ from agritwin.robot.path import Path
 from agritwin.types import Frame, Pose2D, RowGuidance
 
 ROW_SPACING_M = 0.75
+# This unicycle does not slide in turns (the PyBullet robot does, and the loop's defaults allow for it).
+KINEMATIC_PARAMS = ControlParams(turn_slip_m=0.0)
 SIM_DT_S = 0.01
 CAMERA_FPS = 15.0
 # The synthetic navigation unit fits its line over this ground window (robot frame), a little different from the
@@ -59,7 +61,7 @@ class SynthVision:
     def __post_init__(self):
         self._paths = [Path.from_polyline(r) for r in self.rows]
 
-    def __call__(self, frame: Frame, camera: CameraModel) -> RowGuidance:
+    def __call__(self, frame: Frame, camera: CameraModel, prior: RowGuidance | None = None) -> RowGuidance:
         pose = self.poses[frame.stamp_s]
         c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
         ahead = np.array([pose.x_m + c, pose.y_m + s])
@@ -98,9 +100,11 @@ class Trace:
 
 def run(legs_lines: list[np.ndarray], *, speed_mps: float, headland_m: float = 3.0, start: Pose2D | None = None,
         yaw_scale: float = 1.0, delay_s: float = 0.05, seed: int = 0, vision: SynthVision | None = None,
-        rows: list[np.ndarray] | None = None, params: ControlParams = ControlParams(), max_time_s: float = 200.0,
-        odom_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> tuple[Trace, OnboardLoop]:
-    """Drive the mission's legs (given in driving order) until done or max_time_s; returns every loop tick."""
+        rows: list[np.ndarray] | None = None, params: ControlParams = KINEMATIC_PARAMS, max_time_s: float = 200.0,
+        odom_offset: tuple[float, float, float] = (0.0, 0.0, 0.0), dispatched: bool = False,
+        turn_zone_m: float | None = None, on_tick=None) -> tuple[Trace, OnboardLoop]:
+    """Drive the mission's legs (given in driving order) until done or max_time_s; returns every loop tick.
+    dispatched: on_tick(loop, t) is called before each loop step (to release rows, as a fleet harness does)."""
     legs = tuple(RowLeg(row_id=i, centerline=l) for i, l in enumerate(legs_lines))
     mission = Mission("r1", legs, speed_mps=speed_mps, headland_width_m=headland_m)
     if start is None:
@@ -114,7 +118,8 @@ def run(legs_lines: list[np.ndarray], *, speed_mps: float, headland_m: float = 3
         c, s = math.cos(oyaw), math.sin(oyaw)
         return Pose2D(c * p.x_m - s * p.y_m + ox, s * p.x_m + c * p.y_m + oy, p.yaw_rad + oyaw)
 
-    loop = OnboardLoop(mission, CameraModel(), odom(start), params=params, guidance_fn=vision)
+    loop = OnboardLoop(mission, CameraModel(), odom(start), params=params, guidance_fn=vision, dispatched=dispatched,
+                       turn_zone_m=turn_zone_m)
     x, y, yaw = start.x_m, start.y_m, start.yaw_rad
     pending: deque = deque()
     applied = (0.0, 0.0)
@@ -131,6 +136,8 @@ def run(legs_lines: list[np.ndarray], *, speed_mps: float, headland_m: float = 3
             vision.poses[t] = pose
             next_cam += n_cam
         if i % n_ctl == 0:
+            if on_tick is not None:
+                on_tick(loop, t)
             cmd = loop.step(t, frame, odom(pose))
             trace.t.append(t); trace.pose.append(pose); trace.mode.append(cmd.mode)
             trace.row_id.append(cmd.row_id); trace.cmd.append(cmd)

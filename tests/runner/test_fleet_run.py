@@ -2,7 +2,7 @@
 
 Two robots on a 4-row field of 6 m rows: r1 works rows 0, 1 and r2 rows 2, 3, so r1's second row runs beside
 r2's first (0.75 m apart, less than a robot's 0.83 m outer width). r2's link is down while it waits at the end of
-its first row: r1 must wait at the headland until r2 has left, or they would touch."""
+its first row: it waits parked deep in the headland, so r1 can finish beside it without touching."""
 
 import pytest
 import yaml
@@ -11,15 +11,15 @@ from agritwin.runner.simrun import run_scenario
 from agritwin.scenario import load_scenario
 
 SCENARIO = {
-    "name": "fleet-headland-test", "seed": 5, "duration_s": 120, "render_workers": 0,
+    "name": "fleet-headland-test", "seed": 5, "duration_s": 200, "render_workers": 0,
     "field": {"file": "demo-6rows.yaml",
               "overrides": {"perimeter": [[-3.5, -3.5], [9.5, -3.5], [9.5, 5.75], [-3.5, 5.75]],
                             "rows": {"count": 4, "length_m": 6.0}}},
-    "fleet": {"link": {"latency_s": 0.3, "jitter_s": 0.15, "loss": 0.3}, "outages_s": {"r2": [[2.0, 50.0]]},
-              "offline_policy": "hold", "lost_after_s": 60.0},
+    "fleet": {"link": {"latency_s": 0.3, "jitter_s": 0.15, "loss": 0.3}, "outages_s": {"r2": [[2.0, 122.0]]},
+              "offline_policy": "hold", "lost_after_s": 150.0},
     "robots": [{"id": "r1", "speed_mps": 0.5}, {"id": "r2", "speed_mps": 0.5}],
 }
-OUTAGE = (2.0, 50.0)
+OUTAGE = (2.0, 122.0)  # 120 s, shorter than lost_after_s: r2 keeps its rows and resumes
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +34,10 @@ def run(tmp_path_factory):
 def test_every_row_done_exactly_once_and_no_contacts(run):
     result, m = run
     assert m["fleet"]["rows"]["completed"] == 4 and m["fleet"]["rows"]["covered_twice"] == 0
+    assert m["fleet"]["rows"]["driven"] == 4 and m["fleet"]["rows"]["driven_twice"] == 0
+    assert m["fleet"]["coverage_fraction"] == 1.0
+    # The last row is reported done after the outage (r2 resumes then) and before the run ends.
+    assert OUTAGE[1] < m["fleet"]["makespan_s"] <= m["sim"]["sim_time_s"]
     assert m["clearance"]["contacts"] == 0
     assert m["clearance"]["min_robot_distance_m"] > 0.83
 
@@ -46,8 +50,21 @@ def test_messages_at_most_once_under_30_percent_loss(run):
     assert msgs["delivered"] + msgs["lost"] == msgs["sent"] and msgs["lost"] <= 1
 
 
-def test_r1_waits_in_the_headland_for_r2(run):
-    assert run[1]["fleet"]["headland_blocked_ticks"]["r1"] > 0
+def test_held_robot_parks_clear_of_its_neighbours_row_end(run):
+    """r2, held during its outage, waits deep in the headland past row 2's end, not beside row 1's end: r1 works
+    row 1 and parks there too while r2 is held (standing at its exit point, r2 would block row 1 until the link
+    came back)."""
+    result, _ = run
+    from agritwin.runner.fleet_run import HeadlandParams, headland_layout
+    from agritwin.robot.control import ControlParams
+    layout = headland_layout(HeadlandParams(), headland_width_m=result.field.spec.headland_width_m,
+                             control=ControlParams())
+    row_end_x = float(result.field.rows[2].centerline[-1][0])
+    held = [s for s in result.records["r2"].samples if s[10] == "wait" and OUTAGE[0] + 5 < s[0] < OUTAGE[1]]
+    assert held
+    assert min(s[2] for s in held) - row_end_x >= layout.park_m[-1] - 0.1
+    r1_on_rows = [s[0] for s in result.records["r1"].samples if s[10] == "row"]
+    assert result.records["r1"].samples[-1][10] == "done" and max(r1_on_rows) < OUTAGE[1]
 
 
 def test_hold_policy_no_row_started_while_offline(run):
@@ -58,6 +75,9 @@ def test_hold_policy_no_row_started_while_offline(run):
     assert waiting
     after_wait = [t for t, mode, _ in modes if waiting[0] < t < OUTAGE[1] and mode != "wait"]
     assert not after_wait
+    # Link back: it resumes with its next row (row 3), which nobody else took.
+    resumed = [(t, row) for t, mode, row in modes if t >= OUTAGE[1] and mode == "row"]
+    assert resumed and resumed[0][1] == 3
 
 
 def test_headland_params_are_checked():
