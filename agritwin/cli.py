@@ -24,6 +24,7 @@ COMMANDS: dict[str, str] = {
     "hal": "agritwin.commands.hal",
     "plan": "agritwin.commands.plan",
     "weeds": "agritwin.commands.weeds",
+    "mirror": "agritwin.commands.mirror",
 }
 
 

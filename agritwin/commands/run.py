@@ -16,6 +16,9 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, help="override the scenario's seed")
     p.add_argument("--duration", type=float, help="override the scenario's duration (s of simulated time)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--mirror", metavar="URL", help="stream the robots to a mirror (agritwin mirror), e.g. "
+                                                 "http://127.0.0.1:8765")
+    p.add_argument("--token", help="the mirror's token (default: $AGRITWIN_MIRROR_TOKEN)")
     p.set_defaults(func=run)
 
 
@@ -54,9 +57,31 @@ def run(args) -> int:
         raise ScenarioError(f"--duration: must be > 0, got {args.duration}")
     out = args.out or Path("runs") / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     bar = None if args.quiet else ProgressBar()
-    result = run_scenario(scenario, field_spec, seed=args.seed, duration_s=args.duration, progress=bar)
-    if bar is not None:
-        bar.close()
+    client, feed = _mirror_feed(args, scenario) if args.mirror else (None, None)
+    try:
+        result = run_scenario(scenario, field_spec, seed=args.seed, duration_s=args.duration, progress=bar,
+                              observer=feed)
+    finally:
+        if bar is not None:
+            bar.close()
+        if client is not None:
+            client.close()
     metrics = write_all(result, out)
     print(summary(metrics, out))
+    if client is not None:
+        print(f"mirror: {client.sent} messages sent, {client.dropped} dropped" +
+              (f" ({client.error})" if client.error else ""))
     return 130 if result.interrupted else 0
+
+
+def _mirror_feed(args, scenario):
+    """The robots' link to the mirror and the run's observer that feeds it."""
+    import os
+
+    from agritwin.commands.mirror import TOKEN_ENV
+    from agritwin.fleet.mirror.client import MirrorClient
+    from agritwin.fleet.mirror.run_feed import RunFeed
+
+    token = args.token or os.environ.get(TOKEN_ENV, "")
+    client = MirrorClient(args.mirror, token=token, robot_ids=[r.id for r in scenario.robots])
+    return client, RunFeed(client)
