@@ -61,7 +61,9 @@ def run(args) -> int:
         "rows + guidance": lambda f: row_guidance(detect_rows(f), camera),
         "weeds (detect_weeds)": detect_weeds,
     }
-    print(f"perception bench: {FRAME_WIDTH_PX}×{FRAME_HEIGHT_PX} frames, {args.frames} frames, 1 thread")
+    # detect_rows must be timed on one thread: the figure is per core, and the robot shares its CPU.
+    print(f"perception bench: {FRAME_WIDTH_PX}×{FRAME_HEIGHT_PX} frames, {args.frames} frames, "
+          f"{cv2.getNumThreads()} OpenCV thread")
     for name, fn in units.items():
         per_frame_s = _time(fn, frames, args.frames)
         print(f"{name:24s} {1.0 / per_frame_s:8.0f} fps  {per_frame_s * 1e3:7.3f} ms/frame")

@@ -7,6 +7,7 @@ from typing import Literal
 
 import cv2
 import numpy as np
+from numba import njit
 
 
 @dataclass(frozen=True)
@@ -24,14 +25,20 @@ class GreennessParams:
 
 
 def excess_green(rgb: np.ndarray) -> np.ndarray:
-    """Excess-green greyscale, eq. 1: a = 2G − R − B clipped to [0, 255] (uint8, H×W).
+    """Excess-green greyscale, eq. 1: a = 2G − R − B clipped to [0, 255] (uint8, H×W)."""
+    rgb = np.ascontiguousarray(rgb)
+    return _excess_green_kernel(rgb.reshape(-1)).reshape(rgb.shape[:2])
 
-    OpenCV's saturating 8-bit output does the clipping in one pass; the 16-bit sums keep 2G and R+B exact.
-    """
-    r, g, b = cv2.split(rgb)
-    two_g = cv2.add(g, g, dtype=cv2.CV_16S)
-    r_plus_b = cv2.add(r, b, dtype=cv2.CV_16S)
-    return cv2.subtract(two_g, r_plus_b, dtype=cv2.CV_8U)
+
+@njit(cache=True, nogil=True)
+def _excess_green_kernel(flat_rgb: np.ndarray) -> np.ndarray:
+    # One pass over the interleaved pixels in 16-bit integers (−510…510 fits), which the compiler vectorises.
+    n = len(flat_rgb) // 3
+    out = np.empty(n, np.uint8)
+    for i in range(n):
+        v = (np.int16(flat_rgb[3 * i + 1]) << 1) - np.int16(flat_rgb[3 * i]) - np.int16(flat_rgb[3 * i + 2])
+        out[i] = np.uint8(min(max(v, np.int16(0)), np.int16(255)))
+    return out
 
 
 def binarize(grey: np.ndarray, *, params: GreennessParams) -> np.ndarray:

@@ -11,10 +11,11 @@ sampled in a few image rows of a horizontally blurred mask, and the best one sta
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
+from numba import njit
 
 
 @dataclass(frozen=True)
@@ -36,57 +37,173 @@ class LatticeParams:
 def lattice_contrast(mask: np.ndarray, coeffs: np.ndarray, *, y_bottom_px: float, y_top_px: float,
                      params: LatticeParams) -> float:
     """Mean mask along the grid's rows minus the highest off-row mean (grid coefficients c_b, t, q, d_b, g, q_k)."""
-    ys, rows = _sample_rows(mask, y_bottom_px=y_bottom_px, y_top_px=y_top_px, params=params)
-    return _contrast(rows, ys - y_bottom_px, coeffs, params=params)
+    return float(lattice_contrasts(sample_rows(mask, y_bottom_px=y_bottom_px, y_top_px=y_top_px, params=params),
+                                   np.asarray(coeffs, float)[None, :], params=params)[0])
 
 
-def _sample_rows(mask: np.ndarray, *, y_bottom_px: float, y_top_px: float, params: LatticeParams):
-    """The image rows the contrast is measured in and the horizontally blurred mask there."""
-    ys = np.unique(np.linspace(max(0.0, y_top_px), y_bottom_px, params.n_sample_rows).round().astype(np.intp))
-    rows = mask[ys].astype(np.float32)
-    box_px = max(1, int(round(params.blur_width_frac * mask.shape[1])))
-    if box_px > 1:
-        rows = cv2.blur(rows, (box_px, 1), borderType=cv2.BORDER_CONSTANT)
-    return ys, rows
+@dataclass(frozen=True)
+class SampledRows:
+    """The image rows the contrast is measured in (y_rel_px: relative to the grid's bottom row) and the
+    horizontally blurred mask there, flattened with one zero column either side of every row (padded), beside
+    ones inside the image and zeros on the pads (inside): a probe off the image reads 0 from both."""
+
+    y_rel_px: np.ndarray
+    width_px: int
+    padded: np.ndarray
+    inside: np.ndarray
 
 
-def _contrast(rows: np.ndarray, yp: np.ndarray, coeffs: np.ndarray, *, params: LatticeParams) -> float:
-    width = rows.shape[1]
-    c_b, t, q, d_b, g, q_k = coeffs
-    c, d, bend = c_b + t * yp + q * yp**2, d_b + g * yp, q_k * yp**2
-    if (d <= 1.0).any():
-        return -np.inf
-    # Rows at whole k; off-row probes at k + 1/3, 1/2, 2/3: at twice the true spacing the midway probe falls on
-    # a missed row, at three times the third-way probes do. All probes in one gather.
-    ks = np.arange(np.floor((0 - c) / d).min() - 1, np.ceil((width - 1 - c) / d).max() + 1)
-    fracs = np.array((0.0,) + params.off_row_fracs)
-    x = c[:, None, None] + (ks[None, :, None] + fracs[None, None, :]) * (d + bend)[:, None, None]
-    inside = (x >= 0) & (x <= width - 1)
-    xi = np.where(inside, x, 0).round().astype(np.intp)
-    val = np.where(inside, rows[np.arange(len(yp))[:, None, None], xi], 0.0)
-    n = inside.sum(axis=(0, 1))
-    if (n == 0).any():
-        return -np.inf
-    means = val.sum(axis=(0, 1)) / n
-    return float(means[0] - means[1:].max())
+def sample_rows(mask: np.ndarray, *, y_bottom_px: float, y_top_px: float, params: LatticeParams) -> SampledRows:
+    """The mask in n_sample_rows rows between the top of the points and the bottom, blurred along each row."""
+    height, width = mask.shape
+    ys = _sample_heights(max(0.0, y_top_px), y_bottom_px, params.n_sample_rows)
+    box_px = max(1, int(round(params.blur_width_frac * width)))
+    padded = _blurred_rows(mask, ys, box_px)
+    return SampledRows(ys - y_bottom_px, width, padded, _inside_pads(len(ys), width))
 
 
-def choose_lattice(mask: np.ndarray, coeffs: np.ndarray, *, y_bottom_px: float, y_top_px: float,
+@njit(cache=True, nogil=True)
+def _blurred_rows(mask, ys, box_px):
+    """Rows ys of the mask box-blurred along the row (as cv2.blur's float32 mean with zeros outside: the window
+    of column x is [x − box/2, x − box/2 + box)), flattened with one zero column either side of every row."""
+    width = mask.shape[1]
+    out = np.zeros(len(ys) * (width + 2), np.float32)
+    scale = 1.0 / box_px
+    lead = box_px // 2
+    for r in range(len(ys)):
+        row = mask[ys[r]]
+        base = r * (width + 2) + 1
+        count = 0
+        for x in range(min(box_px - lead, width)):  # the window of column 0 is [−lead, box − lead)
+            count += row[x]
+        for x in range(width):
+            out[base + x] = np.float32(count * scale)
+            if x + box_px - lead < width:
+                count += row[x + box_px - lead]
+            if x - lead >= 0:
+                count -= row[x - lead]
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _sample_heights(y_top_px: float, y_bottom_px: float, n: int) -> np.ndarray:
+    out = np.unique(np.linspace(y_top_px, y_bottom_px, n).round().astype(np.intp))
+    out.flags.writeable = False
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _inside_pads(n_rows: int, width: int) -> np.ndarray:
+    out = np.zeros((n_rows, width + 2), np.float32)
+    out[:, 1:-1] = 1.0
+    out = out.ravel()
+    out.flags.writeable = False
+    return out
+
+
+def lattice_contrasts(sampled: SampledRows, coeffs: np.ndarray, *, params: LatticeParams) -> np.ndarray:
+    """Contrast of every candidate grid (candidates × 6 coefficients) in one gather; −inf for a grid whose spacing
+    closes up in the sampled rows or that puts no probe inside the image."""
+    return _contrasts_kernel(np.asarray(sampled.y_rel_px, np.float64), int(sampled.width_px), sampled.padded,
+                             sampled.inside, np.ascontiguousarray(coeffs, np.float64),
+                             np.array(params.off_row_fracs, np.float64))
+
+
+@njit(cache=True, nogil=True)
+def _contrasts_kernel(yp, width, padded, inside, coeffs, off_row_fracs):
+    """Every candidate's contrast. Rows at whole k; off-row probes at k + 1/3, 1/2, 2/3: at twice the true spacing
+    the midway probe falls on a missed row, at three times the third-way probes do. The k range is that of all
+    candidates; a probe off the image (x < 0 or x > width − 1) reads the zero pads of both arrays."""
+    n_cand, n_rows = coeffs.shape[0], len(yp)
+    n_probe = len(off_row_fracs) + 1
+    c = np.empty((n_cand, n_rows))
+    d = np.empty((n_cand, n_rows))
+    closed = np.zeros(n_cand, np.bool_)
+    for j in range(n_cand):
+        c_b, t, q, d_b, g = coeffs[j, 0], coeffs[j, 1], coeffs[j, 2], coeffs[j, 3], coeffs[j, 4]
+        for r in range(n_rows):
+            c[j, r] = c_b + t * yp[r] + q * (yp[r] * yp[r])
+            d[j, r] = d_b + g * yp[r]
+            closed[j] |= d[j, r] <= 1.0
+    k_lo, k_hi = np.inf, -np.inf
+    for j in range(n_cand):
+        for r in range(n_rows):
+            if closed[j]:
+                d[j, r] = 1.0
+            k_lo = min(k_lo, np.floor((0 - c[j, r]) / d[j, r]))
+            k_hi = max(k_hi, np.ceil((width - 1 - c[j, r]) / d[j, r]))
+    fracs = np.zeros(n_probe)
+    for p in range(1, n_probe):
+        fracs[p] = off_row_fracs[p - 1]
+    half = (width - 1) / 2
+    scores = np.empty(n_cand)
+    val = np.empty(n_probe)
+    cnt = np.empty(n_probe)
+    for j in range(n_cand):
+        val[:] = 0.0
+        cnt[:] = 0.0
+        q_k = coeffs[j, 5]
+        for r in range(n_rows):
+            step = d[j, r] + q_k * (yp[r] * yp[r])
+            row_start = r * (width + 2) + 1.0
+            k = k_lo - 1
+            while k < k_hi + 1:
+                for p in range(n_probe):
+                    x = c[j, r] + (k + fracs[p]) * step
+                    if not abs(x - half) <= half:
+                        x = -1.0
+                    i = int(np.rint(x) + row_start)
+                    val[p] += padded[i]
+                    cnt[p] += inside[i]
+                k += 1.0
+        best_off = -np.inf
+        empty = cnt[0] == 0
+        for p in range(1, n_probe):
+            best_off = max(best_off, val[p] / cnt[p] if cnt[p] > 0 else np.nan)
+            empty |= cnt[p] == 0
+        scores[j] = -np.inf if closed[j] or empty else val[0] / cnt[0] - best_off
+    return scores
+
+
+def lattice_candidates(coeffs: np.ndarray, *, params: LatticeParams) -> np.ndarray:
+    """The start's grid first, then its spacing times every other factor at every phase (candidates × 6)."""
+    phase, factor = _phases_and_factors(params.factors)
+    # Phase p of a coarser lattice starts p old spacings to the right; the centre row moves with it.
+    return np.concatenate([coeffs[None, :3] + phase * coeffs[None, 3:], coeffs[None, 3:] * factor], axis=1)
+
+
+@functools.lru_cache(maxsize=8)
+def _phases_and_factors(factors: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Phase and spacing factor of every candidate (candidates × 1 each, the start's own lattice first)."""
+    pairs = [(0.0, 1.0)] + [(float(p), f) for f in factors if f != 1.0 for p in range(max(1, int(round(f))))]
+    phase, factor = (np.array(v)[:, None] for v in zip(*pairs))
+    phase.flags.writeable = factor.flags.writeable = False
+    return phase, factor
+
+
+def choose_lattice(mask: np.ndarray | SampledRows, coeffs: np.ndarray, *, y_bottom_px: float, y_top_px: float,
                    params: LatticeParams) -> np.ndarray:
-    """The candidate grid coefficients (spacing × factor, every phase) with the best row/off-row contrast."""
-    ys, rows = _sample_rows(mask, y_bottom_px=y_bottom_px, y_top_px=y_top_px, params=params)
-    yp = ys - y_bottom_px
-    best = coeffs
-    best_score = _contrast(rows, yp, coeffs, params=params) + params.min_gain
-    for f in params.factors:
-        if f == 1.0:
-            continue
-        for phase in range(max(1, int(round(f)))):
-            c = coeffs.copy()
-            # Phase p of a coarser lattice starts p old spacings to the right; the centre row moves with it.
-            c[:3] = coeffs[:3] + phase * coeffs[3:]
-            c[3:] = coeffs[3:] * f
-            score = _contrast(rows, yp, c, params=params)
-            if score > best_score:
-                best, best_score = c, score
-    return best
+    """The candidate grid coefficients (spacing × factor, every phase) with the best row/off-row contrast; the
+    start's own lattice wins unless another beats it by min_gain (the first such on ties). mask: the vegetation
+    mask, or its rows already sampled for this grid's height range."""
+    sampled = mask if isinstance(mask, SampledRows) else sample_rows(
+        mask, y_bottom_px=y_bottom_px, y_top_px=y_top_px, params=params)
+    phase, factor = _phases_and_factors(params.factors)
+    return _choose_kernel(np.asarray(sampled.y_rel_px, np.float64), int(sampled.width_px), sampled.padded,
+                          sampled.inside, np.asarray(coeffs, np.float64), phase, factor,
+                          np.array(params.off_row_fracs, np.float64), float(params.min_gain))
+
+
+@njit(cache=True, nogil=True)
+def _choose_kernel(yp, width, padded, inside, coeffs, phase, factor, off_row_fracs, min_gain):
+    """choose_lattice's candidates (as lattice_candidates) and their best."""
+    n_cand = len(phase)
+    cands = np.empty((n_cand, 6))
+    for j in range(n_cand):
+        for i in range(3):
+            cands[j, i] = coeffs[i] + phase[j, 0] * coeffs[3 + i]
+            cands[j, 3 + i] = coeffs[3 + i] * factor[j, 0]
+    scores = _contrasts_kernel(yp, width, padded, inside, cands, off_row_fracs)
+    scores[0] += min_gain
+    best = np.argmax(scores)
+    return cands[best].copy() if scores[best] > scores[0] else coeffs.copy()

@@ -1,7 +1,7 @@
 """Beyond the paper, before the row grid: one straight row per Hough line, refitted through its own points.
 
 Each Hough line's inlier points (one per strip) get a least-squares line x = slope·y + intercept, in closed form
-from five sums per row (one bincount each, all rows at once). Rows cannot cross in the image nor crowd a
+from five sums per row (one compiled kernel for the fits and the untangling). Rows cannot cross in the image nor crowd a
 neighbour, so of two that do, the one with fewer points goes. These straight rows only start the row grid, which
 refits every row through denser points; straight seeds start it better than per-row curves (measured on CRBD).
 """
@@ -11,8 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from agritwin.perception.hough import HoughLine
+from agritwin.perception.small_kernels import median_of_sorted, sorted_copy, stable_argsort
 from agritwin.perception.strips import LocalizationPoints
 
 
@@ -49,49 +51,122 @@ def straight_rows(points: LocalizationPoints, lines: list[HoughLine], *, params:
     n_rows = len(lines)
     if n_rows == 0:
         return StraightRows(*(np.zeros(0) for _ in range(5)), np.zeros(0, np.intp))
-    counts = np.array([len(l.inliers) for l in lines])
+    counts = np.array([len(l.inliers) for l in lines], np.int64)
     idx = np.concatenate([l.inliers for l in lines])
-    label = np.repeat(np.arange(n_rows), counts)
-    y, x = points.y_px[idx], points.x_px[idx]
-    # Heights relative to the mean height keep the normal equations well conditioned.
-    y0 = float(y.mean())
-    yc = y - y0
-    n = counts.astype(float)
-    s_y = np.bincount(label, yc, n_rows)
-    s_yy = np.bincount(label, yc * yc, n_rows)
-    s_x = np.bincount(label, x, n_rows)
-    s_xy = np.bincount(label, x * yc, n_rows)
-    det = n * s_yy - s_y * s_y
     theta = np.array([l.theta_rad for l in lines])
+    # Points at one height only give no slope: such a row keeps the Hough line's.
     hough_slope = np.cos(theta) / np.sin(theta)
-    # Points at one height only give no slope: keep the Hough line's.
-    flat = det <= 1e-9 * np.maximum(n * n, 1.0)
-    slope = np.where(flat, hough_slope, (n * s_xy - s_y * s_x) / np.where(flat, 1.0, det))
-    intercept = (s_x - slope * s_y) / n - slope * y0
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    y_top = np.minimum.reduceat(y, starts)
-    y_bottom = np.maximum.reduceat(y, starts)
-    rows = StraightRows(slope, intercept, y_top, y_bottom, counts, np.arange(n_rows))
-    keep = _untangle(rows, np.unique(points.y_px), params=params)
+    slope, intercept, y_top, y_bottom, keep = _seeds_kernel(
+        np.asarray(points.x_px, np.float64), np.asarray(points.y_px, np.float64), idx, counts, hough_slope,
+        float(params.min_spacing_frac))
     return StraightRows(slope[keep], intercept[keep], y_top[keep], y_bottom[keep], counts[keep], keep)
 
 
-def _untangle(rows: StraightRows, y_px: np.ndarray, *, params: SeedParams) -> np.ndarray:
-    """Indices of the rows to keep, left to right at the lowest height y_px[-1]."""
-    xs = rows.x_at(y_px)  # rows × heights
-    keep = np.argsort(xs[:, -1], kind="stable")
+@njit(cache=True, nogil=True)
+def _seeds_kernel(px, py, idx, counts, hough_slope, min_spacing_frac):
+    """Least-squares lines (closed form from five sums per row) and the rows kept by untangling, left to right."""
+    n_rows = len(counts)
+    y = py[idx]
+    # Heights relative to the mean height keep the normal equations well conditioned.
+    y0 = _pairwise_sum(y) / len(y)
+    slope, intercept = np.empty(n_rows), np.empty(n_rows)
+    y_top, y_bottom = np.empty(n_rows), np.empty(n_rows)
+    a = 0
+    for r in range(n_rows):
+        s_y = s_yy = s_x = s_xy = 0.0
+        lo, hi = np.inf, -np.inf
+        for j in range(a, a + counts[r]):
+            yc = y[j] - y0
+            x = px[idx[j]]
+            s_y += yc
+            s_yy += yc * yc
+            s_x += x
+            s_xy += x * yc
+            lo, hi = min(lo, y[j]), max(hi, y[j])
+        a += counts[r]
+        n = float(counts[r])
+        det = n * s_yy - s_y * s_y
+        if det <= 1e-9 * max(n * n, 1.0):
+            slope[r] = hough_slope[r]
+        else:
+            slope[r] = (n * s_xy - s_y * s_x) / det
+        intercept[r] = (s_x - slope[r] * s_y) / n - slope[r] * y0
+        y_top[r], y_bottom[r] = lo, hi
+    return slope, intercept, y_top, y_bottom, _untangle(slope, intercept, counts, _unique(py), min_spacing_frac)
+
+
+@njit(cache=True, nogil=True)
+def _untangle(slope, intercept, n_points, y_px, min_spacing_frac):
+    """Indices of the rows to keep, left to right at the lowest height y_px[-1]: rows cannot cross in the image nor
+    crowd a neighbour, so of two that do, the one with fewer points goes."""
+    n_y = len(y_px)
+    xs = np.empty((len(slope), n_y))
+    for r in range(len(slope)):
+        for j in range(n_y):
+            xs[r, j] = slope[r] * y_px[j] + intercept[r]
+    keep = stable_argsort(xs[:, -1].copy())
     while len(keep) >= 2:
-        gaps = np.diff(xs[keep], axis=0)
+        gaps = np.empty((len(keep) - 1, n_y))
+        for i in range(len(keep) - 1):
+            for j in range(n_y):
+                gaps[i, j] = xs[keep[i + 1], j] - xs[keep[i], j]
         # Spacing shrinks towards the horizon, so each gap is judged against the median gap at its own height.
-        median_gap = np.median(gaps, axis=0, keepdims=True)
-        bad = ((gaps < params.min_spacing_frac * median_gap) | (gaps <= 0)).any(axis=1)
-        if not bad.any():
-            break
-        pairs = np.flatnonzero(bad)
-        n_left, n_right = rows.n_points[keep[pairs]], rows.n_points[keep[pairs + 1]]
+        median_gap = np.empty(n_y)
+        for j in range(n_y):
+            median_gap[j] = median_of_sorted(sorted_copy(gaps[:, j].copy()))
         # The pair whose weaker row is weakest loses that row (first such pair on ties).
-        weaker = np.minimum(n_left, n_right)
-        i = int(np.argmin(weaker))
-        drop = pairs[i] if n_left[i] <= n_right[i] else pairs[i] + 1
-        keep = np.delete(keep, drop)
+        drop, weakest = -1, 0
+        for i in range(len(keep) - 1):
+            bad = False
+            for j in range(n_y):
+                if gaps[i, j] < min_spacing_frac * median_gap[j] or gaps[i, j] <= 0:
+                    bad = True
+            if bad:
+                weaker = min(n_points[keep[i]], n_points[keep[i + 1]])
+                if drop < 0 or weaker < weakest:
+                    weakest = weaker
+                    drop = i if n_points[keep[i]] <= n_points[keep[i + 1]] else i + 1
+        if drop < 0:
+            break
+        for i in range(drop, len(keep) - 1):
+            keep[i] = keep[i + 1]
+        keep = keep[:-1]
     return keep
+
+
+@njit(cache=True, nogil=True)
+def _unique(values):
+    """The distinct values, ascending (np.unique)."""
+    v = sorted_copy(values)
+    n = min(1, len(v))
+    for i in range(1, len(v)):
+        if v[i] != v[n - 1]:
+            v[n] = v[i]
+            n += 1
+    return v[:n]
+
+
+@njit(cache=True, nogil=True)
+def _pairwise_sum(a):
+    """numpy's summation order for a contiguous float64 array (so the mean is bit for bit np.mean's)."""
+    n = len(a)
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[i]
+        return res
+    if n <= 128:
+        r = a[:8].copy()
+        i = 8
+        while i < n - n % 8:
+            for j in range(8):
+                r[j] += a[i + j]
+            i += 8
+        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+        while i < n:
+            res += a[i]
+            i += 1
+        return res
+    n2 = n // 2
+    n2 -= n2 % 8
+    return _pairwise_sum(a[:n2]) + _pairwise_sum(a[n2:])

@@ -9,10 +9,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from agritwin.perception.greenness import GreennessParams, binarize, excess_green
 from agritwin.perception.hough import HoughParams, hough_lines
-from agritwin.perception.row_grid import GridParams, RowGrid, fit_row_grid, own_fits
+from agritwin.perception.row_grid import GridParams, RowGrid, _own_fits_kernel, _unit_steps, fit_row_grid
 from agritwin.perception.row_seeds import SeedParams, straight_rows
 from agritwin.perception.rowfit import FitParams, eval_curve, fit_rows
 from agritwin.perception.strips import LocalizationPoints, StripParams, localization_point_sets, strip_bounds
@@ -96,6 +97,9 @@ class RowDetection:
         return out
 
 
+_DEFAULT_PARAMS = RowParams()
+
+
 def _check_rgb(rgb) -> np.ndarray:
     if not isinstance(rgb, np.ndarray):
         raise ValueError(f"detect_rows needs a numpy array, got {type(rgb).__name__}")
@@ -110,7 +114,7 @@ def _check_rgb(rgb) -> np.ndarray:
 
 def detect_rows(rgb: np.ndarray, params: RowParams | None = None) -> RowDetection:
     """Crop rows of an H×W×3 uint8 RGB frame of any size."""
-    p = params or RowParams()
+    p = params or _DEFAULT_PARAMS
     rgb = _check_rgb(rgb)
     height, width = rgb.shape[:2]
     exg = excess_green(rgb)
@@ -124,59 +128,133 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None) -> RowDetectio
     points = point_sets[0]
     lines = hough_lines(points.x_px, points.y_px, points.strip, n_strips=n_strips, width_px=width, params=p.hough)
     rows: list[CropRow] = []
+    bottom = None
     if p.grid.enabled and lines:
         seeds = straight_rows(points, lines, params=p.seeds)
         grid = fit_row_grid(point_sets[1], seeds, height_px=height, mask=mask, params=p.grid)
         if grid is not None:
-            rows = _grid_rows(grid, point_sets[1], width_px=width, params=p.grid)
+            rows, bottom = _grid_rows(grid, point_sets[1], width_px=width, params=p.grid)
     if not rows and lines:
         # Without the grid (or when it finds no lattice), each row is fitted on its own.
+        bottom = None
         rows = [CropRow(c.coeffs, c.y_range_px, c.line.rho_px, c.line.theta_rad,
                         np.stack([points.x_px[c.point_index], points.y_px[c.point_index]], axis=1),
                         np.stack([c.fill_x_px, c.fill_y_px], axis=1))
                 for c in fit_rows(points, lines, n_strips=n_strips, width_px=width, params=p.fit)]
     center, confidence = None, 0.0
     if rows:
-        bottom = np.array([r.x_at(height - 1) for r in rows])
+        if bottom is None:
+            bottom = np.array([r.x_at(height - 1) for r in rows])
         center = rows[int(np.argmin(np.abs(bottom - (width - 1) / 2)))]
         confidence = min(1.0, len(np.unique(center.points_xy[:, 1])) / n_strips)
     return RowDetection(rows, center, confidence, width, height, bounds, points, exg)
 
 
-def _grid_rows(grid: RowGrid, points: LocalizationPoints, *, width_px: int, params: GridParams) -> list[CropRow]:
-    """The grid's rows that cross the image between its top of support and the bottom, left to right."""
-    y_b, y_t = grid.y_bottom_px, grid.y_top_px
-    d_b, d_t = float(grid.spacing(y_b)), float(grid.spacing(y_t))
-    if not (d_b > params.min_spacing_px and d_t > params.min_spacing_px):
-        return []
-    c_b, c_t = float(grid.x(0, y_b)), float(grid.x(0, y_t))
-    ks = [np.floor((0 - c_b) / d_b), np.ceil((width_px - 1 - c_b) / d_b),
-          np.floor((0 - c_t) / d_t), np.ceil((width_px - 1 - c_t) / d_t)]
+def _grid_rows(grid: RowGrid, points: LocalizationPoints, *, width_px: int,
+               params: GridParams) -> tuple[list[CropRow], np.ndarray | None]:
+    """The grid's rows that cross the image between its top of support and the bottom, left to right, and their
+    columns at the bottom."""
+    n_rows, coeffs, rho, theta, xy, cuts, bottom = _grid_rows_kernel(
+        np.asarray(grid.coeffs, np.float64), float(grid.y_bottom_px), float(grid.y_top_px), grid.point_k,
+        points.x_px, points.y_px, float(width_px), float(params.min_spacing_px), int(params.min_row_points),
+        float(params.own_fit_min_points), float(params.own_fit_prior_weight), _unit_steps(params.prior_samples),
+        float(params.own_fit_max_dev_frac))
+    if n_rows == 0:
+        return [], None
+    y_range = (float(grid.y_top_px), float(grid.y_bottom_px))
+    no_fill = np.zeros((0, 2))
+    rho_l, theta_l, cuts_l = rho.tolist(), theta.tolist(), cuts.tolist()
+    rows = [CropRow(coeffs[i], y_range, rho_l[i], theta_l[i], xy[cuts_l[i]:cuts_l[i + 1]], no_fill)
+            for i in range(n_rows)]
+    return rows, bottom
+
+
+@njit(cache=True, nogil=True)
+def _grid_rows_kernel(grid_coeffs, y_b, y_t, point_k, px, py, width_px, min_spacing_px, min_row_points,
+                      own_fit_min_points, own_fit_prior_weight, unit_steps, own_fit_max_dev_frac):
+    """Rows of the grid to report: their polynomials (own fits), Hough-style lines of their chords, their points
+    (grouped by row, ascending within a row, with cuts) and their bottom columns. Zero rows: none to report."""
+    c_b, t, q, d_b, g, q_k = (grid_coeffs[0], grid_coeffs[1], grid_coeffs[2], grid_coeffs[3], grid_coeffs[4],
+                              grid_coeffs[5])
+    none = (0, np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros((0, 2)), np.zeros(1, np.int64), np.zeros(0))
+    yp_t = y_t - y_b
+    d_t = d_b + g * yp_t
+    if not (d_b > min_spacing_px and d_t > min_spacing_px):
+        return none
+    c_t = c_b + t * yp_t + q * yp_t**2
+    k_min_img = min(np.floor((0 - c_b) / d_b), np.floor((0 - c_t) / d_t))
+    k_max_img = max(np.ceil((width_px - 1 - c_b) / d_b), np.ceil((width_px - 1 - c_t) / d_t))
     # Rows beyond the outermost ones with points of their own are guesses; rows between supported ones are the
     # gaps the regular spacing fills.
-    point_k = grid.point_k[np.isfinite(grid.point_k)]
-    if not len(point_k):
-        return []
-    k_min = int(point_k.min())
-    per_k = np.bincount((point_k - k_min).astype(np.intp))
-    supported = np.flatnonzero(per_k >= params.min_row_points) + k_min
-    if not len(supported):
-        return []
-    k_lo, k_hi = max(int(min(ks)), int(supported[0])), min(int(max(ks)), int(supported[-1]))
+    k_lo_pts, k_hi_pts = np.inf, -np.inf
+    for k in point_k:
+        if np.isfinite(k):
+            k_lo_pts, k_hi_pts = min(k_lo_pts, k), max(k_hi_pts, k)
+    if not np.isfinite(k_lo_pts):
+        return none
+    per_k = np.zeros(int(k_hi_pts - k_lo_pts) + 1, np.int64)
+    for k in point_k:
+        if np.isfinite(k):
+            per_k[int(k - k_lo_pts)] += 1
+    sup_lo, sup_hi = -1, -1
+    for j in range(len(per_k)):
+        if per_k[j] >= min_row_points:
+            sup_hi = j
+            if sup_lo < 0:
+                sup_lo = j
+    if sup_lo < 0:
+        return none
+    k_lo = max(k_min_img, k_lo_pts + sup_lo)
+    k_hi = min(k_max_img, k_lo_pts + sup_hi)
     if k_hi < k_lo:
-        return []
-    k_all = np.arange(k_lo, k_hi + 1)
-    xb, xt = grid.x(k_all, y_b), grid.x(k_all, y_t)
-    inside = ~((np.maximum(xb, xt) < 0) | (np.minimum(xb, xt) > width_px - 1))
-    coeffs = own_fits(grid, points, k_all, params=params)
-    slope = (xb - xt) / max(y_b - y_t, 1e-9)  # dx/dy of the chord
-    theta = np.arctan2(1.0, slope)
-    rho = (xb - slope * y_b) * np.sin(theta)
-    # Each row's points: one stable sort by row index, then contiguous slices.
-    k_pts = np.where(np.isfinite(grid.point_k), grid.point_k, np.inf)
-    order = np.argsort(k_pts, kind="stable")
-    xy = np.stack([points.x_px[order], points.y_px[order]], axis=1)
-    cuts = np.searchsorted(k_pts[order], np.concatenate([k_all - 0.5, [k_hi + 0.5]]))
-    no_fill = np.zeros((0, 2))
-    return [CropRow(coeffs[i], (y_t, y_b), float(rho[i]), float(theta[i]), xy[cuts[i]:cuts[i + 1]], no_fill)
-            for i in np.flatnonzero(inside)]
+        return none
+    n_all = int(k_hi - k_lo) + 1
+    k_all = np.empty(n_all)
+    for r in range(n_all):
+        k_all[r] = k_lo + r
+    polys = _own_fits_kernel(grid_coeffs, y_b, y_t, point_k, px, py, k_all, own_fit_min_points,
+                             own_fit_prior_weight, unit_steps, own_fit_max_dev_frac)
+    shown = np.zeros(n_all, np.bool_)
+    rho, theta = np.empty(n_all), np.empty(n_all)
+    for r in range(n_all):
+        k = k_all[r]
+        xb = c_b + k * d_b
+        xt = c_b + t * yp_t + q * yp_t**2 + k * (d_b + g * yp_t + q_k * yp_t**2)
+        shown[r] = not (max(xb, xt) < 0 or min(xb, xt) > width_px - 1)
+        slope = (xb - xt) / max(y_b - y_t, 1e-9)  # dx/dy of the chord
+        theta[r] = np.arctan2(1.0, slope)
+        rho[r] = (xb - slope * y_b) * np.sin(theta[r])
+    # Each shown row's points, in index order, one block per row.
+    row_of = np.full(n_all, -1, np.int64)
+    n_shown = 0
+    for r in range(n_all):
+        if shown[r]:
+            row_of[r] = n_shown
+            n_shown += 1
+    index = np.empty(n_shown, np.int64)
+    for r in range(n_all):
+        if shown[r]:
+            index[row_of[r]] = r
+    label = np.full(len(px), -1, np.int64)
+    cuts = np.zeros(n_shown + 1, np.int64)
+    for i in range(len(px)):
+        if np.isfinite(point_k[i]):
+            r = int(point_k[i] - k_lo)
+            if 0 <= r < n_all and row_of[r] >= 0:
+                label[i] = row_of[r]
+                cuts[row_of[r] + 1] += 1
+    for r in range(n_shown):
+        cuts[r + 1] += cuts[r]
+    xy = np.empty((cuts[-1], 2))
+    fill = cuts[:-1].copy()
+    for i in range(len(px)):
+        if label[i] >= 0:
+            xy[fill[label[i]], 0], xy[fill[label[i]], 1] = px[i], py[i]
+            fill[label[i]] += 1
+    coeffs = np.empty((n_shown, 3))
+    for j in range(n_shown):
+        for i in range(3):
+            coeffs[j, i] = polys[index[j], i]
+    # Every row is a quadratic valid down to the bottom row y_b.
+    bottom = coeffs[:, 0] * (y_b * y_b) + coeffs[:, 1] * y_b + coeffs[:, 2]
+    return n_shown, coeffs, rho[index].copy(), theta[index].copy(), xy, cuts, bottom

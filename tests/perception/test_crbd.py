@@ -10,7 +10,10 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 DATASETS = Path(os.environ.get("AGRITWIN_DATASETS", REPO.parent / "shared" / "datasets"))
 CRBD = DATASETS / "crbd-train"
-CRDA_FLOOR = 0.73  # measured 0.741 (benchmarks/crbd_eval.py); fails on a real regression
+CRDA_FLOOR = 0.75  # measured 0.754 (benchmarks/crbd_eval.py); fails on a real regression
+# Photos the grid once got wrong (spacing at a false multiple from the seeds; measured 0.605 and 0.596, were
+# 0.081 and 0.263): the column-profile start must keep them right.
+REPAIRED = {"crop_row_134.JPG": 0.5, "crop_row_214.JPG": 0.5}
 
 pytestmark = pytest.mark.skipif(not (CRBD / "split.txt").is_file(), reason=f"no CRBD at {CRBD}")
 
@@ -22,10 +25,19 @@ def _eval_module():
     return module
 
 
-def test_mean_crda_above_floor():
-    result = _eval_module().evaluate(DATASETS)
+@pytest.fixture(scope="module")
+def result():
+    return _eval_module().evaluate(DATASETS)
+
+
+def test_mean_crda_above_floor(result):
     assert len(result["images"]) == 56
     assert result["means"]["overall"] >= CRDA_FLOOR
+
+
+def test_repaired_photos_stay_repaired(result):
+    for name, floor in REPAIRED.items():
+        assert result["images"][name] >= floor, name
 
 
 def test_crda_matches_the_shared_tool():

@@ -14,6 +14,24 @@ def test_excess_green_is_eq_1():
     assert excess_green(rgb)[0, 1] == 255 and excess_green(rgb)[0, 3] == 0
 
 
+def test_excess_green_is_eq_1_for_every_red_green_pair():
+    # All 65 536 (R, G) pairs with blue at its extremes, at the saturation edges and mid-range: the one-pass
+    # fixed-point transform must agree with the integer formula everywhere.
+    rg = np.stack(np.meshgrid(np.arange(256), np.arange(256), indexing="ij"), axis=-1).reshape(-1, 2)
+    for blue in (0, 1, 2, 127, 128, 129, 253, 254, 255):
+        rgb = np.concatenate([rg, np.full((len(rg), 1), blue)], axis=1).astype(np.uint8).reshape(256, 256, 3)
+        r, g, b = (rgb[..., i].astype(int) for i in range(3))
+        assert (excess_green(rgb) == np.clip(2 * g - r - b, 0, 255)).all()
+
+
+def test_excess_green_of_a_view_and_a_single_pixel():
+    rgb = np.random.default_rng(0).integers(0, 256, (7, 9, 3), dtype=np.uint8)
+    view = rgb[:, ::-2]
+    r, g, b = (view[..., i].astype(int) for i in range(3))
+    assert (excess_green(view) == np.clip(2 * g - r - b, 0, 255)).all()
+    assert excess_green(np.array([[[0, 255, 0]]], np.uint8)).shape == (1, 1)
+
+
 def test_binarize_mean_and_otsu():
     grey = np.zeros((10, 10), np.uint8)
     grey[:, 3:5] = 200
