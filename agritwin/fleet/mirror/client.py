@@ -6,6 +6,12 @@ slow a robot keeps its newest `queue_messages` messages and drops older ones (co
 and what a robot has done so far is in every telemetry message (completed rows are cumulative). The client
 reconnects with back-off; a refused token stops it. Either is reported once, as one warning line: a run never
 fails because its mirror is away.
+
+The mirror acks every message (the fleet protocol's Ack); the client reads them (`acked` counts them) so they
+never pile up unread, but does not send again what was not acked: its robots' state is in their next message.
+When the mirror closes a connection because a newer one of the same robot took over (`CLOSE_REPLACED`: two
+robots configured with one id, or a second run of the same robots), that robot's connection stops, with one
+warning, instead of taking the id back and forth.
 """
 
 from __future__ import annotations
@@ -22,8 +28,8 @@ from websockets.asyncio.client import connect
 from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidStatus, InvalidURI
 
 from agritwin.errors import AgritwinError, ProtocolError
-from agritwin.fleet.messages import MAX_MESSAGE_BYTES, Hello
-from agritwin.fleet.mirror.protocol import RobotMessage, encode
+from agritwin.fleet.messages import MAX_MESSAGE_BYTES, Ack, Hello, decode as decode_fleet
+from agritwin.fleet.mirror.protocol import CLOSE_REPLACED, RobotMessage, encode
 
 
 @dataclass(frozen=True)
@@ -60,6 +66,8 @@ class MirrorClient:
         self.robot_ids = tuple(robot_ids)
         self.sent = 0
         self.dropped = 0
+        self.acked = 0
+        self.replaced: list[str] = []  # robots whose connection a newer one took over
         self.error: Optional[str] = None
         self._warned = False
         self._seq = {rid: 0 for rid in self.robot_ids}
@@ -137,6 +145,20 @@ class MirrorClient:
         self._seq[rid] += 1
         return self._seq[rid] - 1
 
+    async def _read_acks(self, ws, rid: str) -> None:
+        try:
+            async for raw in ws:
+                try:
+                    msg = decode_fleet(raw)
+                except ProtocolError:
+                    continue  # the mirror sends only acks: anything else is not for us
+                if isinstance(msg, Ack) and msg.robot_id == rid:
+                    self.acked += 1
+        except ConnectionClosed:
+            pass
+        finally:
+            self._wake[rid].set()  # the writer looks at the connection again
+
     async def _robot(self, rid: str) -> None:
         delay = self.params.reconnect_delay_s
         q, wake = self._queues[rid], self._wake[rid]
@@ -144,30 +166,20 @@ class MirrorClient:
             try:
                 async with connect(self.url, additional_headers=self._headers, max_size=MAX_MESSAGE_BYTES,
                                    open_timeout=self.params.open_timeout_s, compression=None) as ws:
-                    await ws.send(encode(Hello(robot_id=rid, seq=self._next(rid), stamp_s=self._stamp[rid],
-                                               applied_seq=-1)))
-                    self._connected[rid] = True
                     delay = self.params.reconnect_delay_s
-                    while True:
-                        while q:
-                            msg = q[0]
-                            try:
-                                text = encode(replace(msg, seq=self._next(rid)))
-                            except ProtocolError as exc:
-                                q.popleft()
-                                self.dropped += 1
-                                self._warn_once(f"mirror: a message could not be sent ({exc})")
-                                continue
-                            await ws.send(text)
-                            # Taken off the queue once written: a connection lost mid-send leaves it for the next.
-                            if q and q[0] is msg:
-                                q.popleft()
-                            self._stamp[rid] = msg.stamp_s
-                            self.sent += 1
-                        if self._closing:
-                            return
-                        wake.clear()
-                        await wake.wait()
+                    reader = self._loop.create_task(self._read_acks(ws, rid))
+                    try:
+                        await self._write(ws, rid, q, wake, reader)
+                    finally:
+                        reader.cancel()
+                    if self._closing:
+                        return
+                    if ws.close_code == CLOSE_REPLACED:
+                        self.replaced.append(rid)
+                        self._warn(f"mirror: {ws.close_reason}; robot {rid} stops streaming to it")
+                        self.dropped += len(q)
+                        q.clear()
+                        return
             except InvalidStatus as exc:
                 self.error = f"the mirror at {self.url} refused the connection: HTTP {exc.response.status_code}"
                 self._warn_once(f"{self.error}; the run goes on without it")
@@ -183,3 +195,28 @@ class MirrorClient:
                 return
             await asyncio.sleep(delay)
             delay = min(delay * 2, self.params.max_reconnect_delay_s)
+
+    async def _write(self, ws, rid: str, q: deque, wake: asyncio.Event, reader: asyncio.Task) -> None:
+        """Send the robot's queue as it fills; returns when closing, or when the connection has closed."""
+        await ws.send(encode(Hello(robot_id=rid, seq=self._next(rid), stamp_s=self._stamp[rid], applied_seq=-1)))
+        self._connected[rid] = True
+        while True:
+            while q:
+                msg = q[0]
+                try:
+                    text = encode(replace(msg, seq=self._next(rid)))
+                except ProtocolError as exc:
+                    q.popleft()
+                    self.dropped += 1
+                    self._warn_once(f"mirror: a message could not be sent ({exc})")
+                    continue
+                await ws.send(text)
+                # Taken off the queue once written: a connection lost mid-send leaves it for the next.
+                if q and q[0] is msg:
+                    q.popleft()
+                self._stamp[rid] = msg.stamp_s
+                self.sent += 1
+            if self._closing or reader.done():
+                return
+            wake.clear()
+            await wake.wait()

@@ -13,6 +13,17 @@ The token comes as `Authorization: Bearer T` or `?token=T` (a browser cannot set
 a missing or wrong one gets HTTP 401 and is counted. A malformed robot message is refused and counted; after
 `max_bad_messages` on one connection it is closed; other clients never notice. Binds to loopback unless told.
 
+Acks: every robot message taken (and every repeat of one, whose first ack may have been lost) is answered with the
+fleet protocol's Ack, so a robot's RobotLinkAgent empties its outbox here as it does at the central unit. The
+mirror sends a robot nothing else, so its acks carry `sync_seq = -1` ("nothing sent to you"): an agent's sync
+target only ever rises (`max`), and -1 leaves it where its central unit put it, where any other value could leave
+an agent waiting forever for messages that never come. `sent_s` is the mirror's clock. A robot too far behind in
+reading its acks (`robot_buffer_limit_bytes`) is skipped (counted): it sends again and is acked then.
+
+One connection per robot: a hello naming a robot that already has a connection takes the robot over (a robot back
+after a network drop must not wait for its dead connection to time out); the older connection is closed with
+`CLOSE_REPLACED` and its reason, and counted (`robots_replaced`); what still arrives on it is not taken.
+
 Browser updates: every accepted robot message marks its robot changed; changes are sent at most
 `batch_interval_s` later, coalesced into one batch for all browsers (encoded once). A batch lists every message
 it covers (robot, seq, stamp), so a browser can tell it has missed nothing; every `status_interval_s` a batch
@@ -40,8 +51,8 @@ from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Response
 
 from agritwin.errors import AgritwinError, ProtocolError
-from agritwin.fleet.messages import MAX_MESSAGE_BYTES, Hello
-from agritwin.fleet.mirror.protocol import decode
+from agritwin.fleet.messages import MAX_MESSAGE_BYTES, Ack, Hello, encode as encode_fleet
+from agritwin.fleet.mirror.protocol import CLOSE_REPLACED, decode
 from agritwin.fleet.mirror.state import MirrorState
 from agritwin.types import Pose2D
 
@@ -53,6 +64,8 @@ CSP = ("default-src 'self'; img-src 'self' data:; connect-src 'self' ws: wss:; s
 IMAGE_PATH = re.compile(r"^/api/(frame|camera)/([A-Za-z0-9_.-]{1,64})\.jpg$")
 CLOSE_POLICY = 1008  # RFC 6455: policy violation
 CLOSE_TRY_LATER = 1013
+# The mirror sends robots no missions: "the last message sent to you" is none (see the module docstring).
+NOTHING_SENT_SEQ = -1
 CLOSE_POLL_S = 0.05  # how often close() looks whether the connections' tasks have ended
 
 
@@ -64,6 +77,7 @@ class ServerParams:
     status_interval_s: float = 1.0
     max_bad_messages: int = 20
     browser_buffer_limit_bytes: int = 4 << 20
+    robot_buffer_limit_bytes: int = 1 << 20  # unread acks to one robot beyond which its next acks are skipped
     max_rejection_log: int = 100
     start_timeout_s: float = 10.0
     stop_timeout_s: float = 5.0
@@ -116,6 +130,9 @@ class MirrorServer:
         self.rejected_messages = 0
         self.rejections: list[str] = []
         self.browsers_dropped = 0
+        self.robots_replaced = 0
+        self.acks_sent = 0
+        self.acks_skipped = 0
         self.batches_sent = 0
         self.replay: Optional[dict] = None
         self._robots: dict = {}
@@ -253,6 +270,8 @@ class MirrorServer:
         robot_id, bad = None, 0
         try:
             async for raw in ws:
+                if robot_id is not None and self._robots.get(robot_id) is not ws:
+                    return  # taken over by a newer connection of this robot
                 try:
                     msg = decode(raw)
                     self.state.check(msg)
@@ -267,11 +286,12 @@ class MirrorServer:
                         await ws.close(CLOSE_POLICY, "too many malformed messages")
                         return
                     continue
-                if robot_id is None:
+                opens = robot_id is None
+                if opens:
                     robot_id = msg.robot_id
-                    self._robots[robot_id] = ws
-                    self.state.set_connected(robot_id, True)
-                self.accept(msg)
+                    self._bind(robot_id, ws)
+                self.accept(msg, opens_connection=opens)
+                self._ack(ws, msg)
         except ConnectionClosed:
             pass
         finally:
@@ -280,9 +300,27 @@ class MirrorServer:
                 self.state.set_connected(robot_id, False)
                 self._changed(robot_id)
 
-    def accept(self, msg) -> None:
-        """A validated robot message (from a connection or a replay), on the server's loop."""
-        if self.state.apply(msg, self.clock()):
+    def _bind(self, robot_id: str, ws) -> None:
+        older = self._robots.get(robot_id)
+        self._robots[robot_id] = ws
+        self.state.set_connected(robot_id, True)
+        if older is not None:
+            self.robots_replaced += 1
+            self._spawn(older.close(CLOSE_REPLACED, f"replaced by a newer connection of robot {robot_id!r}"))
+
+    def _ack(self, ws, msg) -> None:
+        # Written without waiting: a robot slow to read its acks must not hold up reading its messages.
+        if ws.transport is None or ws.transport.get_write_buffer_size() > self.params.robot_buffer_limit_bytes:
+            self.acks_skipped += 1
+            return
+        broadcast([ws], encode_fleet(Ack(robot_id=msg.robot_id, seq=msg.seq, sent_s=self.clock(),
+                                         sync_seq=NOTHING_SENT_SEQ)))
+        self.acks_sent += 1
+
+    def accept(self, msg, *, opens_connection: bool = False) -> None:
+        """A validated robot message (from a connection or a replay), on the server's loop; `opens_connection`:
+        the hello that bound a new connection (MirrorState.apply)."""
+        if self.state.apply(msg, self.clock(), opens_connection=opens_connection):
             self._pending.append([msg.robot_id, msg.seq, msg.stamp_s])
             self._changed(msg.robot_id)
 
@@ -363,7 +401,9 @@ class MirrorServer:
     def _counters(self, now: float) -> dict:
         return {"now_s": round(now, 3), "robots_connected": sorted(self._robots), "browsers": len(self._browsers),
                 "rejected_auth": self.rejected_auth, "rejected_messages": self.rejected_messages,
-                "browsers_dropped": self.browsers_dropped, "telemetry_accepted": self.state.telemetry_accepted,
+                "browsers_dropped": self.browsers_dropped, "robots_replaced": self.robots_replaced,
+                "acks_sent": self.acks_sent, "acks_skipped": self.acks_skipped,
+                "telemetry_accepted": self.state.telemetry_accepted,
                 "twin": self.twin is not None, "replay": self.replay}
 
     def snapshot(self) -> dict:

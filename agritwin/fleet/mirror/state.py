@@ -8,6 +8,13 @@ last message, the central unit's thresholds). Per row: done (some robot reported
 robot is on it), waiting. Fleet totals: area covered (rows done and the done part of rows in progress, × row
 spacing), time left (each robot's remaining assigned row length at its own rate of progress so far; the fleet is
 done when its slowest robot is), herbicide used and saved (against spraying the whole band).
+
+Exactly once: robots retransmit what is not acknowledged (agritwin.fleet.robot_link), so a message may come twice,
+or late, after newer ones (sent again on a new connection). Each robot's session remembers the sequence numbers it
+has applied: a repeat changes nothing; a late message counts (its spray events, its completed rows, the message
+count) but does not move the robot back to an older pose, work report or frame. A hello that opens a connection
+with a sequence number above the session's newest continues the session (a reconnect); one at or below it starts a
+new session (the robot restarted its numbering, e.g. a run started again).
 """
 
 from __future__ import annotations
@@ -33,6 +40,9 @@ class StateParams:
     lost_after_s: float = _CENTRAL.lost_after_s
     # A robot's rate of progress is measured over at least this much of its own time (else: no time-left estimate).
     min_rate_window_s: float = 5.0
+    # Sequence numbers remembered above a gap that never fills (a message lost for good): beyond this many, those
+    # more than this far below the newest count as seen. Bounds the memory per robot.
+    dedup_window_messages: int = 4096
     alerts: AlertParams = AlertParams()
     layout: LayoutParams = LayoutParams()
 
@@ -50,6 +60,11 @@ class RobotState:
     frame_seq: int = 0
     messages: int = 0
     duplicates: int = 0
+    # This session's applied sequence numbers: every one below seen_below, and those in seen.
+    seen_below: int = 0
+    seen: set = field(default_factory=set)
+    # Sequence number of the message shown, per kind: a late message does not replace a newer one.
+    shown_seq: dict = field(default_factory=dict)
     weeds_sprayed: dict = field(default_factory=lambda: {"broad": 0, "narrow": 0})
     completed: set = field(default_factory=set)
     # Rate of progress: (robot stamp, row metres done) at the first telemetry.
@@ -99,37 +114,56 @@ class MirrorState:
                     raise ProtocolError(f"{name}: row {row_id} is not in the field {self.layout.name!r} "
                                         f"(rows 0..{len(self.layout.rows) - 1})")
 
-    def apply(self, msg: RobotMessage, now: float) -> bool:
-        """Take one validated message; False when it is older than what the robot already reported (a duplicate
-        or a message overtaken after a reconnect), which changes nothing."""
+    def apply(self, msg: RobotMessage, now: float, *, opens_connection: bool = False) -> bool:
+        """Take one validated message; False when this session has already applied its sequence number (a
+        retransmission), which changes nothing. `opens_connection`: the hello that bound a new connection."""
         rec = self._robot(msg.robot_id)
-        if isinstance(msg, Hello):
-            rec.last_seq = msg.seq  # a new session: the robot may have restarted its numbering
-            rec.last_heard_s = now
-            return True
-        if msg.seq <= rec.last_seq:
+        rec.last_heard_s = now  # a repeat too shows the robot's link works
+        if isinstance(msg, Hello) and opens_connection and msg.seq <= rec.last_seq:
+            rec.seen_below, rec.seen, rec.shown_seq, rec.last_seq = msg.seq, set(), {}, -1
+        if not self._first_time(rec, msg.seq):
             rec.duplicates += 1
             return False
-        rec.last_seq = msg.seq
-        rec.last_heard_s = now
+        rec.last_seq = max(rec.last_seq, msg.seq)
+        if isinstance(msg, Hello):
+            return True
         rec.messages += 1
+        kind = type(msg).__name__
+        newest = msg.seq > rec.shown_seq.get(kind, -1)
+        if newest:
+            rec.shown_seq[kind] = msg.seq
         if isinstance(msg, Telemetry):
-            self._telemetry(rec, msg)
-        elif isinstance(msg, WorkReport):
+            self._telemetry(rec, msg, newest=newest)
+        elif isinstance(msg, WorkReport) and newest:
             rec.work = msg
             rec.source = msg.source
-        elif isinstance(msg, CameraFrame):
+        elif isinstance(msg, CameraFrame) and newest:
             rec.frame = msg
             rec.frame_seq += 1
         return True
 
-    def _telemetry(self, rec: RobotState, msg: Telemetry) -> None:
+    def _first_time(self, rec: RobotState, seq: int) -> bool:
+        if seq < rec.seen_below or seq in rec.seen:
+            return False
+        rec.seen.add(seq)
+        window = self.params.dedup_window_messages
+        if len(rec.seen) > window:
+            rec.seen_below = max(rec.seen_below, max(rec.seen) + 1 - window)
+            rec.seen = {s for s in rec.seen if s >= rec.seen_below}
+        while rec.seen_below in rec.seen:  # in order, the set stays empty
+            rec.seen.remove(rec.seen_below)
+            rec.seen_below += 1
+        return True
+
+    def _telemetry(self, rec: RobotState, msg: Telemetry, *, newest: bool) -> None:
         self.telemetry_accepted += 1
-        rec.telemetry = msg
         rec.completed.update(msg.completed_rows)
         self._done.update(msg.completed_rows)
         for ev in msg.spray_events:
             rec.weeds_sprayed[ev.tank] = rec.weeds_sprayed.get(ev.tank, 0) + 1
+        if not newest:
+            return  # a late one: its pose and progress are older than what is shown
+        rec.telemetry = msg
         if rec.first_progress is None:
             rec.first_progress = (msg.stamp_s, self._done_m(rec))
         moved = (rec.moved_xy is None or

@@ -91,15 +91,44 @@ def test_rows_turn_from_waiting_to_in_progress_to_done():
     assert totals["area_total_m2"] == pytest.approx(30 * 0.75)
 
 
-def test_older_messages_change_nothing_and_a_hello_starts_a_new_sequence():
+def test_each_message_counts_once_a_late_one_does_not_move_the_robot_back():
     s = MirrorState(layout())
-    assert s.apply(telemetry(seq=5, x=1.0), now=0.0)
-    assert not s.apply(telemetry(seq=5, x=2.0), now=0.1)  # a duplicate
-    assert not s.apply(telemetry(seq=4, x=3.0), now=0.2)  # overtaken
-    assert s.robot_view("r1", 0.2)["pose"]["x_m"] == 1.0 and s.robots["r1"].duplicates == 2
-    s.apply(Hello("r1", 0, 0.0, -1), now=0.3)  # the robot restarted
-    assert s.apply(telemetry(seq=1, x=4.0), now=0.4)
-    assert s.robot_view("r1", 0.4)["pose"]["x_m"] == 4.0
+    broad = SprayEvent(0.0, 1.0, 0.0, "broad", 0.001)
+    assert s.apply(telemetry(seq=5, x=1.0, sprays=[broad]), now=0.0)
+    assert not s.apply(telemetry(seq=5, x=2.0, sprays=[broad]), now=0.1)  # a retransmission
+    assert s.apply(telemetry(seq=4, x=3.0, sprays=[broad], completed=(2,)), now=0.2)  # late: sent again after 5
+    assert not s.apply(telemetry(seq=4, x=3.0, sprays=[broad], completed=(2,)), now=0.3)
+    view = s.robot_view("r1", 0.3)
+    assert view["pose"]["x_m"] == 1.0  # the newest pose stays
+    assert view["weeds_sprayed"]["broad"] == 2 and view["completed_rows"] == [2]  # the late one's news counts
+    assert view["messages"] == 2 and s.robots["r1"].duplicates == 2 and view["last_seq"] == 5
+
+
+def test_a_hello_opening_a_connection_continues_or_restarts_the_sequence():
+    s = MirrorState(layout())
+    s.apply(Hello("r1", 0, 0.0, -1), now=0.0, opens_connection=True)
+    s.apply(telemetry(seq=1, x=1.0), now=0.0)
+    s.apply(telemetry(seq=3, x=3.0), now=0.1)  # 2 was lost with the connection
+    assert s.apply(Hello("r1", 4, 0.2, -1), now=0.2, opens_connection=True)  # a reconnect: the same session
+    assert not s.apply(telemetry(seq=1, x=1.0), now=0.3)  # retransmitted, already applied
+    assert s.apply(telemetry(seq=2, x=2.0), now=0.3)  # retransmitted, never arrived: taken now
+    assert s.robot_view("r1", 0.3)["pose"]["x_m"] == 3.0
+    assert not s.apply(Hello("r1", 0, 0.0, -1), now=0.4)  # an old hello sent again on the connection
+    assert s.apply(Hello("r1", 0, 0.0, -1), now=0.5, opens_connection=True)  # the robot restarted its numbering
+    assert s.apply(telemetry(seq=1, x=4.0), now=0.6)
+    assert s.robot_view("r1", 0.6)["pose"]["x_m"] == 4.0 and s.robots["r1"].messages == 4
+
+
+def test_sequence_numbers_above_a_gap_that_never_fills_are_bounded():
+    window = 64
+    s = MirrorState(layout(), params=StateParams(dedup_window_messages=window))
+    s.apply(Hello("r1", 0, 0.0, -1), now=0.0, opens_connection=True)
+    for seq in range(2, 10 * window):  # seq 1 never comes
+        assert s.apply(telemetry(seq=seq, x=0.01 * seq), now=0.0)
+    rec = s.robots["r1"]
+    assert len(rec.seen) <= window and rec.seen_below > 1
+    assert not s.apply(telemetry(seq=10 * window - 1), now=0.0)
+    assert not s.apply(telemetry(seq=1), now=0.0)  # far behind the newest: taken as seen
 
 
 def test_link_status_follows_the_central_units_thresholds():

@@ -33,7 +33,10 @@ const MODE_TEXT = {
 
 const token = new URLSearchParams(location.search).get("token") || sessionStorage.getItem("agritwin-token");
 const view = { field: null, robots: {}, rows: [], totals: null, alerts: [], server: null, receivedMs: 0 };
-const seen = { lastSeq: {}, updates: 0, missed: 0 };
+const seen = { lastSeq: {}, gaps: {}, updates: 0, missed: 0 };
+// Missing sequence numbers remembered per gap, so a message that comes late (a robot's retransmission) is taken
+// off "missed"; a larger gap is counted but not remembered.
+const MAX_TRACKED_GAP = 1000;
 const tankMax = {};
 const twinOn = {};
 let frameOf = {};  // field metres → the map's coordinates, and the map's screen pixels per metre
@@ -324,10 +327,23 @@ function drawFooter() {
 }
 
 // ---- the feed ------------------------------------------------------------------------------------------------
-function countMessages(messages) {
+function countMessages(messages, robots) {
+  for (const [rid, r] of Object.entries(robots)) {
+    // Its newest number went down: the robot restarted its numbering (a new session).
+    if (seen.lastSeq[rid] !== undefined && r.last_seq < seen.lastSeq[rid]) {
+      delete seen.lastSeq[rid];
+      seen.gaps[rid] = new Set();
+    }
+  }
   for (const [rid, seq] of messages) {
     const last = seen.lastSeq[rid];
-    if (last !== undefined && seq > last + 1) seen.missed += seq - last - 1;
+    const gaps = seen.gaps[rid] || (seen.gaps[rid] = new Set());
+    if (last !== undefined && seq > last + 1) {
+      seen.missed += seq - last - 1;
+      if (seq - last - 1 <= MAX_TRACKED_GAP) for (let s = last + 1; s < seq; s++) gaps.add(s);
+    } else if (gaps.delete(seq)) {
+      seen.missed -= 1;
+    }
     if (last === undefined || seq > last) seen.lastSeq[rid] = seq;
   }
 }
@@ -336,6 +352,7 @@ function onSnapshot(m) {
   Object.assign(view, { field: m.field, robots: m.robots, rows: m.rows, totals: m.totals, alerts: m.alerts,
     server: m.server, receivedMs: Date.now() });
   seen.lastSeq = {};
+  seen.gaps = {};
   for (const r of Object.values(m.robots)) seen.lastSeq[r.id] = r.last_seq;
   drawField();
   for (const r of Object.values(view.robots)) drawCard(r);
@@ -344,7 +361,7 @@ function onSnapshot(m) {
 
 function onBatch(m) {
   seen.updates += 1;
-  countMessages(m.messages);
+  countMessages(m.messages, m.robots);
   view.server = m.server;
   view.receivedMs = Date.now();
   let newRobot = false;
