@@ -190,10 +190,11 @@ class CentralUnit:
         unfinished = self._unfinished(rec)
         free = [r for r in unfinished if now >= self.free_at_s(rec, r)]
         # The robot works its rows in order: the first unfinished one it was on (or turning into) when last heard,
-        # and may well have finished since, its report held up with it. That row goes last, so a late report can
-        # still take it back (`_take_back`) before anyone starts it.
+        # and may well have finished since, its report held up with it. That row is handed over last, only to a
+        # robot with nothing else to do, so a late report can still take it back (`_take_back`) first.
         if free and free[0] == unfinished[0]:
-            free = free[1:] + free[:1]
+            idle = [t for t in takers if not self._unfinished(t)]
+            free = free[1:] + (free[:1] if idle and len(free) == 1 else [])
         for row in free:
             taker = min(takers, key=lambda t: (self.remaining_m(t.robot_id), t.robot_id))
             rec.order.remove(row)

@@ -52,8 +52,9 @@ class ControlParams:
     antiparallel_tolerance_rad: how far from opposite directions consecutive legs may be; turn_path_step_m is the
     turn path's sampling; turn_end_tolerance_m ends the turn that close to the path's end. turn_slip_m: a skid-steer
     slides outwards in a headland turn, beyond where its wheels say it is (measured in the PyBullet world: 0.03–0.41 m,
-    about 0.2 m, for U-turns of 0.375–0.5 m radius at 0.5 m/s); the turn aims that much short of the next row and, at
-    its end, odometry is moved that much on, so the robot lands on the row and believes so (vision takes the rest).
+    about 0.2 m, for U-turns of 0.375 m radius between neighbouring rows at 0.5 m/s); such a tight turn aims that
+    much short of the next row and, at its end, odometry is moved that much on, so the robot lands on the row and
+    believes so (vision takes the rest). Wider turns are left alone: they slide less, and not always the same way.
     Geometry: leg_extension_m extends each row's line straight beyond its ends (exit, entry, the camera window);
     projection_window_m is how far ahead of the last progress the path is searched.
     """

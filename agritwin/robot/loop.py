@@ -45,6 +45,8 @@ from agritwin.types import Frame, Pose2D, RowGuidance
 _HISTORY_S = 2.0
 # Vision corrections kept for re-anchoring odometry at the row end (a few seconds of frames).
 REANCHOR_FRAMES = 64
+# Rows "two smallest radii apart" allow this much rounding (0.75 m rows, 0.375 m radius).
+_TIGHT_TOLERANCE_M = 1e-6
 # Behind the last progress, the projection looks back this far (the robot never reverses on a path).
 _PROJECTION_BACK_M = 0.3
 
@@ -429,10 +431,14 @@ class OnboardLoop:
 
     def _aim_short(self, start: Pose2D, goal: Pose2D) -> tuple[Pose2D, np.ndarray]:
         """The turn's goal moved turn_slip_m back across the next row towards the start (at most half the way), and
-        that shift, undone on odometry when the turn ends."""
+        that shift, undone on odometry when the turn ends. Only for the tight turns between rows at most two
+        smallest radii apart, where the inner wheels nearly stall and the robot slides outwards every time; wider
+        turns slide less, and not always the same way."""
+        p = self.params
         normal = np.array([-math.sin(goal.yaw_rad), math.cos(goal.yaw_rad)])
         back = float(np.dot([start.x_m - goal.x_m, start.y_m - goal.y_m], normal))
-        shift = math.copysign(min(self.params.turn_slip_m, abs(back) / 2.0), back) * normal
+        slip = p.turn_slip_m if abs(back) <= 2.0 * p.min_turn_radius_m + _TIGHT_TOLERANCE_M else 0.0
+        shift = math.copysign(min(slip, abs(back) / 2.0), back) * normal
         return Pose2D(goal.x_m + shift[0], goal.y_m + shift[1], goal.yaw_rad), -shift
 
     def _turn_budget_m(self, overrun_m: float) -> float:

@@ -29,6 +29,7 @@ from agritwin.fleet.transport import CentralEndpoint, RobotEndpoint
 from agritwin.robot.control import ControlParams
 from agritwin.robot.mission import MissionError, RowLeg
 from agritwin.sim.field_spec import FieldSpec
+from agritwin.types import Pose2D
 
 # The loop's "wait" (parked in the headland, for the next row) is the protocol's "hold"; moving into and out of the
 # parking spot are headland manoeuvres.
@@ -48,12 +49,16 @@ class HeadlandParams:
     Parking: a robot waits on its row's line, deep in the headland (its far end edge_margin_m inside the headland's
     outer edge), or park_stagger_m shallower when a neighbour is parked deep (a robot is wider than the row spacing,
     so neighbours parked side by side would touch; staggered by more than a robot's length, they do not); turns are
-    kept clearance_m short of the shallow spot (HeadlandLayout.turn_zone_m), so parked robots block no turn."""
+    kept clearance_m + park_error_m short of the shallow spot (HeadlandLayout.turn_zone_m), so parked robots block no
+    turn."""
 
     clearance_m: float = 0.9
     own_start_m: float = 0.9  # path near the robot's own position is where it already is: not checked
     park_stagger_m: float = 0.75  # the 0.6 m chassis plus 0.15 m: staggered neighbours never overlap along the row
     edge_margin_m: float = 0.05
+    # A robot parks where its odometry says, which may be a few decimetres short along its row (wheel slip): the
+    # turns keep that much further from the parking spots.
+    park_error_m: float = 0.25
     # Trimming a reservation to what is still ahead: search this far ahead of the last progress, in these steps,
     # for the point nearest the robot, accepted when the robot is that close to it (else the robot is off its
     # path: keep the whole reservation).
@@ -65,8 +70,8 @@ class HeadlandParams:
         if not self.clearance_m > 0 or self.own_start_m < 0:
             raise ProtocolError(f"headland: clearance_m must be > 0 and own_start_m >= 0, got {self.clearance_m}, "
                                 f"{self.own_start_m}")
-        if self.park_stagger_m < 0 or self.edge_margin_m < 0:
-            raise ProtocolError("headland: park_stagger_m and edge_margin_m must be >= 0")
+        if self.park_stagger_m < 0 or self.edge_margin_m < 0 or self.park_error_m < 0:
+            raise ProtocolError("headland: park_stagger_m, edge_margin_m and park_error_m must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -81,7 +86,7 @@ class HeadlandLayout:
 def headland_layout(params: HeadlandParams, *, headland_width_m: float, control: ControlParams) -> HeadlandLayout:
     deep = headland_width_m - control.robot_half_length_m - params.edge_margin_m
     shallow = deep - params.park_stagger_m
-    zone = shallow - params.clearance_m
+    zone = shallow - params.clearance_m - params.park_error_m
     # A turn needs the exit stretch and at least a U of the smallest radius inside the zone.
     if zone < control.exit_clearance_m + control.min_turn_radius_m:
         return HeadlandLayout(park_m=(), turn_zone_m=None)
@@ -125,6 +130,7 @@ class FleetHarness:
         self.headland = headland
         self.layout = headland_layout(headland, headland_width_m=headland_width_m, control=control)
         self._position: dict[str, Point] = {}
+        self._to_world: dict[str, tuple[Pose2D, Pose2D]] = {}
         self._reserved: dict[str, LineString] = {}
         self._full_path: dict[str, LineString] = {}  # each robot's last reservation, as it was made
         self._progress_m: dict[str, float] = {}  # how far along it the robot has got
@@ -158,10 +164,17 @@ class FleetHarness:
         t = self.failures_s.get(robot_id)
         return t is not None and robot_id not in self._failed and now >= t and loop.waiting
 
-    def robot_step(self, robot_id: str, now: float, loop, pose) -> None:
-        """Before the robot's loop steps: messages in, row dispatch at the headland, telemetry and messages out."""
+    def robot_step(self, robot_id: str, now: float, loop, pose, *, fix: Optional[Pose2D] = None) -> None:
+        """Before the robot's loop steps: messages in, row dispatch at the headland, telemetry and messages out.
+        pose: the robot's own estimate (sent as telemetry). fix: where the robot really is, to the precision of an
+        RTK-GNSS fix, which headland traffic needs: the on-board estimate can be decimetres off across the row after
+        a row (the loop follows the crop by vision and corrects odometry only at row ends), and two robots 0.75 m
+        apart must not be put side by side on such an estimate. Without it the on-board estimate is used."""
         est = loop.pose_estimate or pose
-        self._position[robot_id] = Point(est.x_m, est.y_m)
+        where = fix or est
+        self._position[robot_id] = Point(where.x_m, where.y_m)
+        # The loop plans in its own odometry frame: its paths are carried into the fix's frame.
+        self._to_world[robot_id] = (est, where)
         if loop.waiting or loop.done:
             self._reserved.pop(robot_id, None)
         elif robot_id in self._reserved:
@@ -229,13 +242,22 @@ class FleetHarness:
         next waiting spot: park_m beyond the row's end, or the exit point."""
         line = leg.centerline
         end_dir = (line[-1] - line[-2]) / np.linalg.norm(line[-1] - line[-2])
-        parts = []
-        if loop.legs_completed > 0:
-            here = self._position[robot_id]
-            parts = [np.array([[here.x, here.y]]), loop.preview_turn(leg).path.points]
         beyond = max(loop.params.exit_clearance_m, park_m or 0.0)
-        parts += [line, (line[-1] + end_dir * beyond)[None]]
-        return LineString(np.concatenate(parts))
+        # Turn and row as the loop will drive them, in its odometry frame (it follows the row by vision, so the
+        # row itself is where the map says; the turn is where odometry takes the robot).
+        ahead = [line, (line[-1] + end_dir * beyond)[None]]
+        if loop.legs_completed == 0:
+            return LineString(np.concatenate(ahead))
+        here = self._position[robot_id]
+        turn = self._in_world(robot_id, loop.preview_turn(leg).path.points)
+        return LineString(np.concatenate([np.array([[here.x, here.y]]), turn] + ahead))
+
+    def _in_world(self, robot_id: str, pts: np.ndarray) -> np.ndarray:
+        est, where = self._to_world[robot_id]
+        d = where.yaw_rad - est.yaw_rad
+        c, s_ = math.cos(d), math.sin(d)
+        rel = np.asarray(pts) - (est.x_m, est.y_m)
+        return rel @ np.array([[c, s_], [-s_, c]]) + (where.x_m, where.y_m)
 
     def _trim_reservation(self, robot_id: str) -> None:
         """Free the part of a robot's reserved path it has driven: a reservation held whole until the robot parks

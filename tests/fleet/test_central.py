@@ -114,9 +114,10 @@ def test_outage_longer_than_lost_after_hands_rows_over_without_double_work():
             assert e.t_s >= OUTAGE_S[0] + 60.0
 
 
-def test_row_reported_done_after_its_hand_over_is_taken_back_from_the_taker():
-    """Without rows released in advance (the runner's setting for holding robots), the row r2 was on when its link
-    dropped goes to another robot; r2 finished it meanwhile, and when that report arrives the taker drops it."""
+def test_row_a_silent_robot_was_on_waits_for_its_late_report():
+    """Without rows released in advance (the runner's setting for holding robots) the row r2 was on when its link
+    dropped is handed over last, only to a robot with nothing left to do: r2 finished it meanwhile, and its report,
+    arriving after the outage, comes first. The rows r2 had not begun go to the others."""
     params = FleetSimParams(central=CentralParams(lost_after_s=60.0, release_ahead_rows=0),
                             robot=RobotLinkParams(offline_policy="hold"))
     run = simulate_fleet(_assignments(), links=_links(), duration_s=1200.0, rng=np.random.default_rng(1),
@@ -124,15 +125,42 @@ def test_row_reported_done_after_its_hand_over_is_taken_back_from_the_taker():
     _check_exactly_once(run)
     _check_one_robot_per_row(run)
     events = run.central.events
-    in_progress = 5  # r2's second row, half done when the outage starts
-    handed = [e for e in events if e.kind == "reassign" and e.row_id == in_progress]
-    back = [e for e in events if e.kind == "revoke" and e.row_id == in_progress and e.detail == "done by r2"]
-    assert handed and back and back[0].t_s > handed[0].t_s
+    in_progress = 5  # r2's second row, turned into when the outage starts
+    assert not [e for e in events if e.kind == "reassign" and e.row_id == in_progress]
     assert run.central.completed_by[in_progress] == ["r2"]
-    # It was queued last in the taker's order, behind the rows r2 had not begun.
-    taker = handed[0].robot_id
-    moved = [e.row_id for e in events if e.kind == "reassign" and e.robot_id == taker]
-    assert moved[-1] == in_progress
+    assert sorted(e.row_id for e in events if e.kind == "reassign") == [6, 7]
+
+
+def _telemetry(robot_id, seq, stamp_s, completed):
+    from agritwin.fleet.messages import Telemetry
+    return Telemetry(robot_id=robot_id, seq=seq, stamp_s=stamp_s, x_m=0.0, y_m=0.0, heading_rad=0.0, row_id=None,
+                     progress_pct=0.0, mode="hold", tank_broad_l=1.0, tank_narrow_l=1.0, battery_pct=100.0,
+                     completed_rows=tuple(completed), spray_events=())
+
+
+def test_late_report_takes_a_handed_over_row_back_from_its_taker():
+    c = CentralUnit(_assignments(), speed_mps=0.5, headland_width_m=3.0,
+                    params=CentralParams(stale_after_s=5.0, lost_after_s=20.0, release_ahead_rows=0))
+    c.start(0.0)
+    for robot in ("r1", "r3"):
+        c.receive(_telemetry(robot, 0, 1.0, c.robots[robot].order), 1.0)  # done with their own rows: idle takers
+    c.receive(_telemetry("r2", 0, 1.0, [4]), 1.0)  # r2 reports its first row, then goes silent on row 5
+    for t in np.arange(2.0, 200.0, 1.0):
+        for robot in ("r1", "r3"):
+            # Each taker works off what it is given at once, except row 5 (not begun when r2's report comes).
+            done = [r for r in c.robots[robot].order if r != 5]
+            c.receive(_telemetry(robot, int(t), t, done), t)
+        c.step(t)
+    handed = [e for e in c.events if e.kind == "reassign"]
+    assert sorted(e.row_id for e in handed) == [5, 6, 7]
+    taker = next(e.robot_id for e in handed if e.row_id == 5)
+    assert 5 in c.robots[taker].order
+    c.receive(_telemetry("r2", 1, 60.0, [4, 5]), 200.0)  # the late report: r2 had finished row 5
+    assert 5 not in c.robots[taker].order and c.completed_by[5] == ["r2"]
+    revoke = [e for e in c.events if e.kind == "revoke" and e.detail == "done by r2"]
+    assert [(e.robot_id, e.row_id) for e in revoke] == [(taker, 5)]
+    queued = [m for m, _ in c.robots[taker].unacked.values() if getattr(m, "revoke", ()) == (5,)]
+    assert queued  # the taker is told
 
 
 def test_robot_that_never_returns_is_lost_and_others_finish_its_rows():

@@ -46,3 +46,11 @@ def test_slip_never_aims_past_half_way():
                       max_time_s=80.0)
     end = loop.turn_plans[0].path.points[-1]
     assert math.isclose(end[1], 0.15, abs_tol=1e-6)
+
+
+def test_wider_turns_are_not_shifted():
+    rows = [straight_row(LENGTH_M, y_m=k * ROW_SPACING_M) for k in range(4)]
+    legs = [rows[0], rows[3][::-1].copy()]
+    trace, loop = run(legs, speed_mps=0.5, rows=rows, params=ControlParams(turn_slip_m=0.2), max_time_s=80.0)
+    end = loop.turn_plans[0].path.points[-1]
+    assert abs(end[1] - 3 * ROW_SPACING_M) < 1e-6 and loop.done

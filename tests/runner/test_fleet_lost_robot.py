@@ -13,7 +13,7 @@ from agritwin.scenario import load_scenario
 SCENARIO = {
     "name": "fleet-lost-robot-test", "seed": 8, "duration_s": 150, "render_workers": 0,
     "field": {"file": "demo-6rows.yaml",
-              "overrides": {"perimeter": [[-3.5, -3.5], [9.5, -3.5], [9.5, 7.25], [-3.5, 7.25]],
+              "overrides": {"headland_width_m": 3.5, "perimeter": [[-3.5, -3.5], [9.5, -3.5], [9.5, 7.25], [-3.5, 7.25]],
                             "rows": {"count": 6, "length_m": 6.0}}},
     "fleet": {"link": {"latency_s": 0.2, "jitter_s": 0.1, "loss": 0.2}, "failures_s": {"r3": 5.0},
               "offline_policy": "hold", "lost_after_s": 10.0},

@@ -13,7 +13,7 @@ from agritwin.scenario import load_scenario
 SCENARIO = {
     "name": "fleet-headland-test", "seed": 5, "duration_s": 200, "render_workers": 0,
     "field": {"file": "demo-6rows.yaml",
-              "overrides": {"perimeter": [[-3.5, -3.5], [9.5, -3.5], [9.5, 5.75], [-3.5, 5.75]],
+              "overrides": {"headland_width_m": 3.5, "perimeter": [[-3.5, -3.5], [9.5, -3.5], [9.5, 5.75], [-3.5, 5.75]],
                             "rows": {"count": 4, "length_m": 6.0}}},
     "fleet": {"link": {"latency_s": 0.3, "jitter_s": 0.15, "loss": 0.3}, "outages_s": {"r2": [[2.0, 122.0]]},
               "offline_policy": "hold", "lost_after_s": 150.0},
@@ -78,6 +78,18 @@ def test_hold_policy_no_row_started_while_offline(run):
     # Link back: it resumes with its next row (row 3), which nobody else took.
     resumed = [(t, row) for t, mode, row in modes if t >= OUTAGE[1] and mode == "row"]
     assert resumed and resumed[0][1] == 3
+
+
+def test_parking_layout_needs_room_for_turns_and_parked_robots():
+    from agritwin.robot.control import ControlParams
+    from agritwin.runner.fleet_run import HeadlandParams, headland_layout
+    wide = headland_layout(HeadlandParams(), headland_width_m=3.5, control=ControlParams())
+    deep, shallow = wide.park_m
+    assert deep == pytest.approx(3.5 - 0.3 - 0.05) and shallow == pytest.approx(deep - 0.75)
+    assert wide.turn_zone_m == pytest.approx(shallow - 0.9 - 0.25)
+    # 3 m leaves no room for a U-turn in front of parked robots: robots then wait at their exit points.
+    narrow = headland_layout(HeadlandParams(), headland_width_m=3.0, control=ControlParams())
+    assert narrow.park_m == () and narrow.turn_zone_m is None
 
 
 def test_headland_params_are_checked():
