@@ -6,9 +6,8 @@ the README): rows from the coverage planner through the central unit over links 
 import pytest
 import yaml
 
-from agritwin.runner.simrun import run_scenario
 from agritwin.config import SCENARIOS_DIR
-from agritwin.scenario import load_scenario
+from scenario_run import run_scenario_dict  # tests/runner/scenario_run.py
 
 
 @pytest.fixture(scope="module")
@@ -17,11 +16,7 @@ def run(tmp_path_factory):
     data["field"]["overrides"]["rows"]["length_m"] = 6.0
     data["field"]["overrides"]["perimeter"] = [[-3.5, -3.5], [9.5, -3.5], [9.5, 11.75], [-3.5, 11.75]]
     data["render_workers"] = 0
-    path = tmp_path_factory.mktemp("fleet-four") / "scenario.yaml"
-    path.write_text(yaml.safe_dump(data))
-    scenario, field = load_scenario(path)
-    result = run_scenario(scenario, field)
-    return result, result.metrics()
+    return run_scenario_dict(data, tmp_path_factory, "fleet-four")
 
 
 def test_every_row_once_no_collisions(run):

@@ -5,10 +5,8 @@ Three robots on a 6-row field of 6 m rows, two rows each; r3 breaks down at its 
 rows left."""
 
 import pytest
-import yaml
+from scenario_run import run_scenario_dict  # tests/runner/scenario_run.py
 
-from agritwin.runner.simrun import run_scenario
-from agritwin.scenario import load_scenario
 
 SCENARIO = {
     "name": "fleet-lost-robot-test", "seed": 8, "duration_s": 150, "render_workers": 0,
@@ -23,11 +21,7 @@ SCENARIO = {
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    path = tmp_path_factory.mktemp("fleet-lost") / "scenario.yaml"
-    path.write_text(yaml.safe_dump(SCENARIO))
-    scenario, field = load_scenario(path)
-    result = run_scenario(scenario, field)
-    return result, result.metrics()
+    return run_scenario_dict(SCENARIO, tmp_path_factory, "fleet-lost")
 
 
 def test_lost_robot_is_marked_lost_and_its_rows_are_done_by_the_others(run):

@@ -5,10 +5,8 @@ r2's first (0.75 m apart, less than a robot's 0.83 m outer width). r2's link is 
 its first row: it waits parked deep in the headland, so r1 can finish beside it without touching."""
 
 import pytest
-import yaml
+from scenario_run import run_scenario_dict  # tests/runner/scenario_run.py
 
-from agritwin.runner.simrun import run_scenario
-from agritwin.scenario import load_scenario
 
 SCENARIO = {
     "name": "fleet-headland-test", "seed": 5, "duration_s": 200, "render_workers": 0,
@@ -24,11 +22,7 @@ OUTAGE = (2.0, 122.0)  # 120 s, shorter than lost_after_s: r2 keeps its rows and
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    path = tmp_path_factory.mktemp("fleet") / "scenario.yaml"
-    path.write_text(yaml.safe_dump(SCENARIO))
-    scenario, field = load_scenario(path)
-    result = run_scenario(scenario, field)
-    return result, result.metrics()
+    return run_scenario_dict(SCENARIO, tmp_path_factory, "fleet")
 
 
 def test_every_row_done_exactly_once_and_no_contacts(run):
