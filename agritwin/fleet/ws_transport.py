@@ -28,6 +28,9 @@ from agritwin.errors import ProtocolError
 from agritwin.fleet.messages import MAX_MESSAGE_BYTES, Hello, Message, decode, encode
 from agritwin.fleet.transport import MAX_REJECTION_LOG
 
+# Close code for a connection taken over by a newer one of the same robot (4000–4999 are for applications).
+CLOSE_REPLACED = 4000
+
 
 @dataclass(frozen=True)
 class WsParams:
@@ -84,6 +87,7 @@ class WebSocketServer(_Loop):
         super().__init__()
         self.params = params
         self.rejected_auth = 0
+        self.replaced = 0  # connections closed because a newer one of the same robot id opened
         self._token = token
         self._robot_ids = frozenset(robot_ids)
         self._conns: dict = {}
@@ -136,10 +140,19 @@ class WebSocketServer(_Loop):
                         self._reject("robot_id: a connection must open with a Hello from a known robot")
                         continue
                     robot_id = msg.robot_id
+                    old = self._conns.get(robot_id)
                     self._conns[robot_id] = ws
+                    if old is not None and old is not ws:
+                        # A robot that reconnects after a network drop must not be locked out by its dead
+                        # socket: the newest connection of a robot id wins, the older one is closed.
+                        self.replaced += 1
+                        self._spawn(old.close(code=CLOSE_REPLACED,
+                                              reason=f"replaced by a newer connection of robot {robot_id!r}"))
                 elif msg.robot_id != robot_id:
                     self._reject(f"robot_id: {msg.robot_id!r} on the connection of {robot_id!r}")
                     continue
+                if self._conns.get(robot_id) is not ws:
+                    continue  # replaced: what still arrives on the older connection is not this robot's any more
                 self._inbox.put(msg)
         except ConnectionClosed:
             pass

@@ -105,3 +105,26 @@ def test_close_is_clean_and_idempotent():
     srv.close()
     assert not srv.thread.is_alive() and not client.thread.is_alive()
     assert decode(encode(_telemetry())) == _telemetry()
+
+
+def test_newer_connection_of_a_robot_replaces_the_older(server):
+    """A robot that reconnects (its old socket not yet dead) takes over; the old connection is closed and counted,
+    and what still arrives on it is dropped."""
+    headers = {"Authorization": f"Bearer {TOKEN}"}
+    with sync_connect(server.url, additional_headers=headers, open_timeout=TIMEOUT_S) as old, \
+            sync_connect(server.url, additional_headers=headers, open_timeout=TIMEOUT_S) as new:
+        old.send(encode(Hello(robot_id="r1", seq=0, stamp_s=0.0, applied_seq=-1)))
+        got = []
+        _wait_for(lambda: got.extend(server.poll(0.0)) or got)
+        new.send(encode(Hello(robot_id="r1", seq=5, stamp_s=1.0, applied_seq=-1)))
+        _wait_for(lambda: server.replaced == 1)
+        assert server.replaced == 1
+        with pytest.raises(Exception):
+            old.recv(timeout=TIMEOUT_S)  # closed by the server
+        assert old.close_code == 4000 and "replaced" in (old.close_reason or "")
+        new.send(encode(_telemetry(seq=6)))
+        _wait_for(lambda: got.extend(server.poll(1.0)) or len(got) >= 3)
+        assert [m.seq for m in got] == [0, 5, 6] and server.connected == ["r1"]
+        server.send(Ack(robot_id="r1", seq=6, sent_s=2.0, sync_seq=0), 2.0)
+        assert decode(new.recv(timeout=TIMEOUT_S)) == Ack(robot_id="r1", seq=6, sent_s=2.0, sync_seq=0)
+    assert server.rejected == 0
