@@ -32,6 +32,16 @@ from agritwin.fleet.transport import MAX_REJECTION_LOG
 CLOSE_REPLACED = 4000
 
 
+def token_matches(request, token: bytes) -> bool:
+    """The handshake's token (`Authorization: Bearer T`, else `?token=T`, for a browser's WebSocket that cannot set
+    headers) against ours, compared in constant time. An empty token never matches."""
+    header = request.headers.get("Authorization", "")
+    given = header[len("Bearer "):] if header.startswith("Bearer ") else ""
+    if not given:
+        given = parse_qs(urlsplit(request.path).query).get("token", [""])[0]
+    return bool(given) and hmac.compare_digest(given.encode(), token)
+
+
 @dataclass(frozen=True)
 class WsParams:
     host: str = "127.0.0.1"  # loopback unless deliberately exposed
@@ -117,11 +127,7 @@ class WebSocketServer(_Loop):
         return await ready
 
     def _authorize(self, connection, request):
-        header = request.headers.get("Authorization", "")
-        given = header[len("Bearer "):] if header.startswith("Bearer ") else ""
-        if not given:
-            given = parse_qs(urlsplit(request.path).query).get("token", [""])[0]
-        if hmac.compare_digest(given.encode(), self._token.encode()):
+        if token_matches(request, self._token.encode()):
             return None
         self.rejected_auth += 1
         return connection.respond(HTTPStatus.UNAUTHORIZED, "a valid token is required\n")

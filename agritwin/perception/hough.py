@@ -119,6 +119,7 @@ def _hough_kernel(x, y, strip, sin_t, cos_t, step, min_votes, tol_px, max_lines)
             row[own_t[i]] += 1
             row[other_t[i]] += 1
         for i in range(n_points):
+            # own and other written out: a loop over the pair ran ~0.1 ms a frame slower (bench perception).
             b = own_t[i]
             if row[b] >= min_votes:
                 if row_id[b] < 0:

@@ -23,13 +23,12 @@ from typing import Union
 from agritwin.errors import ProtocolError
 from agritwin.fleet.messages import (MAX_MESSAGE_BYTES, PROTOCOL_VERSION, Hello, Telemetry, _choice, _float, _int,
                                      _list, _robot_id, decode as decode_fleet)
+# A robot's connection taken over by a newer one closes as on the fleet transport (re-exported for the client).
+from agritwin.fleet.ws_transport import CLOSE_REPLACED  # noqa: F401
 
 SOURCES = ("sim", "real", "replay")
 JPEG_START = b"\xff\xd8"
 JPEG_END = b"\xff\xd9"
-# The close code of a robot's connection that a newer connection of the same robot took over
-# (4000-4999: private use, RFC 6455 7.4.2).
-CLOSE_REPLACED = 4000
 # Browsers show the frame as it is: a frame is a small camera image, far below the message limit.
 MAX_FRAME_BYTES = 512 * 1024
 

@@ -34,7 +34,6 @@ refreshes all robots (link ages move on without messages). A browser further beh
 from __future__ import annotations
 
 import asyncio
-import hmac
 import json
 import re
 import threading
@@ -43,7 +42,7 @@ from dataclasses import dataclass, replace
 from http import HTTPStatus
 from importlib import resources
 from typing import Optional
-from urllib.parse import parse_qs, urlsplit
+from urllib.parse import urlsplit
 
 from websockets.asyncio.server import broadcast, serve
 from websockets.datastructures import Headers
@@ -54,6 +53,7 @@ from agritwin.errors import AgritwinError, ProtocolError
 from agritwin.fleet.messages import MAX_MESSAGE_BYTES, Ack, Hello, encode as encode_fleet
 from agritwin.fleet.mirror.protocol import CLOSE_REPLACED, decode
 from agritwin.fleet.mirror.state import MirrorState
+from agritwin.fleet.ws_transport import token_matches
 from agritwin.types import Pose2D
 
 STATIC_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
@@ -210,11 +210,7 @@ class MirrorServer:
 
     # ---- HTTP ---------------------------------------------------------------------------------------------------
     def _authorized(self, request) -> bool:
-        header = request.headers.get("Authorization", "")
-        given = header[len("Bearer "):] if header.startswith("Bearer ") else ""
-        if not given:
-            given = parse_qs(urlsplit(request.path).query).get("token", [""])[0]
-        if given and hmac.compare_digest(given.encode(), self._token):
+        if token_matches(request, self._token):
             return True
         self.rejected_auth += 1
         return False
