@@ -23,7 +23,9 @@ Fleet (dispatched) robots park while they wait: past the exit point they drive o
 "park") to a spot park_m beyond the mapped row end, chosen by the fleet harness at release, and wait there. On the
 next release they reverse (mode "unpark") to the exit point and turn from there. Parked robots stand deeper in the
 headland than any turn reaches (turn_zone_m caps how far beyond the row end a turn may go), so a robot that waits, is
-done, or has broken down does not block its neighbours' row ends: a robot is wider than the row spacing.
+done, or has broken down does not block its neighbours' row ends: a robot is wider than the row spacing. A waiting
+robot can also be moved along its row's line to another spot (`shift`, mode "shift"), back into the row it has just
+done included, to make way for a neighbour; from inside the row it drives forward to the exit point to turn.
 """
 
 from __future__ import annotations
@@ -147,7 +149,7 @@ class OnboardLoop:
             return Command(0.0, 0.0, "done", None, None)
         if self._mode == "wait":
             return Command(0.0, 0.0, "wait", None, None, "none", self._leg)
-        if self._mode in ("park", "unpark"):
+        if self._mode in ("park", "unpark", "shift"):
             return self._park_step(odom_pose)
         if self._mode == "turn":
             cmd = self._turn_step(odom_pose)
@@ -224,10 +226,19 @@ class OnboardLoop:
         self._paths.append(Path.from_polyline(leg.centerline, extend_m=self.params.leg_extension_m))
         self._lengths.append(leg.length_m)
         self._park_m = park_m
-        if self._s > self._exit_s() + self.params.turn_end_tolerance_m:
+        if abs(self._s - self._exit_s()) > self.params.turn_end_tolerance_m:
             self._mode = "unpark"
         else:
             self._start_turn()
+
+    def shift(self, spot_m: float) -> None:
+        """While waiting after a row: move along its line to wait spot_m beyond the row end where the camera saw it
+        (negative: back inside the row just done, which the robot straddles as it did driving it)."""
+        if self._mode != "wait" or self.legs_completed == 0:
+            raise MissionError(f"robot {self.mission.robot_id}: shift while {self._mode}"
+                               + (" at its start" if self.legs_completed == 0 else ""))
+        self._park_m = spot_m
+        self._mode = "shift"
 
     def _exit_s(self) -> float:
         return self._s_end + self.params.exit_clearance_m
@@ -239,6 +250,8 @@ class OnboardLoop:
         exit_s = self._exit_s()
         if self._park_m is None:
             return exit_s
+        if self._park_m < 0:
+            return self._s_end + self._park_m  # back inside the row (a spot given by `shift`)
         return max(exit_s, self._s_end + self._park_m)
 
     def _park_step(self, pose: Pose2D) -> Command:
@@ -256,19 +269,23 @@ class OnboardLoop:
         lateral = 0.0
         heading = wrap_angle(foot.heading_rad - pose.yaw_rad + self._row_heading_bias_rad)
         v = min(p.turn_speed_mps, self.mission.speed_mps)
-        if self._mode == "park":
-            if self._s >= self._park_target_m() - p.turn_end_tolerance_m:
-                self._mode = "wait"
-                return Command(0.0, 0.0, "wait", None, None, "none", self._leg)
-            yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=0.0, speed_mps=v, gains=p.turn_gains)
-            return Command(v, yaw_rate, "park", None, None, "odometry", self._leg, None, lateral, heading)
-        if self._s <= self._exit_s() + p.turn_end_tolerance_m:
+        target = self._exit_s() if self._mode == "unpark" else self._park_target_m()
+        # "park" only goes forward (it stops at or past its spot); the others go either way to theirs.
+        arrived = (self._s >= target - p.turn_end_tolerance_m if self._mode == "park"
+                   else abs(self._s - target) <= p.turn_end_tolerance_m)
+        if arrived and self._mode == "unpark":
             self._start_turn()
             return self._turn_step(pose) or Command(0.0, 0.0, "turn", None, None, "odometry", self._leg)
+        if arrived:
+            self._mode = "wait"
+            return Command(0.0, 0.0, "wait", None, None, "none", self._leg)
+        if self._s < target:
+            yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=0.0, speed_mps=v, gains=p.turn_gains)
+            return Command(v, yaw_rate, self._mode, None, None, "odometry", self._leg, None, lateral, heading)
         # Reversing is driving forward, facing backwards, on the reversed path: the heading error is the same and
         # left and right swap.
         yaw_rate = tracking_yaw_rate(-lateral, heading, curvature_1pm=0.0, speed_mps=v, gains=p.turn_gains)
-        return Command(-v, yaw_rate, "unpark", None, None, "odometry", self._leg, None, lateral, heading)
+        return Command(-v, yaw_rate, self._mode, None, None, "odometry", self._leg, None, lateral, heading)
 
     def preview_turn(self, leg: RowLeg) -> TurnPlan:
         """The headland turn `release(leg)` would drive now (field frame, on the loop's corrected odometry), without

@@ -33,7 +33,7 @@ from agritwin.types import Pose2D
 
 # The loop's "wait" (parked in the headland, for the next row) is the protocol's "hold"; moving into and out of the
 # parking spot are headland manoeuvres.
-TELEMETRY_MODE = {"wait": "hold", "park": "turn", "unpark": "turn"}
+TELEMETRY_MODE = {"wait": "hold", "park": "turn", "unpark": "turn", "shift": "turn"}
 # Legs joined by a headland turn run in opposite directions: a released row pointing the same way is reversed.
 SAME_DIRECTION_COS = 0.0
 
@@ -50,7 +50,12 @@ class HeadlandParams:
     outer edge), or park_stagger_m shallower when a neighbour is parked deep (a robot is wider than the row spacing,
     so neighbours parked side by side would touch; staggered by more than a robot's length, they do not); turns are
     kept clearance_m + park_error_m short of the shallow spot (HeadlandLayout.turn_zone_m), so parked robots block no
-    turn."""
+    turn.
+    Making way: a robot parked shallow beside a deep neighbour stands on that neighbour's way out, and if it then has
+    nothing to do it would stay there for good. So a robot kept waiting yield_after_s by a waiting robot standing on
+    its path gets it moved: along its own row's line to another of its spots (back into the row it has just done,
+    yield_retreat_m inside the row end, which is done and which it straddles; or its deep or shallow parking spot)
+    that is off the waiting robot's path and clear of everyone."""
 
     clearance_m: float = 0.9
     own_start_m: float = 0.9  # path near the robot's own position is where it already is: not checked
@@ -65,6 +70,9 @@ class HeadlandParams:
     progress_window_m: float = 1.0
     progress_step_m: float = 0.05
     progress_match_m: float = 0.3
+    yield_after_s: float = 5.0
+    # Centre this far inside the row end: the robot clear of every turn (turns stay beyond the exit point).
+    yield_retreat_m: float = 1.5
 
     def __post_init__(self) -> None:
         if not self.clearance_m > 0 or self.own_start_m < 0:
@@ -72,6 +80,9 @@ class HeadlandParams:
                                 f"{self.own_start_m}")
         if self.park_stagger_m < 0 or self.edge_margin_m < 0 or self.park_error_m < 0:
             raise ProtocolError("headland: park_stagger_m, edge_margin_m and park_error_m must be >= 0")
+        if not (self.yield_after_s > 0 and self.yield_retreat_m > 0):
+            raise ProtocolError(f"headland: yield_after_s and yield_retreat_m must be > 0, got {self.yield_after_s}, "
+                                f"{self.yield_retreat_m}")
 
 
 @dataclass(frozen=True)
@@ -135,6 +146,10 @@ class FleetHarness:
         self._full_path: dict[str, LineString] = {}  # each robot's last reservation, as it was made
         self._progress_m: dict[str, float] = {}  # how far along it the robot has got
         self.blocked_ticks: dict[str, int] = {r: 0 for r in sorted(plan.assignments)}
+        # A robot kept waiting by traffic: since when, and the path it wanted (its first choice).
+        self._blocked_since: dict[str, float] = {}
+        self._wanted: dict[str, LineString] = {}
+        self.yields: dict[str, int] = {r: 0 for r in sorted(plan.assignments)}  # make-way moves per robot
         ids = sorted(plan.assignments)
         self.links = {r: DuplexLink.create(LinkParams(link.latency_s, link.jitter_s, link.loss,
                                                       tuple(map(tuple, outages_s.get(r, ())))), g)
@@ -195,11 +210,15 @@ class FleetHarness:
             decision = None if breaking else agent.next_action(now)
             if decision is not None and decision.action == "start":
                 self._dispatch(robot_id, now, loop, agent)
-            elif decision is not None and decision.action == "done" and agent.mission is not None \
+            else:
+                self._blocked_since.pop(robot_id, None)
+            if decision is not None and decision.action == "done" and agent.mission is not None \
                     and self._confirmed(agent) and self.all_rows_done():
                 # Out of rows, the robot waits parked: rows of a robot that gets lost may still come its way. The
                 # run (not the robot) knows when the field is done.
                 loop.finish()
+            elif loop.waiting and not breaking and loop.legs_completed > 0:
+                self._make_way(robot_id, now, loop)
         mission = agent.mission
         # A robot done has signed off: it sends nothing new (the run ends when all are done, and a last telemetry
         # then in flight would never arrive), only retransmits what is not yet acknowledged.
@@ -220,6 +239,7 @@ class FleetHarness:
         """Start the first startable row (in the agent's order) whose path is clear, parking at its end as deep as
         is clear; else wait for the next tick. At its start a robot stands on its first row: that one or none."""
         startable = [r for r in agent.order if r not in agent.started and agent.may_start(r, now)]
+        wanted = None
         for row_id in startable[:1] if loop.legs_completed == 0 else startable:
             leg = self._leg(robot_id, agent.rows[row_id])
             for park_m in self.layout.park_m or (None,):
@@ -228,14 +248,47 @@ class FleetHarness:
                 except MissionError:
                     break  # no turn fits from where the robot stands to this row: try the next row
                 if not self._clear(robot_id, path):
+                    wanted = wanted or path
                     continue
                 agent.start_row(row_id, now)
                 loop.release(leg, park_m=park_m)
                 self._last_leg[robot_id] = leg
                 self._reserved[robot_id] = self._full_path[robot_id] = path
                 self._progress_m[robot_id] = 0.0
+                self._blocked_since.pop(robot_id, None)
                 return
         self.blocked_ticks[robot_id] += 1
+        if wanted is None:
+            self._blocked_since.pop(robot_id, None)
+        else:
+            self._blocked_since.setdefault(robot_id, now)
+            self._wanted[robot_id] = wanted
+
+    def _make_way(self, robot_id: str, now: float, loop) -> None:
+        """Move this waiting robot out of the path of a robot it has kept waiting yield_after_s (the one blocked
+        longest first), to the first of its spots off that path whose way there is clear; if none, it stays."""
+        h = self.headland
+        here = self._position[robot_id]
+        for other in sorted(self._blocked_since, key=lambda r: (self._blocked_since[r], r)):
+            if other == robot_id or now - self._blocked_since[other] < h.yield_after_s:
+                continue
+            wanted = self._wanted[other]
+            if wanted.difference(self._position[other].buffer(h.own_start_m)).distance(here) >= h.clearance_m:
+                continue  # not in that robot's way
+            line = self._last_leg[robot_id].centerline
+            end, end_dir = line[-1], (line[-1] - line[-2]) / np.linalg.norm(line[-1] - line[-2])
+            for spot_m in (-h.yield_retreat_m,) + self.layout.park_m:
+                spot = Point(*(end + end_dir * spot_m))
+                if spot.distance(here) < h.clearance_m or wanted.distance(spot) < h.clearance_m + h.park_error_m:
+                    continue
+                move = LineString([(here.x, here.y), (spot.x, spot.y)])
+                if not self._clear(robot_id, move):
+                    continue
+                loop.shift(spot_m)
+                self._reserved[robot_id] = self._full_path[robot_id] = move
+                self._progress_m[robot_id] = 0.0
+                self.yields[robot_id] += 1
+                return
 
     def _reservation(self, robot_id: str, loop, leg: RowLeg, park_m: Optional[float]) -> LineString:
         """The path from where the robot waits (back out of its parking spot), through the turn and the row to its
@@ -318,4 +371,5 @@ class FleetHarness:
                             self.central_endpoint.rejected)
         # Control ticks each robot was held at the headland because its path was not clear.
         out["headland_blocked_ticks"] = dict(self.blocked_ticks)
+        out["headland_yields"] = dict(self.yields)
         return out

@@ -92,3 +92,58 @@ def test_turn_zone_too_small_for_any_turn_is_refused():
                       max_time_s=40.0)
     with pytest.raises(MissionError, match="no headland turn fits"):
         loop.preview_turn(RowLeg(row_id=1, centerline=lines[1][::-1].copy()))
+
+
+def test_shift_backs_into_the_row_just_done_and_drives_out_forward_to_turn():
+    """A waiting robot moved out of a neighbour's way (the fleet's make-way move) reverses back into its row, waits
+    there, and on its next release drives forward to the exit point before turning."""
+    lines = [straight_row(LENGTH_M, y_m=k * ROW_SPACING_M) for k in range(2)]
+    retreat_m = 1.5
+    state = {"shifted": None}
+
+    def on_tick(loop, t):
+        if not loop.waiting:
+            return
+        if loop.legs_completed == 0:
+            loop.release(RowLeg(row_id=0, centerline=lines[0]), park_m=PARK_M)
+        elif state["shifted"] is None:
+            loop.shift(-retreat_m)
+            state["shifted"] = t
+        elif loop.legs_completed == 1 and t > state["shifted"] + 20.0:
+            loop.release(RowLeg(row_id=1, centerline=lines[1][::-1].copy()), park_m=PARK_M)
+        elif loop.legs_completed == 2:
+            loop.finish()
+    trace, loop = run([lines[0]], speed_mps=0.5, rows=lines, dispatched=True, turn_zone_m=TURN_ZONE_M,
+                      on_tick=on_tick, max_time_s=120.0)
+    assert loop.done and loop.legs_completed == 2
+    modes = trace.mode
+    seq = [m for i, m in enumerate(modes) if i == 0 or m != modes[i - 1]]
+    assert seq[:9] == ["row", "exit", "park", "wait", "shift", "wait", "unpark", "turn", "row"]
+    shift = [c.speed_mps for c, m in zip(trace.cmd, modes) if m == "shift"]
+    assert shift and all(v < 0 for v in shift)
+    waited = [p for p, m, t in zip(trace.pose, modes, trace.t) if m == "wait" and state["shifted"] + 2 < t]
+    waited = waited[:50]
+    assert waited and all(abs(p.x_m - (LENGTH_M - retreat_m)) < 0.1 and abs(p.y_m) < 0.03 for p in waited)
+    unpark = [c.speed_mps for c, m in zip(trace.cmd, modes) if m == "unpark"]
+    assert unpark and all(v > 0 for v in unpark)
+    turn_xy = np.array([[p.x_m, p.y_m] for p, m in zip(trace.pose, modes) if m == "turn"])
+    assert turn_xy[:, 0].min() >= LENGTH_M + ControlParams().exit_clearance_m - 0.1
+
+
+def test_shift_is_refused_at_the_start_and_while_driving():
+    lines = [straight_row(LENGTH_M)]
+    seen = []
+
+    def on_tick(loop, t):
+        if loop.waiting and not seen:
+            with pytest.raises(MissionError, match="at its start"):
+                loop.shift(-1.0)
+            loop.release(RowLeg(row_id=0, centerline=lines[0]), park_m=PARK_M)
+            seen.append(t)
+        elif loop.mode == "row" and len(seen) == 1:
+            with pytest.raises(MissionError, match="shift while row"):
+                loop.shift(-1.0)
+            seen.append(t)
+    run([lines[0]], speed_mps=0.5, rows=lines, dispatched=True, turn_zone_m=TURN_ZONE_M, on_tick=on_tick,
+        max_time_s=5.0)
+    assert len(seen) == 2

@@ -1,0 +1,129 @@
+"""Headland traffic, the make-way move (issue 6): a robot parked shallow beside a deep neighbour stands on that
+neighbour's way out; once it has nothing to do it must move aside (back into its finished row), or the neighbour
+waits for ever. The harness is driven here with stand-in loops that drive straight lines, so the
+traffic rules are tested on exact positions, without PyBullet."""
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from shapely.geometry import LineString
+
+from agritwin.fleet.central import CentralParams
+from agritwin.fleet.link import LinkParams
+from agritwin.fleet.messages import RowSpec
+from agritwin.fleet.robot_link import RobotLinkParams
+from agritwin.robot.control import ControlParams
+from agritwin.runner.fleet_run import FleetHarness, FleetPlan, HeadlandParams, headland_layout
+from agritwin.types import Pose2D
+
+LENGTH_M, SPACING_M, HEADLAND_M = 6.0, 0.75, 3.5
+DT_S = 0.1
+SPEED_MPS = 1.0
+
+
+def _row(k):
+    return RowSpec(k, ((0.0, k * SPACING_M), (LENGTH_M, k * SPACING_M)))
+
+
+class PathLoop:
+    """What FleetHarness needs of an OnboardLoop: a released row is driven at SPEED_MPS along the straight line
+    from where the robot stands to its turn, the row and on to its parking spot; a shift goes straight to the spot."""
+
+    def __init__(self, robot_id, start_xy):
+        self.robot_id, self.params = robot_id, ControlParams()
+        self.mode, self.legs_completed = "wait", 0
+        self.pose_estimate = Pose2D(*start_xy, 0.0)
+        self.leg, self.shifts, self.released = None, [], []
+        self._path, self._s, self._row_done = None, 0.0, False
+
+    waiting = property(lambda self: self.mode == "wait")
+    done = property(lambda self: self.mode == "done")
+
+    def _on_line(self, spot_m):
+        a, b = self.leg.centerline[-2], self.leg.centerline[-1]
+        return b + (b - a) / np.linalg.norm(b - a) * spot_m
+
+    def preview_turn(self, leg):
+        line = leg.centerline
+        goal = line[0] - (line[1] - line[0]) / np.linalg.norm(line[1] - line[0]) * self.params.entry_approach_m
+        return SimpleNamespace(path=SimpleNamespace(points=np.array([self._on_line(self.params.exit_clearance_m),
+                                                                     goal])))
+
+    def _go(self, pts, mode, row_done):
+        self._path, self._s, self._row_done, self.mode = LineString(pts), 0.0, row_done, mode
+
+    def release(self, leg, *, park_m=None):
+        here = [[self.pose_estimate.x_m, self.pose_estimate.y_m]]
+        turn = self.preview_turn(leg).path.points if self.legs_completed else np.empty((0, 2))
+        self.leg = leg
+        self.released.append((leg.row_id, park_m))
+        self._go(np.concatenate([here, turn, leg.centerline, [self._on_line(park_m)]]), "row", True)
+
+    def shift(self, spot_m):
+        self.shifts.append(spot_m)
+        self._go([[self.pose_estimate.x_m, self.pose_estimate.y_m], self._on_line(spot_m)], "shift", False)
+
+    def finish(self):
+        self.mode = "done"
+
+    def tick(self):
+        if self._path is None:
+            return
+        self._s = min(self._s + SPEED_MPS * DT_S, self._path.length)
+        at = self._path.interpolate(self._s)
+        self.pose_estimate = Pose2D(at.x, at.y, 0.0)
+        if self._s >= self._path.length:
+            self._path, self.mode = None, "wait"
+            self.legs_completed += self._row_done
+
+
+def _run(assignments, starts, *, until_s, headland=HeadlandParams()):
+    plan = FleetPlan(assignments={r: [_row(k) for k in rows] for r, rows in assignments.items()},
+                     crop_row={k: k for rows in assignments.values() for k in rows})
+    harness = FleetHarness(plan, speed_mps=0.5, headland_width_m=HEADLAND_M,
+                           link=LinkParams(latency_s=0.0, jitter_s=0.0, loss=0.0), outages_s={}, failures_s={},
+                           rng=np.random.default_rng(0), central=CentralParams(release_ahead_rows=0),
+                           robot=RobotLinkParams(), headland=headland)
+    loops = {r: PathLoop(r, starts[r]) for r in assignments}
+    log = []
+    for k in range(int(until_s / DT_S)):
+        now = k * DT_S
+        harness.central_step(now)
+        for r in sorted(loops):
+            harness.robot_step(r, now, loops[r], loops[r].pose_estimate)
+        for r in sorted(loops):
+            loops[r].tick()
+        log.append({r: (loop.mode, loop.legs_completed, loop.pose_estimate) for r, loop in loops.items()})
+        if all(loop.done for loop in loops.values()):
+            break
+    return harness, loops, log
+
+
+def test_an_idle_robot_parked_on_a_neighbours_way_out_backs_into_its_finished_row():
+    layout = headland_layout(HeadlandParams(), headland_width_m=HEADLAND_M, control=ControlParams())
+    deep, shallow = layout.park_m
+    # r1 works row 1 then row 3; r2 only row 0, beside r1's row 1: it parks shallow beside r1 parked deep.
+    harness, loops, log = _run({"r1": [1, 3], "r2": [0]}, {"r1": (0.0, SPACING_M), "r2": (0.0, 0.0)}, until_s=120.0)
+    r1, r2 = loops["r1"], loops["r2"]
+    assert r1.released[0] == (1, deep) and r2.released == [(0, shallow)]
+    # r2 moved back into row 0, once, yield_after_s after r1 got stuck, to 1.5 m inside its end.
+    assert r2.shifts == [-HeadlandParams().yield_retreat_m]
+    assert harness.metrics()["headland_yields"] == {"r1": 0, "r2": 1}
+    assert abs(r2.pose_estimate.x_m - (LENGTH_M - 1.5)) < 1e-9 and abs(r2.pose_estimate.y_m) < 1e-9
+    # Then r1 went on to row 3, and the field was finished.
+    assert [row for row, _ in r1.released] == [1, 3]
+    assert r1.done and r2.done and harness.all_rows_done()
+    # The move came once r1 had waited yield_after_s at its spot (first for r2 to drive by, then behind it).
+    parked = next(k for k, entry in enumerate(log) if entry["r1"][:2] == ("wait", 1))
+    moved = next(k for k, entry in enumerate(log) if entry["r2"][0] == "shift")
+    assert (moved - parked) * DT_S >= HeadlandParams().yield_after_s - DT_S
+
+
+def test_no_move_when_nobody_is_kept_waiting():
+    # r2's row is two rows from r1's: parked side by side 1.5 m apart, nobody is in anyone's way.
+    harness, loops, _ = _run({"r1": [1, 3], "r2": [5]}, {"r1": (0.0, SPACING_M), "r2": (0.0, 5 * SPACING_M)},
+                             until_s=120.0)
+    assert loops["r2"].shifts == [] and loops["r1"].shifts == []
+    assert harness.all_rows_done()
