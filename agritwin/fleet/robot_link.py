@@ -92,10 +92,11 @@ class RobotLinkAgent:
         return msg
 
     def outgoing(self, now: float) -> list[Message]:
-        """Acks owed to the central unit, then buffered messages that are new or due for retransmission."""
+        """Acks owed to the central unit, then buffered messages that are new or due for retransmission, Hellos
+        first (a network transport needs one to open a new connection)."""
         out: list[Message] = list(self._acks)
         self._acks.clear()
-        for entry in self._outbox.values():
+        for entry in sorted(self._outbox.values(), key=lambda e: not isinstance(e[0], Hello)):  # stable: seq order
             if len(out) >= self.params.max_burst_messages:
                 break
             if entry[1] is None or now - entry[1] >= self.params.retransmit_after_s:

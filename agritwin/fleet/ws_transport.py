@@ -7,6 +7,11 @@ handshake and answers 401 otherwise; a connection's first message must be a Hell
 the connection to that robot id, and later messages naming another robot are refused. Every refusal is counted
 (`rejected_auth`, `rejected`), none closes the server. What cannot be delivered (no connection yet) is dropped:
 the protocol above retransmits.
+
+A robot's client may lose its connection and open a new one (`connections` counts them); the server binds each new
+connection by its first message, so the client lets nothing but a Hello out on a new connection until one has gone
+(the rest is dropped, counted in `held_back`, and retransmitted by the protocol). `RobotSocketLink` is the robot
+side in full: its link agent on a client, a fresh Hello first on every connection.
 """
 
 from __future__ import annotations
@@ -195,6 +200,9 @@ class WebSocketClient(_Loop):
         super().__init__()
         self.url, self.params = url, params
         self.error: Optional[str] = None
+        self.connections = 0  # connections opened so far (a new one needs a Hello first)
+        self.held_back = 0  # messages dropped because the connection had not been opened with a Hello yet
+        self._greeted = False
         self._ws = None
         self._connected = threading.Event()
         self._closing = False
@@ -209,7 +217,8 @@ class WebSocketClient(_Loop):
             try:
                 async with connect(self.url, additional_headers=self._headers, max_size=MAX_MESSAGE_BYTES,
                                    open_timeout=self.params.start_timeout_s) as ws:
-                    self._ws = ws
+                    self._ws, self._greeted = ws, False
+                    self.connections += 1
                     self._connected.set()
                     async for raw in ws:
                         try:
@@ -229,11 +238,16 @@ class WebSocketClient(_Loop):
 
     def send(self, msg: Message, now: float) -> None:
         text = encode(msg)
-        self.loop.call_soon_threadsafe(self._send_now, text)
+        self.loop.call_soon_threadsafe(self._send_now, text, isinstance(msg, Hello))
 
-    def _send_now(self, text: str) -> None:
-        if self._ws is not None:
-            self._spawn(_send_quietly(self._ws, text))
+    def _send_now(self, text: str, hello: bool) -> None:
+        if self._ws is None:
+            return
+        if not (hello or self._greeted):
+            self.held_back += 1  # the server would refuse it on a connection not yet bound by a Hello
+            return
+        self._greeted = True
+        self._spawn(_send_quietly(self._ws, text))
 
     def close(self) -> None:
         if self.loop.is_closed():
@@ -271,3 +285,27 @@ async def _drain(tasks: set) -> None:
     pending = [t for t in tasks if t is not current]
     if pending:
         await asyncio.wait(pending)
+
+
+class RobotSocketLink:
+    """A robot's link agent (`RobotLinkAgent`) on a `WebSocketClient`: `exchange(now)` once a control tick takes in
+    what arrived and sends what is due, and opens every new connection with a fresh Hello (the agent puts Hellos
+    ahead of its buffered messages). A message the agent refuses (for another robot, of a wrong type) is counted in
+    `rejected`, never raised."""
+
+    def __init__(self, agent, client: WebSocketClient) -> None:
+        self.agent, self.client = agent, client
+        self.rejected = 0
+        self._greeted_connection = 0
+
+    def exchange(self, now: float) -> None:
+        if self.client.connections > self._greeted_connection:
+            self._greeted_connection = self.client.connections
+            self.agent.hello(now)
+        for msg in self.client.poll(now):
+            try:
+                self.agent.receive(msg, now)
+            except ProtocolError:
+                self.rejected += 1
+        for msg in self.agent.outgoing(now):
+            self.client.send(msg, now)

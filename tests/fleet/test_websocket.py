@@ -1,13 +1,18 @@
 """The WebSocket transport on loopback: token at the handshake, Hello binding, malformed input refused and counted."""
 
+import asyncio
+import threading
 import time
 
 import pytest
 from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect as sync_connect
 
-from agritwin.fleet.messages import Ack, Hello, Telemetry, decode, encode
-from agritwin.fleet.ws_transport import WebSocketClient, WebSocketServer, WsParams
+from agritwin.fleet.central import CentralUnit
+from agritwin.fleet.messages import Ack, Hello, RowSpec, Telemetry, decode, encode
+from agritwin.fleet.robot_link import RobotLinkAgent, RobotLinkParams
+from agritwin.fleet.ws_transport import RobotSocketLink, WebSocketClient, WebSocketServer, WsParams
+from flaky_tcp import FlakyLink  # tests/fleet/flaky_tcp.py
 
 TOKEN = "s3cret-token"
 TIMEOUT_S = 5.0  # every wait below is bounded by this
@@ -128,3 +133,76 @@ def test_newer_connection_of_a_robot_replaces_the_older(server):
         server.send(Ack(robot_id="r1", seq=6, sent_s=2.0, sync_seq=0), 2.0)
         assert decode(new.recv(timeout=TIMEOUT_S)) == Ack(robot_id="r1", seq=6, sent_s=2.0, sync_seq=0)
     assert server.rejected == 0
+
+
+class LoopThread:
+    """An asyncio loop in a thread, for the relay."""
+
+    def __init__(self):
+        self.loop = asyncio.new_event_loop()
+        self.thread = threading.Thread(target=self.loop.run_forever, daemon=True)
+        self.thread.start()
+
+    def call(self, coro_or_fn):
+        if asyncio.iscoroutine(coro_or_fn):
+            return asyncio.run_coroutine_threadsafe(coro_or_fn, self.loop).result(TIMEOUT_S)
+        done = threading.Event()
+        self.loop.call_soon_threadsafe(lambda: (coro_or_fn(), done.set()))
+        done.wait(TIMEOUT_S)
+
+    def stop(self):
+        self.loop.call_soon_threadsafe(self.loop.stop)
+        self.thread.join(TIMEOUT_S)
+
+
+def test_a_robot_that_reconnects_opens_its_new_connection_with_a_hello_and_loses_nothing():
+    """The central unit on the WebSocket server, a robot's link agent on the client, through a relay cut twice:
+    each new connection opens with a fresh Hello (nothing refused), and the central unit ends with every telemetry
+    message exactly once while the robot's outbox empties."""
+    row = RowSpec(0, ((0.0, 0.0), (10.0, 0.0)))
+    central = CentralUnit({"r1": [row]}, speed_mps=0.5, headland_width_m=3.0)
+    server = WebSocketServer(token=TOKEN, robot_ids=["r1"])
+    relay, io = FlakyLink(server.port), LoopThread()
+    relay_port = io.call(relay.start())
+    agent = RobotLinkAgent("r1", params=RobotLinkParams(retransmit_after_s=0.2))
+    client = WebSocketClient(f"ws://127.0.0.1:{relay_port}/", token=TOKEN, params=WsParams(reconnect_delay_s=0.05))
+    robot = RobotSocketLink(agent, client)
+    queued, tick_s = [], 0.02
+    try:
+        assert client.wait_connected(TIMEOUT_S)
+        central.start(0.0)
+        for k in range(150):
+            now = k * tick_s
+            if k in (50, 100):
+                io.call(relay.cut)
+            queued.append(agent.queue_telemetry(now, x_m=0.01 * k, y_m=0.0, heading_rad=0.0, mode="hold").seq)
+            robot.exchange(now)
+            for msg in server.poll(now):
+                central.receive(msg, now)
+            for msg in central.step(now):
+                server.send(msg, now)
+            time.sleep(tick_s)
+
+        clock = iter(range(150, 10**6))
+
+        def drained():
+            now = next(clock) * tick_s  # time goes on: what is not acked is sent again
+            robot.exchange(now)
+            for msg in server.poll(now):
+                central.receive(msg, now)
+            for msg in central.step(now):
+                server.send(msg, now)
+            return agent.unacked == 0 and not central.robots["r1"].unacked
+
+        assert _wait_for(drained, timeout_s=15.0)
+    finally:
+        client.close()
+        io.call(relay.close())
+        io.stop()
+        server.close()
+    assert client.connections >= 3 and relay.connections == client.connections
+    assert server.rejected == 0, server.rejections  # no connection opened with anything but a Hello
+    rec = central.robots["r1"]
+    # Every one, once (those lost in a cut arrive later, retransmitted).
+    assert len(rec.telemetry) == len(queued) and sorted(m.seq for m in rec.telemetry) == queued
+    assert agent.mission is not None and robot.rejected == 0

@@ -15,6 +15,7 @@ from agritwin.fleet.mirror.client import ClientParams, MirrorClient
 from agritwin.fleet.mirror.protocol import CLOSE_REPLACED, encode
 from agritwin.fleet.robot_link import RobotLinkAgent, RobotLinkParams
 from agritwin.fleet.ws_transport import WebSocketClient
+from flaky_tcp import FlakyLink  # tests/fleet/flaky_tcp.py
 
 from .conftest import TOKEN, run, state
 from .test_protocol_state import telemetry
@@ -85,47 +86,6 @@ def test_a_robot_link_agent_on_the_fleet_transport_empties_its_outbox(server):
     rec = server.state.robots["agribot-7"]
     assert rec.messages == n and rec.duplicates == 0 and link.rejected == 0
     assert agent.in_sync and not agent.online(t)  # the mirror's acks give it no mission and no sync target
-
-
-class FlakyLink:
-    """TCP between robots and the mirror that can go dead one way or both (what it carries is lost from then on)
-    and cut every connection: a field radio link at its worst, on loopback."""
-
-    def __init__(self, target_port: int) -> None:
-        self.target_port = target_port
-        self.dead: set[str] = set()  # "up" (robot → mirror), "down" (mirror → robot)
-        self.connections = 0
-        self._writers: list = []
-
-    async def start(self) -> int:
-        self._server = await asyncio.start_server(self._connection, "127.0.0.1", 0)
-        return self._server.sockets[0].getsockname()[1]
-
-    async def _connection(self, reader, writer) -> None:
-        self.connections += 1
-        up_reader, up_writer = await asyncio.open_connection("127.0.0.1", self.target_port)
-        self._writers += [writer, up_writer]
-        await asyncio.gather(self._pipe(reader, up_writer, "up"), self._pipe(up_reader, writer, "down"),
-                             return_exceptions=True)
-
-    async def _pipe(self, reader, writer, way: str) -> None:
-        try:
-            while data := await reader.read(1 << 16):
-                if way not in self.dead:
-                    writer.write(data)
-        finally:
-            writer.close()
-
-    def cut(self) -> None:
-        for writer in self._writers:
-            writer.transport.abort()
-        self._writers.clear()
-        self.dead.clear()
-
-    async def close(self) -> None:
-        self.cut()
-        self._server.close()
-        await self._server.wait_closed()
 
 
 def test_over_a_link_that_fails_and_reconnects_every_message_counts_once_and_the_outbox_empties(server):
