@@ -150,6 +150,9 @@ class FleetHarness:
         self._blocked_since: dict[str, float] = {}
         self._wanted: dict[str, LineString] = {}
         self.yields: dict[str, int] = {r: 0 for r in sorted(plan.assignments)}  # make-way moves per robot
+        # Robots that have sent their last report (done with the field, or about to break down): nothing new goes
+        # out, what is unacknowledged is retransmitted until it is, and then the robot finishes (or fails).
+        self._signed_off: set[str] = set()
         ids = sorted(plan.assignments)
         self.links = {r: DuplexLink.create(LinkParams(link.latency_s, link.jitter_s, link.loss,
                                                       tuple(map(tuple, outages_s.get(r, ())))), g)
@@ -212,17 +215,23 @@ class FleetHarness:
                 self._dispatch(robot_id, now, loop, agent)
             else:
                 self._blocked_since.pop(robot_id, None)
-            if decision is not None and decision.action == "done" and agent.mission is not None \
-                    and self._confirmed(agent) and self.all_rows_done():
-                # Out of rows, the robot waits parked: rows of a robot that gets lost may still come its way. The
-                # run (not the robot) knows when the field is done.
+            # Out of rows, the robot waits parked: rows of a robot that gets lost may still come its way. The run
+            # (not the robot) knows when the field is done.
+            finishing = (decision is not None and decision.action == "done" and agent.mission is not None
+                         and self.all_rows_done())
+            if (finishing or breaking) and robot_id not in self._signed_off:
+                self._signed_off.add(robot_id)
+                agent.queue_telemetry(now, x_m=pose.x_m, y_m=pose.y_m, heading_rad=pose.yaw_rad,
+                                      mode="done" if finishing else TELEMETRY_MODE.get(loop.mode, loop.mode))
+            if finishing and self._confirmed(agent):
                 loop.finish()
             elif loop.waiting and not breaking and loop.legs_completed > 0:
                 self._make_way(robot_id, now, loop)
         mission = agent.mission
-        # A robot done has signed off: it sends nothing new (the run ends when all are done, and a last telemetry
-        # then in flight would never arrive), only retransmits what is not yet acknowledged.
-        if mission is not None and not loop.done and now >= self._next_telemetry_s[robot_id]:
+        # A robot that has signed off sends nothing new (a run ends when all are done, and a robot that breaks
+        # down stops talking: a report then in flight would never arrive), only retransmits what is unacknowledged:
+        # with a new report every second, a lossy link would seldom see none unacknowledged.
+        if mission is not None and robot_id not in self._signed_off and now >= self._next_telemetry_s[robot_id]:
             agent.queue_telemetry(now, x_m=pose.x_m, y_m=pose.y_m, heading_rad=pose.yaw_rad,
                                   mode=TELEMETRY_MODE.get(loop.mode, loop.mode))
             self._next_telemetry_s[robot_id] = now + 1.0 / mission.telemetry_rate_hz
