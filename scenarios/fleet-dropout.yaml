@@ -4,7 +4,7 @@
 # degrees in heading over a headland turn, too much for the long turns to rows handed over from other robots.
 name: fleet-dropout
 seed: 23
-duration_s: 300
+duration_s: 360
 render_workers: 0
 field:
   file: demo-6rows.yaml
