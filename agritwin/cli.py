@@ -25,6 +25,8 @@ COMMANDS: dict[str, str] = {
     "plan": "agritwin.commands.plan",
     "weeds": "agritwin.commands.weeds",
     "mirror": "agritwin.commands.mirror",
+    "central": "agritwin.commands.central",
+    "robot": "agritwin.commands.robot",
 }
 
 

@@ -1,13 +1,11 @@
 """Headland traffic, the make-way move (issue 6): a robot parked shallow beside a deep neighbour stands on that
 neighbour's way out; once it has nothing to do it must move aside (back into its finished row), or the neighbour
-waits for ever. The harness is driven here with stand-in loops that drive straight lines, so the
-traffic rules are tested on exact positions, without PyBullet."""
+waits for ever. The harness is driven here with stand-in loops that drive straight lines, so the traffic rules
+are tested on exact positions, without PyBullet."""
 
-import math
 from types import SimpleNamespace
 
 import numpy as np
-
 from shapely.geometry import LineString
 
 from agritwin.fleet.central import CentralParams

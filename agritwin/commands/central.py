@@ -1,0 +1,79 @@
+"""`agritwin central FIELD.yaml --robots N [--token T] [--port P]`: the fleet's central unit on a WebSocket, for
+robots in other processes or on other machines (`agritwin robot`); see docs/fleet.md, "Over the network"."""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import sys
+from pathlib import Path
+
+from agritwin.errors import AgritwinError
+
+TOKEN_ENV = "AGRITWIN_FLEET_TOKEN"
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("central", help="serve the fleet's central unit for robots over the network")
+    p.add_argument("field", type=Path, help="a field file (e.g. assets/fields/demo-6rows.yaml)")
+    p.add_argument("--robots", type=int, default=1, help="number of robots, r1 … rN (default 1)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default: loopback only)")
+    p.add_argument("--port", type=int, default=8770, help="port (default 8770; 0: any free port)")
+    p.add_argument("--token", help=f"the robots' token (default: ${TOKEN_ENV}, else a new random one, printed)")
+    p.add_argument("--speed", type=float, default=0.5, help="the robots' working speed, m/s (default 0.5)")
+    p.add_argument("--lost-after", type=float, default=60.0, help="a robot silent this long is lost, s (default 60)")
+    p.add_argument("--timeout", type=float, default=3600.0, help="give up after this long, s (default 3600)")
+    p.add_argument("--out", type=Path, help="write the fleet metrics here (JSON)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from agritwin.fleet.central import CentralParams, CentralUnit, rows_from_plan
+    from agritwin.fleet.fleet_metrics import fleet_metrics
+    from agritwin.fleet.net_run import serve_central
+    from agritwin.fleet.plan import plan_dict, plan_field
+    from agritwin.fleet.ws_transport import WebSocketServer, WsParams
+    from agritwin.scenario import load_field_spec, resolve_field_path
+
+    if args.robots < 1:
+        raise AgritwinError(f"--robots: at least one robot is needed, got {args.robots}")
+    if not (args.speed > 0 and args.timeout > 0):
+        raise AgritwinError("--speed and --timeout must be > 0")
+    token = args.token or os.environ.get(TOKEN_ENV) or secrets.token_urlsafe(16)
+    spec = load_field_spec(resolve_field_path(str(args.field)))
+    assignments = rows_from_plan(plan_dict(plan_field(spec, robots=args.robots)))
+    params = CentralParams(lost_after_s=args.lost_after, stale_after_s=min(5.0, args.lost_after / 2))
+    central = CentralUnit(assignments, speed_mps=args.speed, headland_width_m=spec.headland_width_m, params=params)
+    try:
+        server = WebSocketServer(token=token, robot_ids=sorted(assignments), params=WsParams(args.host, args.port))
+    except OSError as exc:
+        raise AgritwinError(f"--port: cannot listen on {args.host}:{args.port} ({exc.strerror or exc})") from None
+    print(f"central unit: {server.url} for robots {', '.join(sorted(assignments))}, "
+          f"{len(central.rows)} rows", flush=True)
+    if not (args.token or os.environ.get(TOKEN_ENV)):
+        print(f"token: {token}", flush=True)
+    if args.host not in LOOPBACK:
+        print("agritwin: warning: listening beyond loopback with plain ws:// (the token travels in clear)",
+              file=sys.stderr, flush=True)
+
+    def on_event(e) -> None:
+        row = f" row {e.row_id}" if e.row_id is not None else ""
+        print(f"  {e.robot_id}: {e.kind}{row} {e.detail}", flush=True)
+
+    try:
+        done = serve_central(central, server, timeout_s=args.timeout, on_event=on_event)
+    finally:
+        server.close()
+    metrics = fleet_metrics(central, transport_rejected=server.rejected)
+    metrics["rejected_auth"] = server.rejected_auth
+    rows, msgs = metrics["rows"], metrics["messages"]
+    print(f"rows {rows['completed']}/{rows['total']} done, {rows['covered_twice']} covered twice, "
+          f"{rows['reassigned']} reassigned; messages {msgs['delivered']}/{msgs['sent']} delivered, "
+          f"{msgs['lost']} lost; {metrics['rejected']} refused, {server.rejected_auth} refused at the handshake",
+          flush=True)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    return 0 if done else 1
