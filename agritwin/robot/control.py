@@ -51,10 +51,13 @@ class ControlParams:
     v·κ to that share of max_yaw_rate_radps; pivot_heading_rad: beyond this heading error the robot turns in place;
     antiparallel_tolerance_rad: how far from opposite directions consecutive legs may be; turn_path_step_m is the
     turn path's sampling; turn_end_tolerance_m ends the turn that close to the path's end. turn_slip_m: a skid-steer
-    slides outwards in a headland turn, beyond where its wheels say it is (measured in the PyBullet world: 0.03–0.41 m,
-    about 0.2 m, for U-turns of 0.375 m radius between neighbouring rows at 0.5 m/s); such a tight turn aims that
-    much short of the next row and, at its end, odometry is moved that much on, so the robot lands on the row and
-    believes so (vision takes the rest). Wider turns are left alone: they slide less, and not always the same way.
+    slides outwards in a headland turn, beyond where its odometry says it is; such a tight turn aims that much short
+    of the next row and, at its end, odometry is moved that much on, so the robot lands on the row and believes so
+    (vision takes the rest). How far it lands off depends on the odometry (U-turns of 0.375 m radius between
+    neighbouring rows at 0.5 m/s in the PyBullet world, outwards positive, 20 turns in 6 scenarios,
+    benchmarks/turn_landing.py: aiming 0 m short, +0.13…+0.31 m with a gyro and −0.10…+0.14 m on wheels alone;
+    0.1 m short, −0.13…+0.15 m for both; 0.2 m short, −0.34…+0.10 m): 0.1 m keeps every landing well inside the
+    first frame's acquisition gate. Wider turns are left alone: they slide less, and not always the same way.
     Geometry: leg_extension_m extends each row's line straight beyond its ends (exit, entry, the camera window);
     projection_window_m is how far ahead of the last progress the path is searched.
     """
@@ -93,7 +96,7 @@ class ControlParams:
     antiparallel_tolerance_rad: float = 0.35
     turn_path_step_m: float = 0.02
     turn_end_tolerance_m: float = 0.05
-    turn_slip_m: float = 0.2
+    turn_slip_m: float = 0.1
     leg_extension_m: float = 10.0
     projection_window_m: float = 2.0
 
