@@ -10,8 +10,8 @@ the protocol above retransmits.
 
 A robot's client may lose its connection and open a new one (`connections` counts them); the server binds each new
 connection by its first message, so the client lets nothing but a Hello out on a new connection until one has gone
-(the rest is dropped, counted in `held_back`, and retransmitted by the protocol). `RobotSocketLink` is the robot
-side in full: its link agent on a client, a fresh Hello first on every connection.
+(the rest is dropped, counted in `held_back`, and retransmitted by the protocol). `RobotSocketLink` is a robot's
+endpoint on a client for its link agent: a fresh Hello first on every connection.
 """
 
 from __future__ import annotations
@@ -288,24 +288,23 @@ async def _drain(tasks: set) -> None:
 
 
 class RobotSocketLink:
-    """A robot's link agent (`RobotLinkAgent`) on a `WebSocketClient`: `exchange(now)` once a control tick takes in
-    what arrived and sends what is due, and opens every new connection with a fresh Hello (the agent puts Hellos
-    ahead of its buffered messages). A message the agent refuses (for another robot, of a wrong type) is counted in
-    `rejected`, never raised."""
+    """A robot's endpoint on a `WebSocketClient`, for its link agent (`RobotLinkAgent`): the in-process endpoint's
+    `poll(now)` / `send(msg, now)`, and every new connection opened with a fresh Hello from the agent (which puts
+    Hellos ahead of its buffered messages)."""
 
     def __init__(self, agent, client: WebSocketClient) -> None:
         self.agent, self.client = agent, client
-        self.rejected = 0
         self._greeted_connection = 0
 
-    def exchange(self, now: float) -> None:
+    @property
+    def rejected(self) -> int:
+        return self.client.rejected
+
+    def poll(self, now: float) -> list[Message]:
         if self.client.connections > self._greeted_connection:
             self._greeted_connection = self.client.connections
             self.agent.hello(now)
-        for msg in self.client.poll(now):
-            try:
-                self.agent.receive(msg, now)
-            except ProtocolError:
-                self.rejected += 1
-        for msg in self.agent.outgoing(now):
-            self.client.send(msg, now)
+        return self.client.poll(now)
+
+    def send(self, msg: Message, now: float) -> None:
+        self.client.send(msg, now)

@@ -176,7 +176,7 @@ def test_a_robot_that_reconnects_opens_its_new_connection_with_a_hello_and_loses
             if k in (50, 100):
                 io.call(relay.cut)
             queued.append(agent.queue_telemetry(now, x_m=0.01 * k, y_m=0.0, heading_rad=0.0, mode="hold").seq)
-            robot.exchange(now)
+            _exchange(agent, robot, now)
             for msg in server.poll(now):
                 central.receive(msg, now)
             for msg in central.step(now):
@@ -187,7 +187,7 @@ def test_a_robot_that_reconnects_opens_its_new_connection_with_a_hello_and_loses
 
         def drained():
             now = next(clock) * tick_s  # time goes on: what is not acked is sent again
-            robot.exchange(now)
+            _exchange(agent, robot, now)
             for msg in server.poll(now):
                 central.receive(msg, now)
             for msg in central.step(now):
@@ -206,3 +206,10 @@ def test_a_robot_that_reconnects_opens_its_new_connection_with_a_hello_and_loses
     # Every one, once (those lost in a cut arrive later, retransmitted).
     assert len(rec.telemetry) == len(queued) and sorted(m.seq for m in rec.telemetry) == queued
     assert agent.mission is not None and robot.rejected == 0
+
+
+def _exchange(agent, endpoint, now):
+    for msg in endpoint.poll(now):
+        agent.receive(msg, now)
+    for msg in agent.outgoing(now):
+        endpoint.send(msg, now)
