@@ -23,6 +23,8 @@ CASES: dict[str, float] = {
     "low-sun": 20.0,
     "noon": 20.0,
     "long-field": 25.0,
+    # The whole run: what it guards is the row starts after its two U-turns.
+    "u-turns": 110.0,
 }
 GUARDED = ("cte_rms_m", "cte_p95_m", "cte_max_m")
 
