@@ -205,6 +205,7 @@ class FleetHarness:
         breaking = self._breaking_down(robot_id, now, loop)
         if breaking and loop.legs_completed == self._reported[robot_id] and self._confirmed(agent):
             self._failed[robot_id] = now
+            self._blocked_since.pop(robot_id, None)  # it waits for nothing any more: nobody makes way for it
             return
         if loop.waiting:
             if loop.legs_completed > self._reported[robot_id] and agent.current_row is not None:
@@ -257,7 +258,8 @@ class FleetHarness:
                 except MissionError:
                     break  # no turn fits from where the robot stands to this row: try the next row
                 if not self._clear(robot_id, path):
-                    wanted = wanted or path
+                    if wanted is None:
+                        wanted = path
                     continue
                 agent.start_row(row_id, now)
                 loop.release(leg, park_m=park_m)
@@ -274,30 +276,34 @@ class FleetHarness:
             self._wanted[robot_id] = wanted
 
     def _make_way(self, robot_id: str, now: float, loop) -> None:
-        """Move this waiting robot out of the path of a robot it has kept waiting yield_after_s (the one blocked
-        longest first), to the first of its spots off that path whose way there is clear; if none, it stays."""
+        """Move this waiting robot out of the way of the robots it has kept waiting yield_after_s, to the first of
+        its spots off the paths of all robots kept waiting that long, whose way there is clear; if none, it stays.
+        A robot due to break down is never backed into a row: it would break down there and block the rows beside."""
         h = self.headland
         here = self._position[robot_id]
-        for other in sorted(self._blocked_since, key=lambda r: (self._blocked_since[r], r)):
-            if other == robot_id or now - self._blocked_since[other] < h.yield_after_s:
+        kept = [r for r in sorted(self._blocked_since)
+                if r != robot_id and now - self._blocked_since[r] >= h.yield_after_s]
+        if not any(self._wanted[r].difference(self._position[r].buffer(h.own_start_m)).distance(here) < h.clearance_m
+                   for r in kept):
+            return
+        waiting = [self._wanted[r] for r in kept]
+        line = self._last_leg[robot_id].centerline
+        end, end_dir = line[-1], (line[-1] - line[-2]) / np.linalg.norm(line[-1] - line[-2])
+        retreat = () if robot_id in self.failures_s else (-h.yield_retreat_m,)
+        for spot_m in retreat + self.layout.park_m:
+            spot = Point(*(end + end_dir * spot_m))
+            if spot.distance(here) < h.clearance_m or any(w.distance(spot) < h.clearance_m + h.park_error_m
+                                                          for w in waiting):
                 continue
-            wanted = self._wanted[other]
-            if wanted.difference(self._position[other].buffer(h.own_start_m)).distance(here) >= h.clearance_m:
-                continue  # not in that robot's way
-            line = self._last_leg[robot_id].centerline
-            end, end_dir = line[-1], (line[-1] - line[-2]) / np.linalg.norm(line[-1] - line[-2])
-            for spot_m in (-h.yield_retreat_m,) + self.layout.park_m:
-                spot = Point(*(end + end_dir * spot_m))
-                if spot.distance(here) < h.clearance_m or wanted.distance(spot) < h.clearance_m + h.park_error_m:
-                    continue
-                move = LineString([(here.x, here.y), (spot.x, spot.y)])
-                if not self._clear(robot_id, move):
-                    continue
-                loop.shift(spot_m)
-                self._reserved[robot_id] = self._full_path[robot_id] = move
-                self._progress_m[robot_id] = 0.0
-                self.yields[robot_id] += 1
-                return
+            move = LineString([(here.x, here.y), (spot.x, spot.y)])
+            if not self._clear(robot_id, move):
+                continue
+            loop.shift(spot_m)
+            self._reserved[robot_id] = self._full_path[robot_id] = move
+            self._progress_m[robot_id] = 0.0
+            self._blocked_since.pop(robot_id, None)  # on the move: the path it wanted is from where it was
+            self.yields[robot_id] += 1
+            return
 
     def _reservation(self, robot_id: str, loop, leg: RowLeg, park_m: Optional[float]) -> LineString:
         """The path from where the robot waits (back out of its parking spot), through the turn and the row to its

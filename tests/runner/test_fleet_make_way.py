@@ -77,11 +77,11 @@ class PathLoop:
             self.legs_completed += self._row_done
 
 
-def _run(assignments, starts, *, until_s, headland=HeadlandParams()):
+def _run(assignments, starts, *, until_s, headland=HeadlandParams(), failures_s=None):
     plan = FleetPlan(assignments={r: [_row(k) for k in rows] for r, rows in assignments.items()},
                      crop_row={k: k for rows in assignments.values() for k in rows})
     harness = FleetHarness(plan, speed_mps=0.5, headland_width_m=HEADLAND_M,
-                           link=LinkParams(latency_s=0.0, jitter_s=0.0, loss=0.0), outages_s={}, failures_s={},
+                           link=LinkParams(latency_s=0.0, jitter_s=0.0, loss=0.0), outages_s={}, failures_s=failures_s or {},
                            rng=np.random.default_rng(0), central=CentralParams(release_ahead_rows=0),
                            robot=RobotLinkParams(), headland=headland)
     loops = {r: PathLoop(r, starts[r]) for r in assignments}
@@ -92,9 +92,10 @@ def _run(assignments, starts, *, until_s, headland=HeadlandParams()):
         for r in sorted(loops):
             harness.robot_step(r, now, loops[r], loops[r].pose_estimate)
         for r in sorted(loops):
-            loops[r].tick()
+            if not harness.failed(r, now):
+                loops[r].tick()
         log.append({r: (loop.mode, loop.legs_completed, loop.pose_estimate) for r, loop in loops.items()})
-        if all(loop.done for loop in loops.values()):
+        if all(loop.done or harness.failed(r, now) for r, loop in loops.items()):
             break
     return harness, loops, log
 
@@ -125,3 +126,28 @@ def test_no_move_when_nobody_is_kept_waiting():
                              until_s=120.0)
     assert loops["r2"].shifts == [] and loops["r1"].shifts == []
     assert harness.all_rows_done()
+
+
+TRAP = ({"r1": [1, 3], "r2": [0]}, {"r1": (0.0, SPACING_M), "r2": (0.0, 0.0)})
+
+
+def test_without_the_move_the_neighbour_never_leaves():
+    harness, loops, _ = _run(*TRAP, until_s=120.0, headland=HeadlandParams(yield_after_s=1e9))
+    assert [row for row, _ in loops["r1"].released] == [1] and not harness.all_rows_done()
+
+
+def test_a_robot_due_to_break_down_is_not_backed_into_its_row():
+    """It would break down there, blocking the rows beside it for good; it stays parked (and its neighbour waits)."""
+    harness, loops, _ = _run(*TRAP, until_s=60.0, failures_s={"r2": 30.0})
+    assert loops["r2"].shifts == [] and harness.failed("r2", 60.0)
+    assert loops["r2"].pose_estimate.x_m > LENGTH_M  # in the headland
+
+
+def test_nobody_makes_way_for_a_robot_that_has_broken_down():
+    # r1, parked and kept waiting while r2 drives row 0, breaks down before r2 parks beside it: r2, idle on r1's
+    # old way out, has no reason to move.
+    harness, loops, _ = _run(*TRAP, until_s=60.0, failures_s={"r1": 12.0})
+    assert harness.failed("r1", 60.0) and loops["r1"].legs_completed == 1
+    assert loops["r2"].released == [(0, headland_layout(HeadlandParams(), headland_width_m=HEADLAND_M,
+                                                          control=ControlParams()).park_m[1])]
+    assert loops["r2"].shifts == []
