@@ -24,6 +24,10 @@ def register(sub) -> None:
     p.add_argument("--token", help=f"the robots' token (default: ${TOKEN_ENV}, else a new random one, printed)")
     p.add_argument("--speed", type=float, default=0.5, help="the robots' working speed, m/s (default 0.5)")
     p.add_argument("--lost-after", type=float, default=60.0, help="a robot silent this long is lost, s (default 60)")
+    p.add_argument("--release-ahead", type=int, default=0,
+                   help="rows released in advance to each robot, for robots that work them offline (`agritwin "
+                        "robot --offline-policy continue_released`); a released row goes to another robot only "
+                        "after its release horizon, 120 s (default 0)")
     p.add_argument("--timeout", type=float, default=3600.0, help="give up after this long, s (default 3600)")
     p.add_argument("--out", type=Path, help="write the fleet metrics here (JSON)")
     p.set_defaults(func=run)
@@ -41,15 +45,23 @@ def run(args) -> int:
         raise AgritwinError(f"--robots: at least one robot is needed, got {args.robots}")
     if not (args.speed > 0 and args.timeout > 0):
         raise AgritwinError("--speed and --timeout must be > 0")
+    if not 0 <= args.port <= 65535:
+        raise AgritwinError(f"--port: expected 0…65535, got {args.port}")
+    if args.release_ahead < 0:
+        raise AgritwinError(f"--release-ahead: must be >= 0, got {args.release_ahead}")
+    if args.out is not None:
+        _check_writable(args.out)
     token = args.token or os.environ.get(TOKEN_ENV) or secrets.token_urlsafe(16)
     spec = load_field_spec(resolve_field_path(str(args.field)))
     assignments = rows_from_plan(plan_dict(plan_field(spec, robots=args.robots)))
-    params = CentralParams(lost_after_s=args.lost_after, stale_after_s=min(5.0, args.lost_after / 2))
+    params = CentralParams(lost_after_s=args.lost_after, stale_after_s=min(5.0, args.lost_after / 2),
+                           release_ahead_rows=args.release_ahead)
     central = CentralUnit(assignments, speed_mps=args.speed, headland_width_m=spec.headland_width_m, params=params)
     try:
         server = WebSocketServer(token=token, robot_ids=sorted(assignments), params=WsParams(args.host, args.port))
     except OSError as exc:
-        raise AgritwinError(f"--port: cannot listen on {args.host}:{args.port} ({exc.strerror or exc})") from None
+        raise AgritwinError(f"--host/--port: cannot listen on {args.host}:{args.port} "
+                            f"({exc.strerror or exc or type(exc).__name__})") from None
     print(f"central unit: {server.url} for robots {', '.join(sorted(assignments))}, "
           f"{len(central.rows)} rows", flush=True)
     if not (args.token or os.environ.get(TOKEN_ENV)):
@@ -74,6 +86,18 @@ def run(args) -> int:
           f"{msgs['lost']} lost; {metrics['rejected']} refused, {server.rejected_auth} refused at the handshake",
           flush=True)
     if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+        try:
+            args.out.write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+        except OSError as exc:
+            raise AgritwinError(f"--out: cannot write {args.out} ({exc.strerror or exc})") from None
     return 0 if done else 1
+
+
+def _check_writable(path: Path) -> None:
+    """Before the run, not after it: a bad --out must not cost the run's figures."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise AgritwinError(f"--out: cannot create {path.parent} ({exc.strerror or exc})") from None
+    if path.is_dir() or not os.access(path.parent, os.W_OK):
+        raise AgritwinError(f"--out: cannot write {path}")

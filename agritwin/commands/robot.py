@@ -17,27 +17,38 @@ def register(sub) -> None:
     p.add_argument("--speed", type=float, default=0.5, help="working speed, m/s (default 0.5)")
     p.add_argument("--turn-s", type=float, default=10.0, help="time a headland turn takes, s (default 10)")
     p.add_argument("--timeout", type=float, default=3600.0, help="give up after this long, s (default 3600)")
+    p.add_argument("--offline-policy", choices=("hold", "continue_released"), default="hold",
+                   help="with the link down: hold at the headland, or go on with rows released in advance")
+    p.add_argument("--join-timeout", type=float, default=15.0,
+                   help="stop with an error when no connection or no mission comes in this long, s (default 15)")
     p.set_defaults(func=run)
+
+
+def _check_url(url: str) -> None:
+    from websockets.exceptions import InvalidURI
+    from websockets.uri import parse_uri
+
+    try:
+        parse_uri(url)
+    except (InvalidURI, ValueError) as exc:
+        raise AgritwinError(f"url: expected ws://HOST:PORT/, got {url!r} ({exc})") from None
 
 
 def run(args) -> int:
     from agritwin.fleet.net_run import NetRunParams, make_robot, run_robot
-    from agritwin.fleet.robot_link import RobotLinkAgent
+    from agritwin.fleet.robot_link import RobotLinkAgent, RobotLinkParams
     from agritwin.fleet.ws_transport import RobotSocketLink, WebSocketClient
 
     token = args.token or os.environ.get(TOKEN_ENV)
     if not token:
         raise AgritwinError(f"--token: the central unit's token is needed (or set {TOKEN_ENV})")
-    if not args.url.startswith(("ws://", "wss://")):
-        raise AgritwinError(f"url: expected ws://HOST:PORT/, got {args.url!r}")
-    if not (args.speed > 0 and args.turn_s >= 0 and args.timeout > 0):
-        raise AgritwinError("--speed and --timeout must be > 0, --turn-s >= 0")
-    params = NetRunParams()
-    agent = RobotLinkAgent(args.id)
+    _check_url(args.url)
+    if not (args.speed > 0 and args.turn_s >= 0 and args.timeout > 0 and args.join_timeout > 0):
+        raise AgritwinError("--speed, --timeout and --join-timeout must be > 0, --turn-s >= 0")
+    params = NetRunParams(join_timeout_s=args.join_timeout)
+    agent = RobotLinkAgent(args.id, params=RobotLinkParams(offline_policy=args.offline_policy))
     client = WebSocketClient(args.url, token=token)
     try:
-        if client.wait_connected(params.linger_s + 5.0) and client.error is not None:
-            raise AgritwinError(f"{args.url}: {client.error} (a wrong token?)")
         robot = make_robot(agent, RobotSocketLink(agent, client), speed_mps=args.speed, turn_s=args.turn_s,
                            step_s=params.step_s)
 
@@ -49,11 +60,14 @@ def run(args) -> int:
             elif d.reason:
                 print(f"{args.id}: hold ({d.reason})", flush=True)
 
-        done = run_robot(robot, timeout_s=args.timeout, params=params, on_decision=on_decision)
-        if client.error is not None:
-            raise AgritwinError(f"{args.url}: {client.error}")
+        try:
+            done = run_robot(robot, client, timeout_s=args.timeout, params=params, on_decision=on_decision)
+        except AgritwinError as exc:
+            hint = " (a wrong token?)" if str(exc).endswith("HTTP 401") else ""
+            raise AgritwinError(f"{args.url}: {exc}{hint}") from None
     finally:
         client.close()
     print(f"{args.id}: {len(agent.completed)} rows done ({', '.join(map(str, agent.completed)) or 'none'}), "
-          f"{client.connections} connection(s), {client.rejected} messages refused", flush=True)
+          f"{client.connections} connection(s), {client.rejected} messages refused, "
+          f"{client.held_back} held back for a new connection's Hello", flush=True)
     return 0 if done else 1

@@ -22,19 +22,24 @@ from agritwin.fleet.fleet_sim import FakeRobot, FleetSimParams
 @dataclass(frozen=True)
 class NetRunParams:
     step_s: float = 0.1
-    # Once its work is done and acknowledged, a side stays this long: the central unit to ack the robots' last
-    # reports, a robot in case rows of a lost robot come its way.
+    # The central unit stays this long once the field is done, to ack the robots' last reports; then it closes.
+    # A robot done with its rows stays connected (rows of a lost robot may still come its way) and leaves once
+    # the central unit has been gone this long.
     linger_s: float = 3.0
+    # A robot that gets no connection, or no mission, in this long says so and stops.
+    join_timeout_s: float = 15.0
 
     def __post_init__(self) -> None:
-        if not (self.step_s > 0 and self.linger_s >= 0):
-            raise ProtocolError(f"need step_s > 0 and linger_s >= 0, got {self.step_s}, {self.linger_s}")
+        if not (self.step_s > 0 and self.linger_s >= 0 and self.join_timeout_s > 0):
+            raise ProtocolError(f"need step_s > 0, linger_s >= 0 and join_timeout_s > 0, got {self.step_s}, "
+                                f"{self.linger_s}, {self.join_timeout_s}")
 
 
 def central_done(central: CentralUnit) -> bool:
-    """Every row reported done and every message to the robots acknowledged."""
+    """Every row reported done and every message to the robots acknowledged (but those to lost robots, which
+    never will)."""
     return (all(central.completed_by.get(r) for r in central.rows)
-            and all(not rec.unacked for rec in central.robots.values()))
+            and all(not rec.unacked for rec in central.robots.values() if rec.status != "lost"))
 
 
 def serve_central(central: CentralUnit, server, *, timeout_s: float, params: NetRunParams = NetRunParams(),
@@ -65,17 +70,26 @@ def serve_central(central: CentralUnit, server, *, timeout_s: float, params: Net
         sleep(params.step_s)
 
 
-def run_robot(robot: FakeRobot, *, timeout_s: float, params: NetRunParams = NetRunParams(),
+def run_robot(robot: FakeRobot, client, *, timeout_s: float, params: NetRunParams = NetRunParams(),
               clock: Callable[[], float] = time.time, sleep: Callable[[float], None] = time.sleep,
               on_decision: Optional[Callable[[object], None]] = None) -> bool:
-    """Tick the robot until it has worked every row it was given, the central unit has acknowledged its reports,
-    and linger_s has passed with no new row; False if timeout_s passes first."""
+    """Tick the robot (on `client`, its WebSocketClient) until it has worked every row it was given and the
+    central unit has been gone linger_s (it closes once the field is done); False if timeout_s passes first. A robot
+    out of rows keeps reporting (mode "done"): silent, it would be marked lost and get no rows of a robot that is.
+    Raises ProtocolError when the handshake is refused, or when no connection or no mission comes within
+    join_timeout_s (an unknown robot id gets no mission)."""
     start = clock()
     agent = robot.agent
-    logged = reported = 0
-    idle_since = None
+    logged = 0
+    gone_since = None
     while True:
         now = clock()
+        if client.error is not None:
+            raise ProtocolError(client.error)
+        if agent.mission is None and now - start >= params.join_timeout_s:
+            what = "no mission (is the robot id one the central unit knows?)" if client.connections else \
+                "no connection"
+            raise ProtocolError(f"{what} after {params.join_timeout_s:g} s")
         robot.tick(now)
         if on_decision is not None:
             for decision in agent.decisions[logged:]:
@@ -83,18 +97,12 @@ def run_robot(robot: FakeRobot, *, timeout_s: float, params: NetRunParams = NetR
         logged = len(agent.decisions)
         finished = (agent.mission is not None and robot.state == "headland"
                     and all(r in agent.completed for r in agent.order))
-        # Reports stop once the work is done: the last one, with every completion (sent now if the turn was too
-        # short for a report), is retransmitted until acked.
-        robot.reporting = not finished
-        if finished and len(agent.completed) > reported:
-            agent.queue_telemetry(now, x_m=robot.xy[0], y_m=robot.xy[1], heading_rad=0.0, mode="done")
-            reported = len(agent.completed)
-        if finished and agent.unacked == 0:
-            idle_since = now if idle_since is None else idle_since
-            if now - idle_since >= params.linger_s:
+        if finished and not client.connected:
+            gone_since = now if gone_since is None else gone_since
+            if now - gone_since >= params.linger_s:
                 return True
         else:
-            idle_since = None
+            gone_since = None
         if now - start >= timeout_s:
             return False
         sleep(params.step_s)

@@ -93,7 +93,8 @@ class RobotLinkAgent:
 
     def outgoing(self, now: float) -> list[Message]:
         """Acks owed to the central unit, then buffered messages that are new or due for retransmission, Hellos
-        first (a network transport needs one to open a new connection)."""
+        first among them (a network transport lets nothing out on a new connection before a Hello: acks sent just
+        before it there are dropped, and sent again when the central unit repeats what they acknowledged)."""
         out: list[Message] = list(self._acks)
         self._acks.clear()
         for entry in sorted(self._outbox.values(), key=lambda e: not isinstance(e[0], Hello)):  # stable: seq order

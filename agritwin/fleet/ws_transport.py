@@ -27,7 +27,7 @@ from urllib.parse import parse_qs, urlsplit
 
 from websockets.asyncio.client import connect
 from websockets.asyncio.server import serve
-from websockets.exceptions import ConnectionClosed, InvalidStatus
+from websockets.exceptions import ConnectionClosed, InvalidStatus, InvalidURI
 
 from agritwin.errors import ProtocolError
 from agritwin.fleet.messages import MAX_MESSAGE_BYTES, Hello, Message, decode, encode
@@ -123,10 +123,18 @@ class WebSocketServer(_Loop):
         ready: asyncio.Future = self.loop.create_future()
 
         async def run() -> None:
-            async with serve(self._handle, self.params.host, self.params.port, process_request=self._authorize,
-                             max_size=MAX_MESSAGE_BYTES) as server:
+            try:
+                server_cm = serve(self._handle, self.params.host, self.params.port, process_request=self._authorize,
+                                  max_size=MAX_MESSAGE_BYTES)
+                server = await server_cm.__aenter__()
+            except (OSError, OverflowError) as exc:  # port taken, out of range, unknown host: the caller says so
+                ready.set_exception(exc)
+                return
+            try:
                 ready.set_result(server.sockets[0].getsockname()[1])
                 await self._stop.wait()
+            finally:
+                await server_cm.__aexit__(None, None, None)
 
         self._spawn(run())
         return await ready
@@ -212,6 +220,10 @@ class WebSocketClient(_Loop):
     def wait_connected(self, timeout_s: float) -> bool:
         return self._connected.wait(timeout_s)
 
+    @property
+    def connected(self) -> bool:
+        return self._ws is not None
+
     async def _run(self) -> None:
         while not self._closing:
             try:
@@ -228,6 +240,10 @@ class WebSocketClient(_Loop):
             except InvalidStatus as exc:
                 self.error = f"handshake refused: HTTP {exc.response.status_code}"
                 self._connected.set()  # wake a waiter: there is an answer, a refusal
+                return
+            except (InvalidURI, ValueError) as exc:  # no retry can mend the address
+                self.error = f"bad address: {exc}"
+                self._connected.set()
                 return
             except (OSError, ConnectionClosed, asyncio.TimeoutError):
                 pass

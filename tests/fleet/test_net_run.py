@@ -21,18 +21,26 @@ def agritwin(*args, **kw):
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
-@pytest.fixture
-def central(tmp_path):
+def start_central(tmp_path, *extra):
     out = tmp_path / "fleet.json"
     proc = agritwin("central", FIELD, "--robots", "2", "--port", "0", "--token", TOKEN, "--speed", "10",
-                    "--timeout", str(TIMEOUT_S), "--out", str(out))
+                    "--timeout", str(TIMEOUT_S), "--out", str(out), *extra)
     first = proc.stdout.readline()
     assert first.startswith("central unit: ws://"), first + proc.stderr.read()
-    url = first.split()[2]
+    return proc, first.split()[2], out
+
+
+@pytest.fixture
+def central(tmp_path):
+    proc, url, out = start_central(tmp_path)
     yield proc, url, out
     if proc.poll() is None:
         proc.kill()
     proc.wait()
+
+
+def robot(url, rid, *extra):
+    return agritwin("robot", url, "--id", rid, "--token", TOKEN, "--speed", "10", "--turn-s", "0.5", *extra)
 
 
 def test_robots_in_their_own_processes_do_the_field_and_bad_clients_are_counted(central):
@@ -47,10 +55,9 @@ def test_robots_in_their_own_processes_do_the_field_and_bad_clients_are_counted(
     bad = agritwin("robot", url, "--id", "r1", "--token", "wrong")
     assert bad.wait(TIMEOUT_S) == 2
     assert bad.stderr.read().strip().endswith("handshake refused: HTTP 401 (a wrong token?)")
-    robots = [agritwin("robot", url, "--id", rid, "--token", TOKEN, "--speed", "10", "--turn-s", "0.5")
-              for rid in ("r1", "r2")]
-    for robot in robots:
-        assert robot.wait(TIMEOUT_S) == 0, robot.stderr.read()
+    robots = [robot(url, rid) for rid in ("r1", "r2")]
+    for p in robots:
+        assert p.wait(TIMEOUT_S) == 0, p.stderr.read()
     assert proc.wait(TIMEOUT_S) == 0, proc.stderr.read()
     r1 = robots[0].stdout.read()
     assert "r1: start row 0 (online)" in r1 and "r1: 3 rows done (0, 1, 2)" in r1
@@ -61,8 +68,31 @@ def test_robots_in_their_own_processes_do_the_field_and_bad_clients_are_counted(
     assert "rows 6/6 done" in proc.stdout.read()
 
 
+def test_a_robot_that_never_joins_is_lost_and_the_other_does_its_rows(tmp_path):
+    proc, url, out = start_central(tmp_path, "--lost-after", "2")
+    try:
+        r1 = robot(url, "r1")
+        assert r1.wait(TIMEOUT_S) == 0, r1.stderr.read()
+        assert proc.wait(TIMEOUT_S) == 0, proc.stderr.read()
+    finally:
+        proc.kill()
+    assert "r1: 6 rows done" in r1.stdout.read()
+    metrics = json.loads(out.read_text())
+    assert metrics["rows"] == {"total": 6, "completed": 6, "covered_twice": 0, "reassigned": 3}
+    assert metrics["robots"]["r2"]["status"] == "lost" and metrics["messages"]["lost"] == 0
+
+
+def test_an_unknown_robot_id_gets_no_mission_and_says_so(central):
+    _, url, _ = central
+    p = robot(url, "r7", "--join-timeout", "2")
+    assert p.wait(TIMEOUT_S) == 2
+    err = p.stderr.read()
+    assert err.count("\n") == 1 and "no mission (is the robot id one the central unit knows?) after 2 s" in err
+
+
 def test_robot_without_a_token_or_with_a_bad_url_says_so_in_one_line():
-    for args in (["ws://127.0.0.1:1/", "--id", "r1"], ["http://x", "--id", "r1", "--token", "t"]):
+    for args in (["ws://127.0.0.1:1/", "--id", "r1"], ["http://x", "--id", "r1", "--token", "t"],
+                 ["ws://h:notaport/", "--id", "r1", "--token", "t"]):
         p = agritwin("robot", *args, env={"PATH": "/usr/bin:/bin"})
         assert p.wait(TIMEOUT_S) == 2
         err = p.stderr.read()
