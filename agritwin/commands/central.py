@@ -74,12 +74,16 @@ def run(args) -> int:
         row = f" row {e.row_id}" if e.row_id is not None else ""
         print(f"  {e.robot_id}: {e.kind}{row} {e.detail}", flush=True)
 
+    interrupted = False
     try:
         done = serve_central(central, server, timeout_s=args.timeout, on_event=on_event)
+    except KeyboardInterrupt:  # Ctrl-C: what the central unit has recorded is still reported and written
+        done, interrupted = False, True
     finally:
         server.close()
     metrics = fleet_metrics(central, transport_rejected=server.rejected)
     metrics["rejected_auth"] = server.rejected_auth
+    metrics["interrupted"] = interrupted
     rows, msgs = metrics["rows"], metrics["messages"]
     print(f"rows {rows['completed']}/{rows['total']} done, {rows['covered_twice']} covered twice, "
           f"{rows['reassigned']} reassigned; messages {msgs['delivered']}/{msgs['sent']} delivered, "
@@ -90,6 +94,8 @@ def run(args) -> int:
             args.out.write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
         except OSError as exc:
             raise AgritwinError(f"--out: cannot write {args.out} ({exc.strerror or exc})") from None
+    if interrupted:
+        raise KeyboardInterrupt  # the CLI's exit: one line, status 130
     return 0 if done else 1
 
 

@@ -2,6 +2,7 @@
 wrong token and malformed messages thrown at the central unit on the way."""
 
 import json
+import signal
 import subprocess
 import sys
 
@@ -97,3 +98,20 @@ def test_robot_without_a_token_or_with_a_bad_url_says_so_in_one_line():
         assert p.wait(TIMEOUT_S) == 2
         err = p.stderr.read()
         assert err.count("\n") == 1 and err.startswith("agritwin: error: ")
+
+
+def test_ctrl_c_still_reports_and_writes_what_the_central_unit_has(tmp_path):
+    proc, url, out = start_central(tmp_path)
+    try:
+        r1 = robot(url, "r1")
+        while "complete row" not in proc.stdout.readline():  # r1 has reported a row done
+            pass
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(TIMEOUT_S) == 130
+    finally:
+        proc.kill()
+        r1.kill()
+    assert proc.stderr.read() == "agritwin: interrupted\n"
+    metrics = json.loads(out.read_text())
+    assert metrics["interrupted"] is True and metrics["rows"]["total"] == 6
+    assert 1 <= metrics["rows"]["completed"] < 6
