@@ -210,10 +210,10 @@ _SCHEMAS: dict[type, dict[str, Callable[[Any, str], Any]]] = {
 }
 
 
-def _build(cls: type, data: Any, path: str) -> Any:
+def check_fields(schema: dict[str, Callable[[Any, str], Any]], data: Any, path: str = "") -> dict[str, Any]:
+    """An object's fields checked against a schema (name → check): exactly its fields, each valid; the values."""
     if not isinstance(data, dict):
         raise ProtocolError(f"{path or 'message'}: expected an object, got {type(data).__name__}")
-    schema = _SCHEMAS[cls]
     prefix = f"{path}." if path else ""
     for key in data:
         if key not in schema:
@@ -223,7 +223,11 @@ def _build(cls: type, data: Any, path: str) -> Any:
         if name not in data:
             raise ProtocolError(f"{prefix}{name}: missing")
         values[name] = check(data[name], prefix + name)
-    return cls(**values)
+    return values
+
+
+def _build(cls: type, data: Any, path: str) -> Any:
+    return cls(**check_fields(_SCHEMAS[cls], data, path))
 
 
 def _plain(value: Any) -> Any:
@@ -247,6 +251,12 @@ def encode(msg: Message) -> str:
 
 def decode(data: Union[str, bytes]) -> Message:
     """Parse and validate one message. Raises ProtocolError (naming the field) for anything malformed."""
+    return build_message(*parse_envelope(data))
+
+
+def parse_envelope(data: Union[str, bytes]) -> tuple[Any, dict]:
+    """One message's JSON checked up to its envelope (size, JSON, an object, the protocol version): its "type"
+    (unchecked, for protocols that add types of their own) and the body without "v" and "type"."""
     if not isinstance(data, (str, bytes, bytearray)):
         raise ProtocolError(f"message: expected text, got {type(data).__name__}")
     if len(data) > MAX_MESSAGE_BYTES:
@@ -259,10 +269,13 @@ def decode(data: Union[str, bytes]) -> Message:
         raise ProtocolError(f"message: expected a JSON object, got {type(obj).__name__}")
     if type(obj.get("v")) is not int or obj["v"] != PROTOCOL_VERSION:
         raise ProtocolError(f"v: unsupported protocol version {obj.get('v')!r} (expected {PROTOCOL_VERSION})")
-    kind = obj.get("type")
+    return obj.get("type"), {k: v for k, v in obj.items() if k not in ("v", "type")}
+
+
+def build_message(kind: Any, body: dict) -> Message:
+    """The fleet message of this type from its checked fields (see `parse_envelope`)."""
     if not isinstance(kind, str) or kind not in _TYPES:
         raise ProtocolError(f"type: unknown message type {kind!r}")
-    body = {k: v for k, v in obj.items() if k not in ("v", "type")}
     return _build(_TYPES[kind], body, "")
 
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from typing import Union
 
 from agritwin.errors import ProtocolError
-from agritwin.fleet.messages import (MAX_MESSAGE_BYTES, PROTOCOL_VERSION, Hello, Telemetry, _choice, _float, _int,
-                                     _list, _robot_id, decode as decode_fleet)
+from agritwin.fleet.messages import (PROTOCOL_VERSION, Hello, Telemetry, _choice, _float, _int, _list, _robot_id,
+                                     build_message, check_fields, parse_envelope)
 # A robot's connection taken over by a newer one closes as on the fleet transport (re-exported for the client).
 from agritwin.fleet.ws_transport import CLOSE_REPLACED  # noqa: F401
 
@@ -75,43 +75,20 @@ def _jpeg(v, path: str) -> bytes:
     return data
 
 
-def _fields(obj: dict, schema: dict) -> dict:
-    for key in obj:
-        if key not in schema:
-            raise ProtocolError(f"{key}: unknown field")
-    values = {}
-    for name, check in schema.items():
-        if name not in obj:
-            raise ProtocolError(f"{name}: missing")
-        values[name] = check(obj[name], name)
-    return values
-
-
 def decode(data: Union[str, bytes]) -> RobotMessage:
     """Parse and validate one robot message; ProtocolError (naming the field) for anything malformed."""
-    if not isinstance(data, (str, bytes, bytearray)):
-        raise ProtocolError(f"message: expected text, got {type(data).__name__}")
-    if len(data) > MAX_MESSAGE_BYTES:
-        raise ProtocolError(f"message: {len(data)} bytes is over the limit of {MAX_MESSAGE_BYTES}")
-    try:
-        obj = json.loads(data)
-    except (ValueError, RecursionError):
-        obj = None  # the fleet decoder below gives the precise complaint
-    kind = obj.get("type") if isinstance(obj, dict) else None
-    if kind not in ("work", "frame"):
-        msg = decode_fleet(data)
-        if not isinstance(msg, (Hello, Telemetry)):
-            raise ProtocolError(f"type: the mirror does not accept {type(msg).__name__} messages")
-        return msg
-    if type(obj.get("v")) is not int or obj["v"] != PROTOCOL_VERSION:
-        raise ProtocolError(f"v: unsupported protocol version {obj.get('v')!r} (expected {PROTOCOL_VERSION})")
-    body = {k: v for k, v in obj.items() if k not in ("v", "type")}
+    kind, body = parse_envelope(data)
     if kind == "work":
-        return WorkReport(**_fields(body, _WORK_SCHEMA))
-    jpeg = body.pop("jpeg_b64", None)
-    if jpeg is None:
-        raise ProtocolError("jpeg_b64: missing")
-    return CameraFrame(**_fields(body, _FRAME_SCHEMA), jpeg=_jpeg(jpeg, "jpeg_b64"))
+        return WorkReport(**check_fields(_WORK_SCHEMA, body))
+    if kind == "frame":
+        jpeg = body.pop("jpeg_b64", None)
+        if jpeg is None:
+            raise ProtocolError("jpeg_b64: missing")
+        return CameraFrame(**check_fields(_FRAME_SCHEMA, body), jpeg=_jpeg(jpeg, "jpeg_b64"))
+    msg = build_message(kind, body)
+    if not isinstance(msg, (Hello, Telemetry)):
+        raise ProtocolError(f"type: the mirror does not accept {type(msg).__name__} messages")
+    return msg
 
 
 def encode(msg: RobotMessage) -> str:
@@ -124,11 +101,11 @@ def encode(msg: RobotMessage) -> str:
         body = {"robot_id": msg.robot_id, "seq": msg.seq, "stamp_s": msg.stamp_s, "source": msg.source,
                 "plants_damaged": msg.plants_damaged, "rows_assigned": list(msg.rows_assigned),
                 "herbicide_used_l": msg.herbicide_used_l, "herbicide_blanket_l": msg.herbicide_blanket_l}
-        _fields(body, _WORK_SCHEMA)
+        check_fields(_WORK_SCHEMA, body)
         kind = "work"
     elif isinstance(msg, CameraFrame):
         body = {"robot_id": msg.robot_id, "seq": msg.seq, "stamp_s": msg.stamp_s}
-        _fields(body, _FRAME_SCHEMA)
+        check_fields(_FRAME_SCHEMA, body)
         body["jpeg_b64"] = base64.b64encode(msg.jpeg).decode("ascii")
         _jpeg(body["jpeg_b64"], "jpeg_b64")
         kind = "frame"
