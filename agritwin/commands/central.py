@@ -5,14 +5,12 @@ from __future__ import annotations
 
 import json
 import os
-import secrets
 import sys
 from pathlib import Path
 
 from agritwin.errors import AgritwinError
 
 TOKEN_ENV = "AGRITWIN_FLEET_TOKEN"
-LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 def register(sub) -> None:
@@ -38,7 +36,7 @@ def run(args) -> int:
     from agritwin.fleet.fleet_metrics import fleet_metrics
     from agritwin.fleet.net_run import serve_central
     from agritwin.fleet.plan import plan_dict, plan_field
-    from agritwin.fleet.ws_transport import WebSocketServer, WsParams
+    from agritwin.fleet.ws_transport import LOOPBACK_HOSTS, WebSocketServer, WsParams, resolve_token
     from agritwin.scenario import load_field_spec, resolve_field_path
 
     if args.robots < 1:
@@ -51,7 +49,7 @@ def run(args) -> int:
         raise AgritwinError(f"--release-ahead: must be >= 0, got {args.release_ahead}")
     if args.out is not None:
         _check_writable(args.out)
-    token = args.token or os.environ.get(TOKEN_ENV) or secrets.token_urlsafe(16)
+    token, token_made = resolve_token(args.token, TOKEN_ENV)
     spec = load_field_spec(resolve_field_path(str(args.field)))
     assignments = rows_from_plan(plan_dict(plan_field(spec, robots=args.robots)))
     params = CentralParams(lost_after_s=args.lost_after, stale_after_s=min(5.0, args.lost_after / 2),
@@ -64,9 +62,9 @@ def run(args) -> int:
                             f"({exc.strerror or exc or type(exc).__name__})") from None
     print(f"central unit: {server.url} for robots {', '.join(sorted(assignments))}, "
           f"{len(central.rows)} rows", flush=True)
-    if not (args.token or os.environ.get(TOKEN_ENV)):
+    if token_made:
         print(f"token: {token}", flush=True)
-    if args.host not in LOOPBACK:
+    if args.host not in LOOPBACK_HOSTS:
         print("agritwin: warning: listening beyond loopback with plain ws:// (the token travels in clear)",
               file=sys.stderr, flush=True)
 

@@ -4,8 +4,6 @@ farmer's live web page of the field and its robots (see docs/mirror.md)."""
 from __future__ import annotations
 
 import math
-import os
-import secrets
 import signal
 import sys
 import time
@@ -14,8 +12,6 @@ from pathlib import Path
 from agritwin.errors import AgritwinError
 
 TOKEN_ENV = "AGRITWIN_MIRROR_TOKEN"
-TOKEN_BYTES = 16
-LOOPBACK = ("127.0.0.1", "localhost", "::1")
 IDLE_SLEEP_S = 0.5  # the main thread only waits for Ctrl-C; the server runs in its own thread
 DEFAULT_SEED = 0  # a --field without --seed: the field's plants as a run with seed 0 has them
 
@@ -57,12 +53,13 @@ def run(args) -> int:
     from agritwin.fleet.mirror.field_layout import layout_of
     from agritwin.fleet.mirror.server import MirrorServer, ServerParams
     from agritwin.fleet.mirror.state import MirrorState
+    from agritwin.fleet.ws_transport import LOOPBACK_HOSTS, resolve_token
 
     if not (math.isfinite(args.replay_speed) and args.replay_speed > 0):
         raise AgritwinError(f"--replay-speed: must be a number > 0, got {args.replay_speed}")
     if args.seed is not None and args.seed < 0:
         raise AgritwinError(f"--seed: must be >= 0, got {args.seed}")
-    token = args.token or os.environ.get(TOKEN_ENV) or secrets.token_urlsafe(TOKEN_BYTES)
+    token, _ = resolve_token(args.token, TOKEN_ENV)  # printed in the page's address below either way
     world = _field(args)
     timeline = None
     if args.replay is not None:
@@ -84,7 +81,7 @@ def run(args) -> int:
     base = f"http://{host}:{server.port}"
     print(f"mirror: open {base}/?token={token} in a browser", flush=True)
     print(f"robots: agritwin run SCENARIO.yaml --mirror {base} --token {token}", flush=True)
-    if args.host not in LOOPBACK:
+    if args.host not in LOOPBACK_HOSTS:
         print(f"agritwin: warning: listening on {args.host}: anyone who can reach it and has the token sees the "
               "field (the link is not encrypted)", file=sys.stderr, flush=True)
     if timeline is not None:

@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import asyncio
 import hmac
+import os
 import queue
+import secrets
 import threading
 from dataclasses import dataclass
 from http import HTTPStatus
@@ -35,6 +37,15 @@ from agritwin.fleet.transport import MAX_REJECTION_LOG
 
 # Close code for a connection taken over by a newer one of the same robot (4000–4999 are for applications).
 CLOSE_REPLACED = 4000
+LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
+TOKEN_BYTES = 16
+
+
+def resolve_token(given: Optional[str], env_var: str) -> tuple[str, bool]:
+    """The token a server uses: the one given, else the environment's, else a new random one (True: made here,
+    so the caller prints it)."""
+    token = given or os.environ.get(env_var)
+    return (token, False) if token else (secrets.token_urlsafe(TOKEN_BYTES), True)
 
 
 def token_matches(request, token: bytes) -> bool:
