@@ -35,6 +35,11 @@ from agritwin.types import Frame
 
 ROW_DONE_MARGIN_M = 0.25
 
+
+def rows_done(max_along: dict[int, float], lengths: dict[int, float]) -> set[int]:
+    """The rows driven to within ROW_DONE_MARGIN_M of their end (max_along: the furthest reached along each)."""
+    return {row for row, along in max_along.items() if along >= lengths[row] - ROW_DONE_MARGIN_M}
+
 TRAJECTORY_COLUMNS = (
     "time_s", "robot", "x_m", "y_m", "yaw_rad", "est_offset_m", "est_heading_rad", "confidence",
     "cmd_speed_mps", "cmd_yaw_rate_radps", "mode", "row_id", "cte_m", "heading_err_rad",
@@ -80,6 +85,7 @@ class RunResult:
 
     def metrics(self) -> dict:
         robots = {}
+        lengths = {r.index: r.length_m for r in self.field.rows}
         for rid, rec in self.records.items():
             ctes, heads = [], []
             for s in rec.samples:
@@ -87,10 +93,9 @@ class RunResult:
                     ctes.append(s[12])
                     heads.append(s[13])
             stats = follow_stats(np.asarray(ctes), np.asarray(heads)).as_dict()
-            lengths = {r.index: r.length_m for r in self.field.rows}
-            rows_done = sum(1 for row, along in rec.max_along.items() if along >= lengths[row] - ROW_DONE_MARGIN_M)
             weeds = {"weeds": self.weeds[rid]} if self.weeds is not None else {}
-            robots[rid] = {**stats, **weeds, "distance_m": round(rec.distance_m, 4), "rows_completed": rows_done,
+            robots[rid] = {**stats, **weeds, "distance_m": round(rec.distance_m, 4),
+                           "rows_completed": len(rows_done(rec.max_along, lengths)),
                            "rows_assigned": (len(self.missions[rid].legs) if self.fleet is None else
                                              self.fleet["robots"][rid]["rows_assigned"]),
                            "plants_damaged": len(rec.damage.damaged),
@@ -101,9 +106,8 @@ class RunResult:
         extra = {}
         if self.fleet is not None:
             # The central unit counts the completions it was told of; the truth counts the rows really driven.
-            lengths = {r.index: r.length_m for r in self.field.rows}
-            drivers = {row: sum(1 for rec in self.records.values()
-                                if rec.max_along.get(row, 0.0) >= lengths[row] - ROW_DONE_MARGIN_M) for row in lengths}
+            done_by = [rows_done(rec.max_along, lengths) for rec in self.records.values()]
+            drivers = {row: sum(1 for done in done_by if row in done) for row in lengths}
             extra["fleet"] = {**self.fleet, "rows": {**self.fleet["rows"],
                                                      "driven": sum(1 for n in drivers.values() if n >= 1),
                                                      "driven_twice": sum(1 for n in drivers.values() if n >= 2)}}

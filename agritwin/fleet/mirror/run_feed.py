@@ -18,7 +18,7 @@ from agritwin.fleet.messages import MODES, SprayEvent, Telemetry
 from agritwin.fleet.mirror.frames import FrameParams, rows_jpeg
 from agritwin.fleet.mirror.protocol import CameraFrame, WorkReport
 from agritwin.robot.sprayer import SECONDS_PER_MINUTE
-from agritwin.runner.simrun import ROW_DONE_MARGIN_M, RunView
+from agritwin.runner.simrun import RunView, rows_done
 
 # The on-board loop's modes that the protocol names otherwise ("wait": at a row end, for the next row).
 MODE_ON_WIRE = {"wait": "hold"}
@@ -119,7 +119,7 @@ def row_progress(row_id: Optional[int], max_along: dict[int, float], lengths: di
     progress = 0.0
     if row_id is not None:
         progress = float(np.clip(max_along.get(row_id, 0.0) / lengths[row_id] * PCT, 0.0, PCT))
-    completed = tuple(sorted(r for r, along in max_along.items() if along >= lengths[r] - ROW_DONE_MARGIN_M))
+    completed = tuple(sorted(rows_done(max_along, lengths)))
     return progress, completed
 
 
