@@ -34,13 +34,6 @@ class LatticeParams:
     off_row_fracs: tuple[float, ...] = (1 / 3, 0.5, 2 / 3)
 
 
-def lattice_contrast(mask: np.ndarray, coeffs: np.ndarray, *, y_bottom_px: float, y_top_px: float,
-                     params: LatticeParams) -> float:
-    """Mean mask along the grid's rows minus the highest off-row mean (grid coefficients c_b, t, q, d_b, g, q_k)."""
-    return float(lattice_contrasts(sample_rows(mask, y_bottom_px=y_bottom_px, y_top_px=y_top_px, params=params),
-                                   np.asarray(coeffs, float)[None, :], params=params)[0])
-
-
 @dataclass(frozen=True)
 class SampledRows:
     """The image rows the contrast is measured in (y_rel_px: relative to the grid's bottom row) and the
@@ -165,13 +158,6 @@ def _contrasts_kernel(yp, width, padded, inside, coeffs, off_row_fracs):
     return scores
 
 
-def lattice_candidates(coeffs: np.ndarray, *, params: LatticeParams) -> np.ndarray:
-    """The start's grid first, then its spacing times every other factor at every phase (candidates × 6)."""
-    phase, factor = _phases_and_factors(params.factors)
-    # Phase p of a coarser lattice starts p old spacings to the right; the centre row moves with it.
-    return np.concatenate([coeffs[None, :3] + phase * coeffs[None, 3:], coeffs[None, 3:] * factor], axis=1)
-
-
 @functools.lru_cache(maxsize=8)
 def _phases_and_factors(factors: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Phase and spacing factor of every candidate (candidates × 1 each, the start's own lattice first)."""
@@ -181,13 +167,10 @@ def _phases_and_factors(factors: tuple[float, ...]) -> tuple[np.ndarray, np.ndar
     return phase, factor
 
 
-def choose_lattice(mask: np.ndarray | SampledRows, coeffs: np.ndarray, *, y_bottom_px: float, y_top_px: float,
-                   params: LatticeParams) -> np.ndarray:
+def choose_lattice(sampled: SampledRows, coeffs: np.ndarray, *, params: LatticeParams) -> np.ndarray:
     """The candidate grid coefficients (spacing × factor, every phase) with the best row/off-row contrast; the
-    start's own lattice wins unless another beats it by min_gain (the first such on ties). mask: the vegetation
-    mask, or its rows already sampled for this grid's height range."""
-    sampled = mask if isinstance(mask, SampledRows) else sample_rows(
-        mask, y_bottom_px=y_bottom_px, y_top_px=y_top_px, params=params)
+    start's own lattice wins unless another beats it by min_gain (the first such on ties). sampled: the vegetation
+    mask's rows, sampled for this grid's height range (`sample_rows`)."""
     phase, factor = _phases_and_factors(params.factors)
     return _choose_kernel(np.asarray(sampled.y_rel_px, np.float64), int(sampled.width_px), sampled.padded,
                           sampled.inside, np.asarray(coeffs, np.float64), phase, factor,
@@ -196,7 +179,8 @@ def choose_lattice(mask: np.ndarray | SampledRows, coeffs: np.ndarray, *, y_bott
 
 @njit(cache=True, nogil=True)
 def _choose_kernel(yp, width, padded, inside, coeffs, phase, factor, off_row_fracs, min_gain):
-    """choose_lattice's candidates (as lattice_candidates) and their best."""
+    """choose_lattice's candidates (the start's grid first, then its spacing times every other factor at every
+    phase: phase p of a coarser lattice starts p old spacings to the right) and their best."""
     n_cand = len(phase)
     cands = np.empty((n_cand, 6))
     for j in range(n_cand):

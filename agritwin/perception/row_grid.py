@@ -64,34 +64,12 @@ class RowGrid:
         yp = np.asarray(y, dtype=float) - self.y_bottom_px
         return d_b + g * yp
 
-    def polys(self, ks: np.ndarray) -> np.ndarray:
-        """x_k(y) of rows ks as numpy polyval coefficients in y (rows × 3, highest power first)."""
-        c_b, t, q, d_b, g, q_k = self.coeffs
-        ks = np.asarray(ks, dtype=float)
-        a2, a1, a0 = q + ks * q_k, t + ks * g, c_b + ks * d_b
-        y0 = self.y_bottom_px
-        # a2 (y - y0)² + a1 (y - y0) + a0
-        return np.stack([a2, a1 - 2 * a2 * y0, a2 * y0**2 - a1 * y0 + a0], axis=1)
-
-
-def own_fits(grid: RowGrid, points: LocalizationPoints, ks: np.ndarray, *, params: "GridParams") -> np.ndarray:
-    """Rows ks of the grid (rows × 3 polyval coefficients), each row with at least own_fit_min_points points
-    refitted as a quadratic through its own points, pulled towards the grid's row where the points are few.
-
-    Lens distortion bends outer rows away from the ideal grid: such a row keeps the grid's assignment and outlier
-    rejection but follows its own points. The prior is the grid row sampled at five heights over the row's points,
-    weighted own_fit_prior_weight each, so that a handful of points already dominate it. Every row's 3×3 normal
-    equations from its power sums, in one compiled kernel."""
-    return _own_fits_kernel(np.asarray(grid.coeffs, np.float64), float(grid.y_bottom_px), float(grid.y_top_px),
-                            grid.point_k, points.x_px, points.y_px, np.asarray(ks, np.float64),
-                            float(params.own_fit_min_points), float(params.own_fit_prior_weight),
-                            _unit_steps(params.prior_samples), float(params.own_fit_max_dev_frac))
-
 
 @njit(cache=True, nogil=True)
 def _own_fits_kernel(coeffs, y_b, y_top, point_k, px, py, ks, min_points, prior_weight, unit_steps, max_dev_frac):
-    """own_fits' rows: the grid's row polynomials (rows × 3), each replaced by its own points' quadratic (the grid
-    row sampled at unit_steps over the row's points as a prior) where that stays near the grid row."""
+    """The grid's row polynomials (rows × 3), each replaced by its own points' quadratic (the grid
+    row sampled at unit_steps over the row's points as a prior) where that stays near the grid row: lens distortion
+    bends outer rows away from the ideal grid, and such a row keeps the grid's assignment but follows its points."""
     c_b, t, q, d_b, g, q_k = coeffs[0], coeffs[1], coeffs[2], coeffs[3], coeffs[4], coeffs[5]
     n_rows = len(ks)
     out = np.empty((n_rows, 3))
@@ -161,11 +139,6 @@ def _unit_steps(n: int) -> np.ndarray:
     out = np.linspace(0.0, 1.0, n)
     out.flags.writeable = False
     return out
-
-
-def spacing_from_profile(mask: np.ndarray, y0: int, y1: int, *, params: GridParams) -> float | None:
-    """Row spacing (px) in image rows y0..y1 from the autocorrelation of the vegetation's column profile."""
-    return _profile_spacings(mask[y0:y1].sum(axis=0)[None, :], params=params)[0]
 
 
 def _profile_spacings(profiles: np.ndarray, *, params: GridParams) -> list[float | None]:
@@ -306,7 +279,7 @@ def fit_row_grid(points: LocalizationPoints, seeds: StraightRows, *, height_px: 
         if not ok:
             return None
         if check:
-            seed_start = choose_lattice(sampled, seed_start, y_bottom_px=y_b, y_top_px=y_top, params=params.lattice)
+            seed_start = choose_lattice(sampled, seed_start, params=params.lattice)
         grids = _perspective(_icp(points, seed_start[None, :], y_b, scale, params), y_b, params)
         if not grids or mask is None:
             return grids[0] if grids else None
@@ -320,7 +293,7 @@ def fit_row_grid(points: LocalizationPoints, seeds: StraightRows, *, height_px: 
     starts = [] if spacing is None else _profile_starts(seeds, spacing, y_b, seed_start, params)
     if seed_start is None and check:
         # Standing in for the seeds' start, the profile start gets the same check of its spacing multiple.
-        starts = [choose_lattice(sampled, c, y_bottom_px=y_b, y_top_px=y_top, params=params.lattice) for c in starts]
+        starts = [choose_lattice(sampled, c, params=params.lattice) for c in starts]
     if starts:
         more = _perspective(_icp(points, np.stack(starts), y_b, scale, params), y_b, params)
         if more:

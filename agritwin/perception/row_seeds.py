@@ -56,19 +56,21 @@ def straight_rows(points: LocalizationPoints, lines: list[HoughLine], *, params:
     theta = np.array([l.theta_rad for l in lines])
     # Points at one height only give no slope: such a row keeps the Hough line's.
     hough_slope = np.cos(theta) / np.sin(theta)
+    py = np.asarray(points.y_px, np.float64)
+    # Heights relative to the mean height keep the normal equations well conditioned.
+    y0 = float(np.mean(py[idx]))
     slope, intercept, y_top, y_bottom, keep = _seeds_kernel(
-        np.asarray(points.x_px, np.float64), np.asarray(points.y_px, np.float64), idx, counts, hough_slope,
+        np.asarray(points.x_px, np.float64), py, idx, counts, hough_slope, y0, np.unique(py),
         float(params.min_spacing_frac))
     return StraightRows(slope[keep], intercept[keep], y_top[keep], y_bottom[keep], counts[keep], keep)
 
 
 @njit(cache=True, nogil=True)
-def _seeds_kernel(px, py, idx, counts, hough_slope, min_spacing_frac):
-    """Least-squares lines (closed form from five sums per row) and the rows kept by untangling, left to right."""
+def _seeds_kernel(px, py, idx, counts, hough_slope, y0, heights, min_spacing_frac):
+    """Least-squares lines (closed form from five sums per row, heights taken from y0) and the rows kept by
+    untangling, left to right (heights: the points' distinct heights, ascending)."""
     n_rows = len(counts)
     y = py[idx]
-    # Heights relative to the mean height keep the normal equations well conditioned.
-    y0 = _pairwise_sum(y) / len(y)
     slope, intercept = np.empty(n_rows), np.empty(n_rows)
     y_top, y_bottom = np.empty(n_rows), np.empty(n_rows)
     a = 0
@@ -92,7 +94,7 @@ def _seeds_kernel(px, py, idx, counts, hough_slope, min_spacing_frac):
             slope[r] = (n * s_xy - s_y * s_x) / det
         intercept[r] = (s_x - slope[r] * s_y) / n - slope[r] * y0
         y_top[r], y_bottom[r] = lo, hi
-    return slope, intercept, y_top, y_bottom, _untangle(slope, intercept, counts, _unique(py), min_spacing_frac)
+    return slope, intercept, y_top, y_bottom, _untangle(slope, intercept, counts, heights, min_spacing_frac)
 
 
 @njit(cache=True, nogil=True)
@@ -132,41 +134,3 @@ def _untangle(slope, intercept, n_points, y_px, min_spacing_frac):
             keep[i] = keep[i + 1]
         keep = keep[:-1]
     return keep
-
-
-@njit(cache=True, nogil=True)
-def _unique(values):
-    """The distinct values, ascending (np.unique)."""
-    v = sorted_copy(values)
-    n = min(1, len(v))
-    for i in range(1, len(v)):
-        if v[i] != v[n - 1]:
-            v[n] = v[i]
-            n += 1
-    return v[:n]
-
-
-@njit(cache=True, nogil=True)
-def _pairwise_sum(a):
-    """numpy's summation order for a contiguous float64 array (so the mean is bit for bit np.mean's)."""
-    n = len(a)
-    if n < 8:
-        res = 0.0
-        for i in range(n):
-            res += a[i]
-        return res
-    if n <= 128:
-        r = a[:8].copy()
-        i = 8
-        while i < n - n % 8:
-            for j in range(8):
-                r[j] += a[i + j]
-            i += 8
-        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-        while i < n:
-            res += a[i]
-            i += 1
-        return res
-    n2 = n // 2
-    n2 -= n2 % 8
-    return _pairwise_sum(a[:n2]) + _pairwise_sum(a[n2:])

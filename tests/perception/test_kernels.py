@@ -2,7 +2,6 @@
 
 import numpy as np
 
-from agritwin.perception.row_seeds import _pairwise_sum, _unique
 from agritwin.perception.small_kernels import median_of_sorted, solve_in_place, sorted_copy, stable_argsort
 
 
@@ -32,13 +31,5 @@ def test_sorting_is_stable_and_matches_numpy():
         v = rng.integers(0, 5, n).astype(float)  # many ties
         np.testing.assert_array_equal(stable_argsort(v), np.argsort(v, kind="stable"))
         np.testing.assert_array_equal(sorted_copy(v), np.sort(v))
-        np.testing.assert_array_equal(_unique(v), np.unique(v))
         if n:
             assert median_of_sorted(np.sort(v)) == np.median(v)
-
-
-def test_pairwise_sum_is_numpys_summation_order():
-    rng = np.random.default_rng(2)
-    for n in (1, 7, 8, 9, 127, 128, 129, 300, 1000):
-        v = rng.normal(size=n) * 1e3
-        assert _pairwise_sum(v) == np.add.reduce(v)
