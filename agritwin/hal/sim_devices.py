@@ -15,8 +15,8 @@ from .board import ArduinoBoard, BoardDrive, BoardGps, BoardImu, BoardSprayer, D
 from .geodesy import GeoOrigin
 from .gps_serial import NmeaGps
 from .port import ReconnectingPort
-from .protocol import (DRIVE_STRUCT, SPRAY_STRUCT, STATUS_GPS_SEEN, STATUS_IMU_OK, STATUS_STRUCT, STATUS_WATCHDOG,
-                       FrameDecoder, MsgType, Sequencer, encode_frame)
+from .protocol import (DRIVE_STRUCT, STATUS_GPS_SEEN, STATUS_IMU_OK, STATUS_STRUCT, STATUS_WATCHDOG,
+                       FrameDecoder, MsgType, Sequencer, decode_spray, encode_frame)
 from .samples import TruthState
 from .sim_gps import SimGps, SimGpsParams
 from .sim_imu import SimImu, SimImuParams
@@ -94,7 +94,7 @@ class SimBoard:
                 self._last_drive_s, self.watchdog_stopped = now_s, False
                 self._drive(*DRIVE_STRUCT.unpack(f.payload))
             elif f.msg_type == MsgType.SPRAY and self.on_spray is not None:
-                self.on_spray(*SPRAY_STRUCT.unpack(f.payload))
+                self.on_spray(*decode_spray(f.payload))
         if not self.watchdog_stopped and now_s - self._last_drive_s > WATCHDOG_S:
             self.watchdog_stopped = True
             self._drive(0, 0)
