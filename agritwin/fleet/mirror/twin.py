@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import threading
 from concurrent.futures import ThreadPoolExecutor
-from typing import Optional
 
 from agritwin.camera_model import CameraModel
 from agritwin.fleet.mirror.frames import FrameParams, rows_jpeg
@@ -38,10 +37,6 @@ class TwinCamera:
             rgb = self._world.render(robot_id)
             self.rendered += 1
         return rows_jpeg(rgb, params=self.frame)
-
-    @property
-    def robots_placed(self) -> Optional[dict[str, Pose2D]]:
-        return None if self._world is None else dict(self._world.poses)
 
     def close(self) -> None:
         def shut() -> None:
