@@ -264,9 +264,7 @@ class FleetHarness:
                 agent.start_row(row_id, now)
                 loop.release(leg, park_m=park_m)
                 self._last_leg[robot_id] = leg
-                self._reserved[robot_id] = self._full_path[robot_id] = path
-                self._progress_m[robot_id] = 0.0
-                self._blocked_since.pop(robot_id, None)
+                self._reserve(robot_id, path)
                 return
         self.blocked_ticks[robot_id] += 1
         if wanted is None:
@@ -299,11 +297,16 @@ class FleetHarness:
             if not self._clear(robot_id, move):
                 continue
             loop.shift(spot_m)
-            self._reserved[robot_id] = self._full_path[robot_id] = move
-            self._progress_m[robot_id] = 0.0
-            self._blocked_since.pop(robot_id, None)  # on the move: the path it wanted is from where it was
+            self._reserve(robot_id, move)
             self.yields[robot_id] += 1
             return
+
+    def _reserve(self, robot_id: str, path: LineString) -> None:
+        """The robot is on its way along path: reserved whole, trimmed as it drives; it waits for nothing now (a
+        path it wanted was from where it was)."""
+        self._reserved[robot_id] = self._full_path[robot_id] = path
+        self._progress_m[robot_id] = 0.0
+        self._blocked_since.pop(robot_id, None)
 
     def _reservation(self, robot_id: str, loop, leg: RowLeg, park_m: Optional[float]) -> LineString:
         """The path from where the robot waits (back out of its parking spot), through the turn and the row to its
