@@ -341,10 +341,10 @@ class MirrorServer:
         self._flush_handle = None
         now = self.clock()
         robots = sorted(self.state.robots) if everyone else sorted(self._dirty)
+        rows, alerts = self.state.row_status(), self.state.alerts(now)
         batch = {"type": "batch", "server": self._counters(now), "messages": self._pending,
                  "robots": {rid: self.state.robot_view(rid, now) for rid in robots},
-                 "totals": self.state.totals(now)}
-        rows, alerts = self.state.row_status(), self.state.alerts(now)
+                 "totals": self.state.totals(now, rows)}
         if rows != self._last_rows:
             batch["rows"] = self._last_rows = rows
         if alerts != self._last_alerts or everyone:

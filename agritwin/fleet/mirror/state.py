@@ -256,8 +256,9 @@ class MirrorState:
         rate = (self._done_m(rec) - done0) / elapsed if elapsed >= self.params.min_rate_window_s else 0.0
         return round(remaining / rate, 1) if rate > 0 else None
 
-    def totals(self, now: float) -> dict:
-        rows = self.row_status()
+    def totals(self, now: float, rows: Optional[list[dict]] = None) -> dict:
+        """Fleet totals; rows: `row_status()` when the caller has it already."""
+        rows = self.row_status() if rows is None else rows
         spacing = self.layout.row_spacing_m if self.layout is not None else None
         covered_m = total_m = None
         if self.layout is not None:
@@ -295,10 +296,11 @@ class MirrorState:
 
     def snapshot(self, now: float) -> dict:
         """Everything the page shows (GET /api/state, and a browser's first message)."""
+        rows = self.row_status()
         return {
             "field": self.layout.as_dict(params=self.params.layout) if self.layout is not None else None,
             "robots": {rid: self.robot_view(rid, now) for rid in sorted(self.robots)},
-            "rows": self.row_status(),
-            "totals": self.totals(now),
+            "rows": rows,
+            "totals": self.totals(now, rows),
             "alerts": self.alerts(now),
         }
