@@ -38,8 +38,15 @@ def _available_commands() -> dict[str, str]:
     return found
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """Usage mistakes are one line on stderr (the command and the problem) and exit status 2; --help has the rest."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(argv: list[str]) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="agritwin", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="agritwin", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     commands = _available_commands()

@@ -6,10 +6,10 @@ import copy
 from pathlib import Path
 from typing import Any, TypeVar
 
-import yaml
 from pydantic import BaseModel, ValidationError
 
 from agritwin.errors import ScenarioError
+from agritwin.yaml_reader import read_yaml_file
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -46,19 +46,8 @@ def describe_validation_error(exc: ValidationError, *, prefix: str = "") -> str:
 
 
 def read_yaml(path: Path) -> dict[str, Any]:
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such file") from None
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        problem = getattr(exc, "problem", None) or "not valid YAML"
-        raise ScenarioError(f"{path}: {where}cannot parse YAML ({problem})") from None
+    """A YAML file whose top level is a mapping, read by the bounded reader (agritwin.yaml_reader)."""
+    data = read_yaml_file(Path(path))
     if data is None:
         data = {}
     if not isinstance(data, dict):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Literal, Optional
 
@@ -11,7 +12,9 @@ from agritwin.strict_model import StrictModel
 
 from agritwin.camera_model import CameraModel
 from agritwin.config import FIELDS_DIR, deep_merge, read_yaml, validate
+from agritwin.yaml_reader import excerpt
 from agritwin.errors import ScenarioError
+from agritwin.field_size import check_field_size
 from agritwin.sim.field import rows_outside_perimeter
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.lighting import LightingSpec
@@ -77,7 +80,7 @@ class FleetSpec(StrictModel):
 
 class Scenario(StrictModel):
     name: str
-    seed: int = 0
+    seed: int = Field(0, ge=0, lt=2**63)
     duration_s: float = Field(30.0, gt=0, le=36000)
     field: FieldRef
     lighting: LightingSpec = LightingSpec()
@@ -128,6 +131,7 @@ def load_field_spec(path: Path | str, overrides: Optional[dict] = None, *, sourc
         data = deep_merge(data, overrides)
     where = f"{source} (field.overrides on {path.name})" if (source and overrides) else str(path)
     spec = validate(FieldSpec, data, source=where)
+    check_field_size(spec, source=where)
     outside = rows_outside_perimeter(spec)
     if outside:
         shown = ", ".join(str(i) for i in outside[:5]) + (" …" if len(outside) > 5 else "")
@@ -184,6 +188,12 @@ def robot_hal_config(scenario: Scenario, field: FieldSpec, robot: RobotSpec, *, 
     return config
 
 
+# A control value outside these ranges cannot be meant: it divides by zero (rate_hz, turn_path_step_m) or makes a
+# run's tick count explode. Every other key: finite and in [0, CONTROL_MAX].
+CONTROL_MAX = 1e4
+CONTROL_RANGES = {"rate_hz": (1.0, 200.0), "turn_path_step_m": (0.001, 1.0), "end_lost_frames": (1, 1000)}
+
+
 def control_params(scenario: Scenario, *, source: Path | str = "scenario"):
     """The scenario's `control:` mapping applied to the on-board ControlParams, unknown keys rejected."""
     import dataclasses
@@ -204,8 +214,15 @@ def control_params(scenario: Scenario, *, source: Path | str = "scenario"):
         else:
             ok = isinstance(value, type(default))
         if not ok:
-            raise ScenarioError(f"{source}: control.{key}: expected {type(default).__name__}, got {value!r}")
-        if isinstance(default, (int, float)) and not isinstance(default, bool) and value < 0:
-            raise ScenarioError(f"{source}: control.{key}: must be >= 0, got {value}")
+            raise ScenarioError(f"{source}: control.{key}: expected {type(default).__name__}, got {excerpt(value)}")
+        if isinstance(default, (int, float)) and not isinstance(default, bool):
+            low, high = CONTROL_RANGES.get(key, (0.0, CONTROL_MAX))
+            if not (math.isfinite(value) and low <= value <= high):
+                raise ScenarioError(f"{source}: control.{key}: must be a finite number in [{low:g}, {high:g}], "
+                                    f"got {excerpt(value)}")
         values[key] = type(default)(value) if isinstance(default, float) else value
-    return dataclasses.replace(defaults, **values)
+    try:
+        return dataclasses.replace(defaults, **values)
+    except ValueError as exc:
+        # ControlParams checks relations between keys (e.g. the turn radii's order).
+        raise ScenarioError(f"{source}: control: {exc}") from None

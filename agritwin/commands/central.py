@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from agritwin.errors import AgritwinError
+from agritwin import cli_args
 
 TOKEN_ENV = "AGRITWIN_FLEET_TOKEN"
 
@@ -16,17 +17,17 @@ TOKEN_ENV = "AGRITWIN_FLEET_TOKEN"
 def register(sub) -> None:
     p = sub.add_parser("central", help="serve the fleet's central unit for robots over the network")
     p.add_argument("field", type=Path, help="a field file (e.g. assets/fields/demo-6rows.yaml)")
-    p.add_argument("--robots", type=int, default=1, help="number of robots, r1 … rN (default 1)")
+    p.add_argument("--robots", type=cli_args.count, default=1, help="number of robots, r1 … rN (default 1)")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default: loopback only)")
-    p.add_argument("--port", type=int, default=8770, help="port (default 8770; 0: any free port)")
+    p.add_argument("--port", type=cli_args.tcp_port, default=8770, help="port (default 8770; 0: any free port)")
     p.add_argument("--token", help=f"the robots' token (default: ${TOKEN_ENV}, else a new random one, printed)")
-    p.add_argument("--speed", type=float, default=0.5, help="the robots' working speed, m/s (default 0.5)")
-    p.add_argument("--lost-after", type=float, default=60.0, help="a robot silent this long is lost, s (default 60)")
-    p.add_argument("--release-ahead", type=int, default=0,
+    p.add_argument("--speed", type=cli_args.positive_float, default=0.5, help="the robots' working speed, m/s (default 0.5)")
+    p.add_argument("--lost-after", type=cli_args.positive_float, default=60.0, help="a robot silent this long is lost, s (default 60)")
+    p.add_argument("--release-ahead", type=cli_args.non_negative_int, default=0,
                    help="rows released in advance to each robot, for robots that work them offline (`agritwin "
                         "robot --offline-policy continue_released`); a released row goes to another robot only "
                         "after its release horizon, 120 s (default 0)")
-    p.add_argument("--timeout", type=float, default=3600.0, help="give up after this long, s (default 3600)")
+    p.add_argument("--timeout", type=cli_args.positive_float, default=3600.0, help="give up after this long, s (default 3600)")
     p.add_argument("--out", type=Path, help="write the fleet metrics here (JSON)")
     p.set_defaults(func=run)
 

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from agritwin.hal.port import ReconnectParams   # light: pyserial and OpenCV load only when a port opens
+from agritwin import cli_args
 
 SECONDS_PER_HOUR, SECONDS_PER_MINUTE = 3600, 60
 POLL_IDLE_S = 0.005   # sleep between polls of a quiet line (the port read itself waits up to its timeout)
@@ -22,14 +23,14 @@ def register(sub) -> None:
                        ("imu", "print IMU samples from the Arduino board (docs/arduino-protocol.md)")):
         q = hs.add_parser(name, help=what)
         q.add_argument("--port", required=True, help="serial port, e.g. /dev/ttyUSB0, or - to read a capture on stdin")
-        q.add_argument("--baud", type=int, default=None, help="baud rate (default 9600 for gps, 115200 for imu)")
+        q.add_argument("--baud", type=cli_args.count, default=None, help="baud rate (default 9600 for gps, 115200 for imu)")
         q.add_argument("--json", action="store_true", help="one JSON object per line")
-        q.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
-        q.add_argument("--count", type=int, default=None, help="stop after this many fixes / samples")
+        q.add_argument("--duration", type=cli_args.positive_float, default=None, help="stop after this many seconds")
+        q.add_argument("--count", type=cli_args.count, default=None, help="stop after this many fixes / samples")
         q.set_defaults(func=run_gps if name == "gps" else run_imu)
     q = hs.add_parser("probe", help="open every device of a config's hal: section and report what it sees")
     q.add_argument("config", type=Path, help="a YAML file with a hal: mapping")
-    q.add_argument("--seconds", type=float, default=2.0, help="how long to listen to each device (default 2)")
+    q.add_argument("--seconds", type=cli_args.positive_float, default=2.0, help="how long to listen to each device (default 2)")
     q.set_defaults(func=run_probe)
 
 

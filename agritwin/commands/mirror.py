@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from agritwin.errors import AgritwinError
+from agritwin import cli_args
 
 TOKEN_ENV = "AGRITWIN_MIRROR_TOKEN"
 IDLE_SLEEP_S = 0.5  # the main thread only waits for Ctrl-C; the server runs in its own thread
@@ -19,16 +20,16 @@ DEFAULT_SEED = 0  # a --field without --seed: the field's plants as a run with s
 def register(sub) -> None:
     p = sub.add_parser("mirror", help="serve the live web page of the field and its robots")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default: loopback only)")
-    p.add_argument("--port", type=int, default=8765, help="port (default 8765; 0: any free port)")
+    p.add_argument("--port", type=cli_args.tcp_port, default=8765, help="port (default 8765; 0: any free port)")
     p.add_argument("--token", help=f"access token for robots and browsers (default: ${TOKEN_ENV}, else a new "
                                    "random one, printed)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--field", type=Path, help="the field file (assets/fields/*.yaml)")
     where.add_argument("--scenario", type=Path, help="take the field, seed, lighting and camera from a scenario")
-    p.add_argument("--seed", type=int, help="the field's seed (default: the scenario's, else 0)")
+    p.add_argument("--seed", type=cli_args.seed, help="the field's seed (default: the scenario's, else 0)")
     p.add_argument("--replay", type=Path, metavar="TRAJECTORY_CSV",
                    help="play a recorded run (runs/…/trajectory.csv) into the page")
-    p.add_argument("--replay-speed", type=float, default=1.0, help="replay at this many times its pace (default 1)")
+    p.add_argument("--replay-speed", type=cli_args.positive_float, default=1.0, help="replay at this many times its pace (default 1)")
     p.add_argument("--no-twin", action="store_true", help="no twin camera view (never loads PyBullet)")
     p.set_defaults(func=run)
 

@@ -5,12 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 from agritwin.errors import ScenarioError
+from agritwin import cli_args
+from agritwin.atomic import write_image_atomic
 
 
 def register(sub) -> None:
     p = sub.add_parser("plan", help="plan the coverage of a field's rows by N robots")
     p.add_argument("field", type=Path, help="a field file (e.g. assets/fields/pond-field.yaml)")
-    p.add_argument("--robots", type=int, default=1, help="number of robots (default 1)")
+    p.add_argument("--robots", type=cli_args.count, default=1, help="number of robots (default 1)")
     p.add_argument("--json", action="store_true", help="print the plan as JSON instead of a summary")
     p.add_argument("--out", type=Path, help="also draw the plan to this image (PNG)")
     p.set_defaults(func=run)
@@ -22,19 +24,17 @@ def run(args) -> int:
 
     if args.robots < 1:
         raise ScenarioError(f"--robots: at least one robot is needed, got {args.robots}")
+    if args.out:
+        cli_args.check_output_file(args.out, what="--out", extensions=cli_args.IMAGE_EXTENSIONS)
     spec = load_field_spec(args.field)
     try:
         plan = plan_field(spec, robots=args.robots)
     except ScenarioError as exc:
         raise ScenarioError(f"{args.field}: {exc}") from None
     if args.out:
-        import cv2
-
         from agritwin.fleet.draw import draw_plan
 
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        if not cv2.imwrite(str(args.out), draw_plan(plan)):
-            raise ScenarioError(f"{args.out}: cannot write the image")
+        write_image_atomic(args.out, draw_plan(plan))
     if args.json:
         print(plan_json(plan), end="")
         return 0

@@ -7,6 +7,8 @@ from pathlib import Path
 import cv2
 
 from agritwin.errors import ScenarioError
+from agritwin import cli_args
+from agritwin.atomic import write_image_atomic
 
 
 def register(sub) -> None:
@@ -14,7 +16,7 @@ def register(sub) -> None:
     p.add_argument("scenario", type=Path)
     p.add_argument("--robot", help="robot id (default: the first robot)")
     p.add_argument("--out", type=Path, default=Path("frame.png"))
-    p.add_argument("--seed", type=int, help="override the scenario's seed")
+    p.add_argument("--seed", type=cli_args.seed, help="override the scenario's seed")
     p.set_defaults(func=run)
 
 
@@ -23,6 +25,7 @@ def run(args) -> int:
     from agritwin.sim.setup import build_sim
     from agritwin.sim.world import robot_ground_transform
 
+    cli_args.check_output_file(args.out, what="--out", extensions=cli_args.IMAGE_EXTENSIONS)
     scenario, field_spec = load_scenario(args.scenario)
     robot_id = args.robot or scenario.robots[0].id
     if robot_id not in {r.id for r in scenario.robots}:
@@ -34,8 +37,6 @@ def run(args) -> int:
         img = setup.cameras[robot_id].render(robot_ground_transform(setup.world, robot))
     finally:
         setup.close()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(args.out), cv2.cvtColor(img, cv2.COLOR_RGB2BGR)):
-        raise ScenarioError(f"{args.out}: cannot write the image")
+    write_image_atomic(args.out, cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
     print(f"{scenario.name}: robot {robot_id} camera {img.shape[1]}x{img.shape[0]} -> {args.out}")
     return 0

@@ -7,6 +7,7 @@ import os
 
 from agritwin.commands.central import TOKEN_ENV
 from agritwin.errors import AgritwinError
+from agritwin import cli_args
 
 
 def register(sub) -> None:
@@ -14,12 +15,12 @@ def register(sub) -> None:
     p.add_argument("url", help="the central unit's address, as `agritwin central` prints it (ws://HOST:PORT/)")
     p.add_argument("--id", required=True, help="the robot's id (r1 … rN)")
     p.add_argument("--token", help=f"the central unit's token (default: ${TOKEN_ENV})")
-    p.add_argument("--speed", type=float, default=0.5, help="working speed, m/s (default 0.5)")
-    p.add_argument("--turn-s", type=float, default=10.0, help="time a headland turn takes, s (default 10)")
-    p.add_argument("--timeout", type=float, default=3600.0, help="give up after this long, s (default 3600)")
+    p.add_argument("--speed", type=cli_args.positive_float, default=0.5, help="working speed, m/s (default 0.5)")
+    p.add_argument("--turn-s", type=cli_args.positive_float, default=10.0, help="time a headland turn takes, s (default 10)")
+    p.add_argument("--timeout", type=cli_args.positive_float, default=3600.0, help="give up after this long, s (default 3600)")
     p.add_argument("--offline-policy", choices=("hold", "continue_released"), default="hold",
                    help="with the link down: hold at the headland, or go on with rows released in advance")
-    p.add_argument("--join-timeout", type=float, default=15.0,
+    p.add_argument("--join-timeout", type=cli_args.positive_float, default=15.0,
                    help="stop with an error when no connection or no mission comes in this long, s (default 15)")
     p.set_defaults(func=run)
 

@@ -6,15 +6,15 @@ import sys
 import time
 from pathlib import Path
 
-from agritwin.errors import ScenarioError
+from agritwin import cli_args
 
 
 def register(sub) -> None:
     p = sub.add_parser("run", help="run a scenario headless and write metrics, trajectory and report")
     p.add_argument("scenario", type=Path)
     p.add_argument("--out", type=Path, help="output folder (default runs/<scenario>-<timestamp>/)")
-    p.add_argument("--seed", type=int, help="override the scenario's seed")
-    p.add_argument("--duration", type=float, help="override the scenario's duration (s of simulated time)")
+    p.add_argument("--seed", type=cli_args.seed, help="override the scenario's seed")
+    p.add_argument("--duration", type=cli_args.positive_float, help="override the scenario's duration (s of simulated time)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--mirror", metavar="URL", help="stream the robots to a mirror (agritwin mirror), e.g. "
                                                  "http://127.0.0.1:8765")
@@ -48,30 +48,63 @@ class ProgressBar:
 
 
 def run(args) -> int:
-    from agritwin.runner.outputs import summary, write_all
+    from agritwin.runner.outputs import TrajectoryStream, summary, write_all, write_interrupted_before_start
     from agritwin.runner.simrun import run_scenario
+    from agritwin.runner.stop import stop_signals
     from agritwin.scenario import load_scenario
 
     scenario, field_spec = load_scenario(args.scenario)
-    if args.duration is not None and args.duration <= 0:
-        raise ScenarioError(f"--duration: must be > 0, got {args.duration}")
     out = args.out or Path("runs") / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    # Before anything runs: a run whose results cannot be written is not started.
+    cli_args.check_output_dir(out, what="--out")
     bar = None if args.quiet else ProgressBar()
     client, feed = _mirror_feed(args, scenario) if args.mirror else (None, None)
-    try:
-        result = run_scenario(scenario, field_spec, seed=args.seed, duration_s=args.duration, progress=bar,
-                              observer=feed)
-    finally:
-        if bar is not None:
-            bar.close()
-        if client is not None:
-            client.close()
-    metrics = write_all(result, out)
+    created = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    stream = TrajectoryStream(out / "trajectory.csv") if scenario.outputs.trajectory else None
+    observers = [o for o in (feed, stream.observer if stream else None) if o is not None]
+
+    def observe(t, view) -> None:
+        for o in observers:
+            o(t, view)
+
+    wall0 = time.perf_counter()
+    with stop_signals() as signals:
+        result = None
+        try:
+            result = run_scenario(scenario, field_spec, seed=args.seed, duration_s=args.duration, progress=bar,
+                                  observer=observe if observers else None)
+        except KeyboardInterrupt:
+            pass  # stopped before the run loop began: nothing recorded, said so in metrics.json below
+        except BaseException:
+            if stream is not None:
+                stream.close()
+                if stream.rows == 0:
+                    stream.path.unlink(missing_ok=True)
+            if created and not any(out.iterdir()):
+                out.rmdir()
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
+            if client is not None:
+                client.close()
+        with signals.shield():
+            if result is None:
+                if stream is not None:
+                    stream.close()
+                metrics = write_interrupted_before_start(
+                    out, scenario=scenario.name, seed=scenario.seed if args.seed is None else args.seed,
+                    wall_time_s=time.perf_counter() - wall0)
+            else:
+                metrics = write_all(result, out, trajectory=stream)
     print(summary(metrics, out))
     if client is not None:
         print(f"mirror: {client.sent} messages sent, {client.dropped} dropped" +
               (f" ({client.error})" if client.error else ""))
-    return 130 if result.interrupted else 0
+    if metrics["sim"]["interrupted"]:
+        return signals.exit_status or 130
+    return 0
 
 
 def _mirror_feed(args, scenario):

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from agritwin.errors import AgritwinError
+from agritwin import cli_args
 
 
 class WeedsError(AgritwinError):
@@ -19,13 +20,13 @@ def register(sub) -> None:
     wsub.required = True
     t = wsub.add_parser("train", help="rebuild the shipped classifier from rendered, labelled weeds")
     t.add_argument("--out", type=Path, default=None, help="parameter file to write (default: the shipped one)")
-    t.add_argument("--train-seeds", type=int, default=40, help="number of training fields (seeds 0..N-1)")
-    t.add_argument("--test-seeds", type=int, default=20, help="number of held-out fields (seeds 1000..)")
+    t.add_argument("--train-seeds", type=cli_args.count, default=40, help="number of training fields (seeds 0..N-1)")
+    t.add_argument("--test-seeds", type=cli_args.count, default=20, help="number of held-out fields (seeds 1000..)")
     t.set_defaults(func=_train)
     tb = wsub.add_parser("table", help="classification rate per filter scale a–e × line angle (paper Tables 1–2)")
     tb.add_argument("--out", type=Path, default=None, help="also write the table as Markdown")
-    tb.add_argument("--train-seeds", type=int, default=40)
-    tb.add_argument("--test-seeds", type=int, default=20)
+    tb.add_argument("--train-seeds", type=cli_args.count, default=40)
+    tb.add_argument("--test-seeds", type=cli_args.count, default=20)
     tb.set_defaults(func=_table)
     c = wsub.add_parser("classify", help="classify photos of single plants as broad or narrow")
     c.add_argument("images", type=Path, nargs="+", metavar="IMAGE")

@@ -1,20 +1,28 @@
-"""Writing a run's results: metrics.json, trajectory.csv, report.png, and the one-screen summary."""
+"""Writing a run's results: metrics.json, trajectory.csv, report.png, and the one-screen summary.
+
+The trajectory is streamed to disk while the run goes (flushed at least every TRAJECTORY_FLUSH_S of wall time, so a
+`kill -9` loses at most that much); metrics.json and report.png are written atomically at the end (temp + rename).
+"""
 
 from __future__ import annotations
 
 import csv
 import json
+import time
 from pathlib import Path
+from typing import Optional
 
 import cv2
 import numpy as np
 
+from agritwin.atomic import write_image_atomic, write_text_atomic
 from agritwin.runner.simrun import TRAJECTORY_COLUMNS, RunResult
 from agritwin.viz.field_map import MapParams, draw_field_map
 
 PATH_COLOURS_BGR = [(0, 215, 255), (255, 0, 255), (255, 255, 0), (0, 0, 255), (255, 128, 0), (128, 255, 0)]
 PLOT_HEIGHT_PX = 260
 PLOT_LIMIT_M = 0.08
+TRAJECTORY_FLUSH_S = 0.5
 
 
 def _fmt(v) -> str:
@@ -25,18 +33,55 @@ def _fmt(v) -> str:
     return str(v)
 
 
+class TrajectoryStream:
+    """trajectory.csv written as the run records it: the run's observer hands it the records at every control
+    tick and it appends the samples it has not written yet (rows come in time order, robots interleaved)."""
+
+    def __init__(self, path: Path, *, flush_every_s: float = TRAJECTORY_FLUSH_S) -> None:
+        self.path = Path(path)
+        self._fh = self.path.open("w", newline="")
+        self._writer = csv.writer(self._fh)
+        self._writer.writerow(TRAJECTORY_COLUMNS)
+        self._fh.flush()
+        self._written: dict[str, int] = {}
+        self._flush_every_s = flush_every_s
+        self._last_flush = time.monotonic()
+        self.rows = 0
+
+    def update(self, records: dict) -> None:
+        if self._fh.closed:
+            return
+        for rid, rec in records.items():
+            start, end = self._written.get(rid, 0), len(rec.samples)
+            if end == start:
+                continue
+            self._writer.writerows([_fmt(v) for v in s] for s in rec.samples[start:end])
+            # Counted right after the write: a signal between the two would repeat at most these rows.
+            self._written[rid] = end
+            self.rows += end - start
+        now = time.monotonic()
+        if now - self._last_flush >= self._flush_every_s:
+            self._fh.flush()
+            self._last_flush = now
+
+    def observer(self, _t: float, view) -> None:
+        self.update(view.records)
+
+    def close(self, records: Optional[dict] = None) -> None:
+        if records is not None:
+            self.update(records)
+        if not self._fh.closed:
+            self._fh.close()
+
+
 def write_trajectory(result: RunResult, path: Path) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(TRAJECTORY_COLUMNS)
-        for rec in result.records.values():
-            for s in rec.samples:
-                w.writerow([_fmt(v) for v in s])
+    stream = TrajectoryStream(path)
+    stream.close(result.records)
 
 
 def write_metrics(result: RunResult, path: Path) -> dict:
     metrics = result.metrics()
-    path.write_text(json.dumps(metrics, indent=2, sort_keys=True, allow_nan=True) + "\n")
+    write_text_atomic(path, json.dumps(metrics, indent=2, sort_keys=True, allow_nan=True) + "\n")
     return metrics
 
 
@@ -86,13 +131,26 @@ def _plot_cte(img: np.ndarray, result: RunResult, *, top: int) -> None:
             cv2.polylines(img, [np.array(seg, dtype=np.int32)], False, colour, 1, cv2.LINE_AA)
 
 
-def write_all(result: RunResult, out_dir: Path) -> dict:
+def write_all(result: RunResult, out_dir: Path, *, trajectory: Optional[TrajectoryStream] = None) -> dict:
+    """metrics.json and report.png; trajectory.csv too unless it was streamed (then the stream is completed)."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    metrics = write_metrics(result, out_dir / "metrics.json")
     if result.scenario.outputs.trajectory:
-        write_trajectory(result, out_dir / "trajectory.csv")
+        if trajectory is not None:
+            trajectory.close(result.records)
+        else:
+            write_trajectory(result, out_dir / "trajectory.csv")
     if result.scenario.outputs.report:
-        cv2.imwrite(str(out_dir / "report.png"), draw_report(result))
+        write_image_atomic(out_dir / "report.png", draw_report(result))
+    # Last, so a metrics.json on disk means the run's other files are complete.
+    return write_metrics(result, out_dir / "metrics.json")
+
+
+def write_interrupted_before_start(out_dir: Path, *, scenario: str, seed: int, wall_time_s: float) -> dict:
+    """The result of a run stopped before its first step: nothing was recorded, and metrics.json says so."""
+    metrics = {"scenario": scenario, "seed": seed, "robots": {},
+               "sim": {"sim_time_s": 0.0, "wall_time_s": round(wall_time_s, 3), "real_time_factor": 0.0,
+                       "interrupted": True, "all_done": False}}
+    write_text_atomic(out_dir / "metrics.json", json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     return metrics
 
 

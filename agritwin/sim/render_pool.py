@@ -38,9 +38,13 @@ class CameraJob:
 
 
 def _worker(conn, field: FieldModel, lighting: LightingSpec, jobs: list[CameraJob], all_robots: list[tuple[str, str, float]]):
+    import signal
+
     from agritwin.sim._pybullet import p
     from agritwin.sim.world import World
 
+    # Ctrl-C reaches the whole process group; the main process decides when the run stops and closes the pool.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     world = World(field, lighting)
     bodies = {rid: p.loadURDF(urdf, [0, 0, z], physicsClientId=world.client) for rid, urdf, z in all_robots}
     cameras = {j.robot_id: SimCamera(world, j.model, params=j.params, rng=j.rng) for j in jobs}
