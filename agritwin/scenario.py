@@ -12,8 +12,7 @@ from agritwin.strict_model import StrictModel
 
 from agritwin.camera_model import CameraModel
 from agritwin.config import FIELDS_DIR, deep_merge, read_yaml, validate
-from agritwin.yaml_reader import excerpt
-from agritwin.errors import ScenarioError
+from agritwin.errors import ScenarioError, excerpt
 from agritwin.field_size import check_field_size
 from agritwin.sim.field import rows_outside_perimeter
 from agritwin.sim.field_spec import FieldSpec

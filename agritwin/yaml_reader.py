@@ -15,10 +15,7 @@ from typing import Any
 
 import yaml
 
-from agritwin.errors import ScenarioError
-
-EXCERPT_CHARS = 40
-
+from agritwin.errors import ScenarioError, excerpt
 
 @dataclass(frozen=True)
 class YamlLimits:
@@ -26,17 +23,6 @@ class YamlLimits:
     max_depth: int = 32
     max_aliases: int = 100
     max_nodes: int = 200_000  # counted with every alias expanded, as a consumer walking the data sees it
-
-
-def excerpt(value: Any, *, limit_chars: int = EXCERPT_CHARS) -> str:
-    """A short, printable rendering of a value for an error message (never the whole of a hostile input)."""
-    if isinstance(value, (dict, list, tuple, set)):
-        # repr of a nested value walks all of it (a billion-laughs alias expands here): name the kind only.
-        return f"a {type(value).__name__} of {len(value)} item{'s' if len(value) != 1 else ''}"
-    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**18:
-        return f"an integer of {len(str(abs(value)))} digits"  # str() of a 10^6-digit int is itself slow
-    text = repr(value)
-    return text if len(text) <= limit_chars else text[: limit_chars - 1] + "…"
 
 
 class _BoundedLoader(yaml.SafeLoader):

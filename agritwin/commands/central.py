@@ -4,12 +4,12 @@ robots in other processes or on other machines (`agritwin robot`); see docs/flee
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 
 from agritwin.errors import AgritwinError
 from agritwin import cli_args
+from agritwin.atomic import write_text_atomic
 
 TOKEN_ENV = "AGRITWIN_FLEET_TOKEN"
 
@@ -37,7 +37,7 @@ def run(args) -> int:
     from agritwin.fleet.fleet_metrics import fleet_metrics
     from agritwin.fleet.net_run import serve_central
     from agritwin.fleet.plan import plan_dict, plan_field
-    from agritwin.fleet.ws_transport import LOOPBACK_HOSTS, WebSocketServer, WsParams, resolve_token
+    from agritwin.fleet.ws_transport import LOOPBACK_HOSTS, WebSocketServer, WsParams, resolve_token, weak_token_warning
     from agritwin.scenario import load_field_spec, resolve_field_path
 
     if args.robots < 1:
@@ -49,8 +49,10 @@ def run(args) -> int:
     if args.release_ahead < 0:
         raise AgritwinError(f"--release-ahead: must be >= 0, got {args.release_ahead}")
     if args.out is not None:
-        _check_writable(args.out)
+        cli_args.check_output_file(args.out, what="--out")
     token, token_made = resolve_token(args.token, TOKEN_ENV)
+    if not token_made and weak_token_warning(token):
+        print(weak_token_warning(token), file=sys.stderr, flush=True)
     spec = load_field_spec(resolve_field_path(str(args.field)))
     assignments = rows_from_plan(plan_dict(plan_field(spec, robots=args.robots)))
     params = CentralParams(lost_after_s=args.lost_after, stale_after_s=min(5.0, args.lost_after / 2),
@@ -73,36 +75,27 @@ def run(args) -> int:
         row = f" row {e.row_id}" if e.row_id is not None else ""
         print(f"  {e.robot_id}: {e.kind}{row} {e.detail}", flush=True)
 
-    interrupted = False
-    try:
-        done = serve_central(central, server, timeout_s=args.timeout, on_event=on_event)
-    except KeyboardInterrupt:  # Ctrl-C: what the central unit has recorded is still reported and written
-        done, interrupted = False, True
-    finally:
-        server.close()
-    metrics = fleet_metrics(central, transport_rejected=server.rejected)
-    metrics["rejected_auth"] = server.rejected_auth
-    metrics["interrupted"] = interrupted
-    rows, msgs = metrics["rows"], metrics["messages"]
-    print(f"rows {rows['completed']}/{rows['total']} done, {rows['covered_twice']} covered twice, "
-          f"{rows['reassigned']} reassigned; messages {msgs['delivered']}/{msgs['sent']} delivered, "
-          f"{msgs['lost']} lost; {metrics['rejected']} refused, {server.rejected_auth} refused at the handshake",
-          flush=True)
-    if args.out:
+    from agritwin.runner.stop import stop_signals
+
+    # Ctrl-C (any number of times) or SIGTERM: what the central unit has recorded is still reported and written.
+    with stop_signals() as signals:
         try:
-            args.out.write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-        except OSError as exc:
-            raise AgritwinError(f"--out: cannot write {args.out} ({exc.strerror or exc})") from None
-    if interrupted:
-        raise KeyboardInterrupt  # the CLI's exit: one line, status 130
+            done = serve_central(central, server, timeout_s=args.timeout, on_event=on_event)
+        except KeyboardInterrupt:
+            done = False
+        with signals.shield():
+            server.close()
+            metrics = fleet_metrics(central, transport_rejected=server.rejected)
+            metrics["rejected_auth"] = server.rejected_auth
+            metrics["interrupted"] = signals.stopped
+            rows, msgs = metrics["rows"], metrics["messages"]
+            print(f"rows {rows['completed']}/{rows['total']} done, {rows['covered_twice']} covered twice, "
+                  f"{rows['reassigned']} reassigned; messages {msgs['delivered']}/{msgs['sent']} delivered, "
+                  f"{msgs['lost']} lost; {metrics['rejected']} refused, {server.rejected_auth} refused at the "
+                  "handshake", flush=True)
+            if args.out:
+                write_text_atomic(args.out, json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    if signals.stopped:
+        print("agritwin: interrupted", file=sys.stderr)
+        return signals.exit_status
     return 0 if done else 1
-
-
-def _check_writable(path: Path) -> None:
-    """Before the run, not after it: a bad --out must not cost the run's figures."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise AgritwinError(f"--out: cannot create {path.parent} ({exc.strerror or exc})") from None
-    if path.is_dir() or not os.access(path.parent, os.W_OK):
-        raise AgritwinError(f"--out: cannot write {path}")

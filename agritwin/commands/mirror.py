@@ -54,13 +54,15 @@ def run(args) -> int:
     from agritwin.fleet.mirror.field_layout import layout_of
     from agritwin.fleet.mirror.server import MirrorServer, ServerParams
     from agritwin.fleet.mirror.state import MirrorState
-    from agritwin.fleet.ws_transport import LOOPBACK_HOSTS, resolve_token
+    from agritwin.fleet.ws_transport import LOOPBACK_HOSTS, resolve_token, weak_token_warning
 
     if not (math.isfinite(args.replay_speed) and args.replay_speed > 0):
         raise AgritwinError(f"--replay-speed: must be a number > 0, got {args.replay_speed}")
     if args.seed is not None and args.seed < 0:
         raise AgritwinError(f"--seed: must be >= 0, got {args.seed}")
-    token, _ = resolve_token(args.token, TOKEN_ENV)  # printed in the page's address below either way
+    token, token_made = resolve_token(args.token, TOKEN_ENV)
+    if not token_made and weak_token_warning(token):
+        print(weak_token_warning(token), file=sys.stderr, flush=True)
     world = _field(args)
     timeline = None
     if args.replay is not None:
@@ -80,8 +82,12 @@ def run(args) -> int:
     server.start()
     host = args.host if ":" not in args.host else f"[{args.host}]"
     base = f"http://{host}:{server.port}"
-    print(f"mirror: open {base}/?token={token} in a browser", flush=True)
-    print(f"robots: agritwin run SCENARIO.yaml --mirror {base} --token {token}", flush=True)
+    # A token the user chose is theirs to know; printing it would put it in logs and terminal scroll-back.
+    shown = token if token_made else "TOKEN"
+    print(f"mirror: open {base}/?token={shown} in a browser", flush=True)
+    print(f"robots: agritwin run SCENARIO.yaml --mirror {base} --token {shown}", flush=True)
+    if token_made:
+        print(f"token: {token} (generated; give --token or ${TOKEN_ENV} to choose one)", flush=True)
     if args.host not in LOOPBACK_HOSTS:
         print(f"agritwin: warning: listening on {args.host}: anyone who can reach it and has the token sees the "
               "field (the link is not encrypted)", file=sys.stderr, flush=True)

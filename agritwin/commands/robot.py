@@ -16,7 +16,7 @@ def register(sub) -> None:
     p.add_argument("--id", required=True, help="the robot's id (r1 … rN)")
     p.add_argument("--token", help=f"the central unit's token (default: ${TOKEN_ENV})")
     p.add_argument("--speed", type=cli_args.positive_float, default=0.5, help="working speed, m/s (default 0.5)")
-    p.add_argument("--turn-s", type=cli_args.positive_float, default=10.0, help="time a headland turn takes, s (default 10)")
+    p.add_argument("--turn-s", type=cli_args.non_negative_float, default=10.0, help="time a headland turn takes, s (default 10)")
     p.add_argument("--timeout", type=cli_args.positive_float, default=3600.0, help="give up after this long, s (default 3600)")
     p.add_argument("--offline-policy", choices=("hold", "continue_released"), default="hold",
                    help="with the link down: hold at the headland, or go on with rows released in advance")

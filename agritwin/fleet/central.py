@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Mapping, Optional, Sequence
 
-from agritwin.errors import ProtocolError
+from agritwin.errors import ProtocolError, bounded_reason, excerpt
 from agritwin.fleet.messages import Ack, Hello, Message, Mission, Reassign, Release, RowSpec, Telemetry
 
 STATUSES = ("online", "stale", "lost")
@@ -36,6 +36,10 @@ class CentralParams:
     # A row takes at most this times its length / speed (turns, slow-downs): how long a silent robot may be on it.
     row_time_margin: float = 1.5
     max_rejection_log: int = 100
+    # A robot's messages are numbered 0, 1, 2…; retransmissions repeat a number and a dropout leaves gaps, but a
+    # number this far beyond the highest seen is not one the robot could have reached (it would inflate the
+    # message counts for good).
+    max_seq_jump: int = 10_000
 
     def __post_init__(self) -> None:
         if not 0 < self.stale_after_s < self.lost_after_s:
@@ -44,6 +48,8 @@ class CentralParams:
         for name in ("offline_after_s", "telemetry_rate_hz", "retransmit_after_s", "release_horizon_s"):
             if not getattr(self, name) > 0:
                 raise ProtocolError(f"central.{name}: must be > 0, got {getattr(self, name)}")
+        if self.max_seq_jump < 1:
+            raise ProtocolError(f"central.max_seq_jump: must be >= 1, got {self.max_seq_jump}")
         if self.row_time_margin < 1 or self.release_ahead_rows < 0 or self.max_burst_messages < 1:
             raise ProtocolError("central: need row_time_margin >= 1, release_ahead_rows >= 0, max_burst >= 1")
 
@@ -56,12 +62,15 @@ class RobotRecord:
     status: str = "online"
     telemetry: list[Telemetry] = field(default_factory=list)  # unique, in arrival order
     seen_seqs: set[int] = field(default_factory=set)
+    top_seq: int = -1  # highest sequence number taken
     duplicates: int = 0
     completed: list[int] = field(default_factory=list)
     released: dict[int, float] = field(default_factory=dict)
     next_seq: int = 0
     unacked: dict[int, list] = field(default_factory=dict)  # seq → [message, last sent or None]
     acks: list[Ack] = field(default_factory=list)
+    assigned_ever: set[int] = field(default_factory=set)  # rows it may report done (owned now or before)
+    refused_rows: set[int] = field(default_factory=set)  # reported done but never assigned (refused once each)
 
 
 @dataclass(frozen=True)
@@ -89,7 +98,8 @@ class CentralUnit:
                     raise ProtocolError(f"assignments: row {spec.row_id} given to both {self.owner[spec.row_id]} "
                                         f"and {robot_id}")
                 self.rows[spec.row_id], self.owner[spec.row_id] = spec, robot_id
-            self.robots[robot_id] = RobotRecord(robot_id, [s.row_id for s in specs])
+            self.robots[robot_id] = RobotRecord(robot_id, [s.row_id for s in specs],
+                                                assigned_ever={s.row_id for s in specs})
         self.events: list[Event] = []
         self.rejected = 0
         self.rejections: list[str] = []
@@ -110,17 +120,26 @@ class CentralUnit:
             for r in rec.order:
                 self.events.append(Event(now, rec.robot_id, "assign", "mission", r))
 
+    @property
+    def start_s(self) -> float:
+        """When start() was called (central time); 0 before."""
+        return self._start_s or 0.0
+
     def reject(self, reason: str) -> None:
         """Count a message refused here or by a transport (malformed, unauthenticated, wrong robot)."""
         self.rejected += 1
         if len(self.rejections) < self.params.max_rejection_log:
-            self.rejections.append(reason)
+            self.rejections.append(bounded_reason(reason))
 
     def receive(self, msg: Message, now: float) -> None:
         rec = self.robots.get(msg.robot_id)
         if rec is None:
-            self.reject(f"robot_id: unknown robot {msg.robot_id!r}")
+            self.reject(f"robot_id: unknown robot {excerpt(msg.robot_id)}")
             return
+        if isinstance(msg, (Telemetry, Hello)):
+            if msg.seq > rec.top_seq + self.params.max_seq_jump:
+                self.reject(f"seq: {rec.robot_id} jumped from {rec.top_seq} to {excerpt(msg.seq)}")
+                return
         if isinstance(msg, Ack):
             rec.unacked.pop(msg.seq, None)
         elif isinstance(msg, (Telemetry, Hello)):
@@ -129,6 +148,7 @@ class CentralUnit:
                 rec.duplicates += 1
             else:
                 rec.seen_seqs.add(msg.seq)
+                rec.top_seq = max(rec.top_seq, msg.seq)
                 if isinstance(msg, Telemetry):
                     rec.telemetry.append(msg)
                     self._take_completions(rec, msg, now)
@@ -200,6 +220,7 @@ class CentralUnit:
             rec.order.remove(row)
             rec.released.pop(row, None)
             taker.order.append(row)
+            taker.assigned_ever.add(row)
             self.owner[row] = taker.robot_id
             moved.setdefault(taker.robot_id, []).append(row)
             self.events.append(Event(now, rec.robot_id, "revoke", f"to {taker.robot_id}", row))
@@ -215,14 +236,23 @@ class CentralUnit:
                                         released=self._new_releases(taker, now)))
 
     def _take_completions(self, rec: RobotRecord, msg: Telemetry, now: float) -> None:
-        new = [r for r in msg.completed_rows if r in self.rows and r not in rec.completed]
+        # Only rows this robot was given count: one that reports another's rows (a bug, a forged message) must not
+        # revoke them from their owner or mark the field done.
+        foreign = [r for r in msg.completed_rows if r not in rec.assigned_ever and r not in rec.refused_rows]
+        for row in foreign:
+            rec.refused_rows.add(row)
+            known = "never assigned to it" if row in self.rows else "not a row of this field"
+            self.reject(f"completed_rows: {rec.robot_id} reported row {row} done, {known}")
+        new = [r for r in msg.completed_rows if r in rec.assigned_ever and r not in rec.completed]
         if not new:
             return
         for row in new:
             rec.completed.append(row)
             self.completed_by.setdefault(row, []).append(rec.robot_id)
-            # Stamped with the robot's time of the report (it may arrive much later, after an outage).
-            self.events.append(Event(msg.stamp_s, rec.robot_id, "complete", "reported", row))
+            # Stamped with the robot's time of the report (it may arrive much later, after an outage), which can
+            # be neither before the start nor after its arrival (a robot's clock is not to be trusted further).
+            stamp = min(max(msg.stamp_s, self.start_s), now)
+            self.events.append(Event(stamp, rec.robot_id, "complete", "reported", row))
             self._take_back(row, done_by=rec, now=now)
         releases = self._new_releases(rec, now)
         if releases:

@@ -38,9 +38,10 @@ def fleet_metrics(central: CentralUnit, *, links: Optional[Mapping[str, DuplexLi
         "rows": {"total": len(central.rows), "completed": len(done),
                  "covered_twice": sum(1 for r in central.rows if len(completions.get(r, ())) > 1),
                  "reassigned": sum(1 for e in central.events if e.kind == "reassign")},
-        # Share of the rows' length done; makespan: when the last row was reported done (None until all are).
+        # Share of the rows' length done; makespan: when the last row was reported done, counted from the central
+        # unit's start (over a network its clock is the wall clock's epoch), None until all are.
         "coverage_fraction": round(sum(central.rows[r].length_m for r in done) / total_m, 4) if total_m > 0 else 0.0,
-        "makespan_s": round(max(finished), 3) if finished and len(done) == len(central.rows) else None,
+        "makespan_s": round(max(finished) - central.start_s, 3) if finished and len(done) == len(central.rows) else None,
         "messages": totals,
         "rejected": central.rejected + transport_rejected,
         "robots": robots,

@@ -17,12 +17,16 @@ import re
 from dataclasses import dataclass, fields
 from typing import Any, Callable, Optional, Union
 
-from agritwin.errors import ProtocolError
+from agritwin.errors import ProtocolError, excerpt
 
 PROTOCOL_VERSION = 1
 # Larger frames are refused before parsing: a mission of a few hundred rows is far below this.
 MAX_MESSAGE_BYTES = 1 << 20
 ROBOT_ID_PATTERN = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
+# Sequence numbers and row ids stay exact in every JSON reader (JavaScript's safe integers) and in the counts made
+# of them; a robot would need 2^53 messages to run out.
+MAX_SEQ = 2**53 - 1
+MAX_ROW_ID = 2**31 - 1
 MODES = ("row", "exit", "turn", "lost", "hold", "idle", "done")
 TANKS = ("broad", "narrow")
 
@@ -127,12 +131,12 @@ _NAMES = {cls: name for name, cls in _TYPES.items()}
 
 
 # ---- field validators: value → checked value, or ProtocolError naming the path ----------------------------------
-def _int(*, lo: int = 0) -> Callable[[Any, str], int]:
+def _int(*, lo: int = 0, hi: int = MAX_SEQ) -> Callable[[Any, str], int]:
     def check(v: Any, path: str) -> int:
         if isinstance(v, bool) or not isinstance(v, int):
             raise ProtocolError(f"{path}: expected an integer, got {type(v).__name__}")
-        if v < lo:
-            raise ProtocolError(f"{path}: must be >= {lo}, got {v}")
+        if not lo <= v <= hi:
+            raise ProtocolError(f"{path}: must be in [{lo}, {hi}], got {excerpt(v)}")
         return v
     return check
 
@@ -141,7 +145,10 @@ def _float(*, lo: float = -math.inf, hi: float = math.inf) -> Callable[[Any, str
     def check(v: Any, path: str) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise ProtocolError(f"{path}: expected a number, got {type(v).__name__}")
-        x = float(v)
+        try:
+            x = float(v)
+        except OverflowError:  # an integer of hundreds of digits
+            raise ProtocolError(f"{path}: {excerpt(v)} is out of range") from None
         if not math.isfinite(x):
             raise ProtocolError(f"{path}: must be finite")
         if not lo <= x <= hi:
@@ -189,22 +196,23 @@ def _object(cls: type) -> Callable[[Any, str], Any]:
 
 
 _FLOAT = _float()
+_ROW = _int(hi=MAX_ROW_ID)
 _SCHEMAS: dict[type, dict[str, Callable[[Any, str], Any]]] = {
-    RowSpec: {"row_id": _int(), "waypoints": _list(_point, min_len=2)},
-    Release: {"row_id": _int(), "start_by_s": _FLOAT},
+    RowSpec: {"row_id": _ROW, "waypoints": _list(_point, min_len=2)},
+    Release: {"row_id": _ROW, "start_by_s": _FLOAT},
     SprayEvent: {"stamp_s": _FLOAT, "x_m": _FLOAT, "y_m": _FLOAT, "tank": _choice(TANKS),
                  "volume_l": _float(lo=0.0)},
     Hello: {"robot_id": _robot_id, "seq": _int(), "stamp_s": _FLOAT, "applied_seq": _int(lo=-1)},
     Telemetry: {"robot_id": _robot_id, "seq": _int(), "stamp_s": _FLOAT, "x_m": _FLOAT, "y_m": _FLOAT,
-                "heading_rad": _FLOAT, "row_id": _optional(_int()), "progress_pct": _float(lo=0.0, hi=100.0),
+                "heading_rad": _FLOAT, "row_id": _optional(_ROW), "progress_pct": _float(lo=0.0, hi=100.0),
                 "mode": _choice(MODES), "tank_broad_l": _float(lo=0.0), "tank_narrow_l": _float(lo=0.0),
-                "battery_pct": _float(lo=0.0, hi=100.0), "completed_rows": _list(_int()),
+                "battery_pct": _float(lo=0.0, hi=100.0), "completed_rows": _list(_ROW),
                 "spray_events": _list(_object(SprayEvent))},
     Mission: {"robot_id": _robot_id, "seq": _int(), "rows": _list(_object(RowSpec)),
               "released": _list(_object(Release)), "speed_mps": _float(lo=1e-9),
               "headland_width_m": _float(lo=0.0), "offline_after_s": _float(lo=0.0),
               "telemetry_rate_hz": _float(lo=1e-9)},
-    Reassign: {"robot_id": _robot_id, "seq": _int(), "add": _list(_object(RowSpec)), "revoke": _list(_int()),
+    Reassign: {"robot_id": _robot_id, "seq": _int(), "add": _list(_object(RowSpec)), "revoke": _list(_ROW),
                "released": _list(_object(Release))},
     Ack: {"robot_id": _robot_id, "seq": _int(), "sent_s": _FLOAT, "sync_seq": _int(lo=-1)},
 }
@@ -268,14 +276,14 @@ def parse_envelope(data: Union[str, bytes]) -> tuple[Any, dict]:
     if not isinstance(obj, dict):
         raise ProtocolError(f"message: expected a JSON object, got {type(obj).__name__}")
     if type(obj.get("v")) is not int or obj["v"] != PROTOCOL_VERSION:
-        raise ProtocolError(f"v: unsupported protocol version {obj.get('v')!r} (expected {PROTOCOL_VERSION})")
+        raise ProtocolError(f"v: unsupported protocol version {excerpt(obj.get('v'))} (expected {PROTOCOL_VERSION})")
     return obj.get("type"), {k: v for k, v in obj.items() if k not in ("v", "type")}
 
 
 def build_message(kind: Any, body: dict) -> Message:
     """The fleet message of this type from its checked fields (see `parse_envelope`)."""
     if not isinstance(kind, str) or kind not in _TYPES:
-        raise ProtocolError(f"type: unknown message type {kind!r}")
+        raise ProtocolError(f"type: unknown message type {excerpt(kind)}")
     return _build(_TYPES[kind], body, "")
 
 

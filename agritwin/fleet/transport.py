@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Mapping, Protocol
 
-from agritwin.errors import ProtocolError
+from agritwin.errors import ProtocolError, bounded_reason
 from agritwin.fleet.link import DuplexLink
 from agritwin.fleet.messages import Message, decode, encode
 
@@ -35,7 +35,7 @@ class _Endpoint:
     def _reject(self, reason: str) -> None:
         self.rejected += 1
         if len(self.rejections) < MAX_REJECTION_LOG:
-            self.rejections.append(reason)
+            self.rejections.append(bounded_reason(reason))
 
     def _decode_all(self, payloads: list) -> list[Message]:
         out = []

@@ -31,14 +31,17 @@ from websockets.asyncio.client import connect
 from websockets.asyncio.server import serve
 from websockets.exceptions import ConnectionClosed, InvalidStatus, InvalidURI
 
-from agritwin.errors import ProtocolError
+from agritwin.errors import ProtocolError, bounded_reason
 from agritwin.fleet.messages import MAX_MESSAGE_BYTES, Hello, Message, decode, encode
 from agritwin.fleet.transport import MAX_REJECTION_LOG
 
 # Close code for a connection taken over by a newer one of the same robot (4000–4999 are for applications).
 CLOSE_REPLACED = 4000
+CLOSE_POLICY = 1008  # RFC 6455: policy violation (too many malformed messages)
 LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 TOKEN_BYTES = 16
+# Shorter tokens can be guessed online at a few thousand tries a second; the generated ones have 22 characters.
+MIN_TOKEN_CHARS = 16
 
 
 def resolve_token(given: Optional[str], env_var: str) -> tuple[str, bool]:
@@ -46,6 +49,14 @@ def resolve_token(given: Optional[str], env_var: str) -> tuple[str, bool]:
     so the caller prints it)."""
     token = given or os.environ.get(env_var)
     return (token, False) if token else (secrets.token_urlsafe(TOKEN_BYTES), True)
+
+
+def weak_token_warning(token: str) -> Optional[str]:
+    """A warning line for a token given by a person that is too short to resist guessing, else None."""
+    if len(token) < MIN_TOKEN_CHARS:
+        return (f"agritwin: warning: the token has {len(token)} characters; use at least {MIN_TOKEN_CHARS} "
+                "(or leave it out to get a random one)")
+    return None
 
 
 def token_matches(request, token: bytes) -> bool:
@@ -65,6 +76,7 @@ class WsParams:
     start_timeout_s: float = 5.0
     stop_timeout_s: float = 5.0
     reconnect_delay_s: float = 0.5
+    max_bad_messages: int = 20  # malformed or misaddressed messages on one connection before it is closed
 
 
 class _Loop:
@@ -82,7 +94,7 @@ class _Loop:
     def _reject(self, reason: str) -> None:
         self.rejected += 1
         if len(self.rejections) < MAX_REJECTION_LOG:
-            self.rejections.append(reason)
+            self.rejections.append(bounded_reason(reason))
 
     def _spawn(self, coro) -> None:
         task = self.loop.create_task(coro)
@@ -158,16 +170,30 @@ class WebSocketServer(_Loop):
 
     async def _handle(self, ws) -> None:
         robot_id = None
+        bad = 0
+
+        async def refuse(reason: str) -> bool:
+            """Count a refused message; True once the connection has sent too many and has been closed."""
+            nonlocal bad
+            self._reject(reason)
+            bad += 1
+            if bad >= self.params.max_bad_messages:
+                await ws.close(CLOSE_POLICY, "too many malformed messages")
+                return True
+            return False
+
         try:
             async for raw in ws:
                 try:
                     msg = decode(raw)
                 except ProtocolError as exc:
-                    self._reject(str(exc))
+                    if await refuse(str(exc)):
+                        break
                     continue
                 if robot_id is None:
                     if not isinstance(msg, Hello) or msg.robot_id not in self._robot_ids:
-                        self._reject("robot_id: a connection must open with a Hello from a known robot")
+                        if await refuse("robot_id: a connection must open with a Hello from a known robot"):
+                            break
                         continue
                     robot_id = msg.robot_id
                     old = self._conns.get(robot_id)
@@ -179,7 +205,8 @@ class WebSocketServer(_Loop):
                         self._spawn(old.close(code=CLOSE_REPLACED,
                                               reason=f"replaced by a newer connection of robot {robot_id!r}"))
                 elif msg.robot_id != robot_id:
-                    self._reject(f"robot_id: {msg.robot_id!r} on the connection of {robot_id!r}")
+                    if await refuse(f"robot_id: {msg.robot_id!r} on the connection of {robot_id!r}"):
+                        break
                     continue
                 if self._conns.get(robot_id) is not ws:
                     continue  # replaced: what still arrives on the older connection is not this robot's any more
@@ -243,11 +270,20 @@ class WebSocketClient(_Loop):
                     self._ws, self._greeted = ws, False
                     self.connections += 1
                     self._connected.set()
-                    async for raw in ws:
-                        try:
-                            self._inbox.put(decode(raw))
-                        except ProtocolError as exc:
-                            self._reject(str(exc))
+                    try:
+                        async for raw in ws:
+                            try:
+                                self._inbox.put(decode(raw))
+                            except ProtocolError as exc:
+                                self._reject(str(exc))
+                    except ConnectionClosed:
+                        pass  # the close code says why (below)
+                if ws.close_code == CLOSE_REPLACED and not self._closing:
+                    # Our own reconnects replace a dead socket we no longer read; a close on the live one means
+                    # another process took this robot id. Taking it back would only start a tug of war.
+                    self.error = f"another robot connected with the same id ({ws.close_reason or 'replaced'})"
+                    self._connected.set()
+                    return
             except InvalidStatus as exc:
                 self.error = f"handshake refused: HTTP {exc.response.status_code}"
                 self._connected.set()  # wake a waiter: there is an answer, a refusal

@@ -13,7 +13,7 @@ from websockets.sync.client import connect
 from agritwin.fleet.messages import Hello, encode
 
 FIELD = "assets/fields/demo-6rows.yaml"  # 6 rows of 20 m
-TOKEN = "net-run-token"
+TOKEN = "net-run-token-0123456"
 TIMEOUT_S = 90
 
 

@@ -49,7 +49,7 @@ from websockets.datastructures import Headers
 from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Response
 
-from agritwin.errors import AgritwinError, ProtocolError
+from agritwin.errors import AgritwinError, ProtocolError, bounded_reason
 from agritwin.fleet.messages import MAX_MESSAGE_BYTES, Ack, Hello, encode as encode_fleet
 from agritwin.fleet.mirror.protocol import CLOSE_REPLACED, decode
 from agritwin.fleet.mirror.state import MirrorState
@@ -216,7 +216,21 @@ class MirrorServer:
         return False
 
     async def _http(self, connection, request):
+        """GET everything; HEAD the same without a body; any other method 405 (nothing here changes state)."""
         path = urlsplit(request.path).path
+        websocket = path in ("/robot", "/ws")
+        allowed = ("GET",) if websocket else ("GET", "HEAD")
+        if request.method not in allowed:
+            response = _text(HTTPStatus.METHOD_NOT_ALLOWED, f"method {request.method[:16]} not allowed here")
+            response.headers["Allow"] = ", ".join(allowed)
+            return response
+        response = await self._http_get(request, path)
+        if request.method == "HEAD" and response is not None:
+            # Same status and headers (Content-Length included, as HTTP wants), no body.
+            response = Response(response.status_code, response.reason_phrase, response.headers, b"")
+        return response
+
+    async def _http_get(self, request, path: str):
         if path in self._static:
             body, kind = self._static[path]
             return _response(HTTPStatus.OK, body, kind)
@@ -260,7 +274,8 @@ class MirrorServer:
     def _reject(self, reason: str) -> None:
         self.rejected_messages += 1
         if len(self.rejections) < self.params.max_rejection_log:
-            self.rejections.append(reason)
+            # Bounded: a reason may quote the sender's input, and the log is in every browser's snapshot.
+            self.rejections.append(bounded_reason(reason))
 
     async def _robot(self, ws) -> None:
         robot_id, bad = None, 0
