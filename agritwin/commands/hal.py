@@ -52,6 +52,19 @@ def fix_record(fix) -> dict:
     return rec
 
 
+def json_line(rec: dict) -> str:
+    """One record as strict JSON: a non-finite number (which JSON cannot hold) becomes null, never NaN."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        return v
+    return json.dumps(clean(rec), allow_nan=False)
+
+
 def imu_record(s) -> dict:
     return {"board_time_us": s.board_time_us, "seq": s.seq,
             "gyro_dps": [round(math.degrees(v), 4) for v in s.gyro_radps],
@@ -123,7 +136,7 @@ def run_gps(args) -> int:
 
     def emit(fix):
         rec = fix_record(fix)
-        print(json.dumps(rec) if args.json else
+        print(json_line(rec) if args.json else
               f"{rec['time']}  {fix.lat_deg:.7f} {fix.lon_deg:.7f}  q={fix.fix_quality} sats={fix.satellites} "
               f"hdop={fix.hdop}", flush=True)
 
@@ -149,7 +162,7 @@ def run_imu(args) -> int:
 
     def emit(s):
         rec = imu_record(s)
-        print(json.dumps(rec) if args.json else
+        print(json_line(rec) if args.json else
               f"{s.board_time_us:>11d}  gyro {rec['gyro_dps']} °/s  accel {rec['accel_mps2']} m/s²", flush=True)
 
     try:
@@ -158,7 +171,7 @@ def run_imu(args) -> int:
         board.close()
         st = board.decoder.stats
         print(f"imu: {st.good} good, {st.rejected} rejected frames (crc {st.bad_crc}, length {st.bad_length}); "
-              f"{st.lost} lost by sequence, {st.noise_bytes} noise bytes, {board.port.disconnects} disconnects",
+              f"{st.lost} lost by sequence, {st.duplicates} duplicates, {st.noise_bytes} noise bytes, {board.port.disconnects} disconnects",
               file=sys.stderr)
     return 0
 

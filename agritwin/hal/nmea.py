@@ -6,6 +6,8 @@ Pure functions, no I/O. `parse_sentence` raises ProtocolError naming why a line 
 
 from __future__ import annotations
 
+import datetime
+import math
 from dataclasses import dataclass
 from typing import Optional, Union
 
@@ -20,6 +22,16 @@ SECONDS_PER_MINUTE = 60.0
 MINUTES_PER_DEGREE = 60.0
 RMC_CENTURY_PIVOT_YY = 80
 MICRO = 1_000_000           # 6 decimals of arc minutes: 1.9 mm of latitude
+MAX_FIX_QUALITY = 8         # GGA: 0 invalid … 8 simulation
+# A checksum proves the sentence arrived as sent, not that the receiver is sane: values no receiver on the ground
+# can report are rejected ("implausible") rather than passed on as fixes.
+ALTITUDE_RANGE_M = (-1_000.0, 100_000.0)
+MAX_HDOP = 100.0
+MAX_SPEED_MPS = 1_000.0
+
+
+class _Implausible(ValueError):
+    """A well-formed field whose value cannot be (latitude 99°, 61 arc minutes, -5 satellites, 31 February)."""
 
 
 @dataclass(frozen=True)
@@ -106,61 +118,95 @@ def parse_sentence(line: str) -> Sentence:
         return Ignored(kind)
     try:
         return decoder(talker, fields[1:])
+    except _Implausible:
+        raise ProtocolError("implausible") from None
     except (ValueError, IndexError):
         raise ProtocolError("bad field") from None
 
 
+def _digits(s: str) -> int:
+    if not s.isdigit():  # int() would take "-5", " 5" and "٥"
+        raise ValueError(s)
+    return int(s)
+
+
+def _number(s: str) -> float:
+    x = float(s)
+    if not math.isfinite(x):  # float() takes "nan" and "inf"
+        raise _Implausible(s)
+    return x
+
+
 def _opt_float(s: str) -> Optional[float]:
-    return float(s) if s else None
+    return _number(s) if s else None
+
+
+def _in_range(x: Optional[float], lo: float, hi: float) -> Optional[float]:
+    if x is not None and not lo <= x <= hi:
+        raise _Implausible(str(x))
+    return x
 
 
 def _opt_int(s: str) -> Optional[int]:
-    return int(s) if s else None
+    return _digits(s) if s else None
 
 
 def _time(s: str) -> Optional[float]:
     if not s:
         return None
-    h, m, sec = int(s[0:2]), int(s[2:4]), float(s[4:])
-    if h > 23 or m > 59 or sec >= 61:
-        raise ValueError(s)
+    h, m, sec = _digits(s[0:2]), _digits(s[2:4]), _number(s[4:])
+    if h > 23 or m > 59 or not 0 <= sec < 61:
+        raise _Implausible(s)
     return h * 3600.0 + m * SECONDS_PER_MINUTE + sec
 
 
 def _angle(value: str, hemi: str, degree_digits: int, negative: str) -> Optional[float]:
     if not value or not hemi:
         return None
-    deg = int(value[:degree_digits]) + float(value[degree_digits:]) / MINUTES_PER_DEGREE
     if hemi not in ("NS" if degree_digits == 2 else "EW"):
         raise ValueError(hemi)
+    minutes = _number(value[degree_digits:])
+    if not 0 <= minutes < MINUTES_PER_DEGREE:
+        raise _Implausible(value)
+    deg = _digits(value[:degree_digits]) + minutes / MINUTES_PER_DEGREE
+    if deg > (90.0 if degree_digits == 2 else 180.0):
+        raise _Implausible(value)
     return -deg if hemi == negative else deg
 
 
 def _gga(talker: str, f: list[str]) -> Gga:
+    quality = _digits(f[5]) if f[5] else 0
+    if quality > MAX_FIX_QUALITY:
+        raise _Implausible(f[5])
     return Gga(talker=talker, utc_time_s=_time(f[0]), lat_deg=_angle(f[1], f[2], 2, "S"),
-               lon_deg=_angle(f[3], f[4], 3, "W"), fix_quality=int(f[5] or 0), satellites=_opt_int(f[6]),
-               hdop=_opt_float(f[7]), altitude_m=_opt_float(f[8]))
+               lon_deg=_angle(f[3], f[4], 3, "W"), fix_quality=quality, satellites=_opt_int(f[6]),
+               hdop=_in_range(_opt_float(f[7]), 0.0, MAX_HDOP),
+               altitude_m=_in_range(_opt_float(f[8]), *ALTITUDE_RANGE_M))
 
 
 def _rmc(talker: str, f: list[str]) -> Rmc:
-    knots = _opt_float(f[6])
+    knots = _in_range(_opt_float(f[6]), 0.0, MAX_SPEED_MPS / KNOTS_TO_MPS)
     date = f[8]
     iso = None
     if len(date) == 6 and date.isdigit():
         yy = int(date[4:6])
         # RMC has two-digit years; NMEA 0183 appeared in 1983, so 80-99 are the 1900s.
         century = 1900 if yy >= RMC_CENTURY_PIVOT_YY else 2000
-        iso = f"{century + yy:04d}-{date[2:4]}-{date[0:2]}"
+        try:
+            iso = datetime.date(century + yy, int(date[2:4]), int(date[0:2])).isoformat()
+        except ValueError:  # 31 February, month 13
+            raise _Implausible(date) from None
     return Rmc(talker=talker, utc_time_s=_time(f[0]), valid=f[1] == "A", lat_deg=_angle(f[2], f[3], 2, "S"),
                lon_deg=_angle(f[4], f[5], 3, "W"), speed_mps=None if knots is None else knots * KNOTS_TO_MPS,
-               course_deg=_opt_float(f[7]), utc_date=iso)
+               course_deg=_in_range(_opt_float(f[7]), 0.0, 360.0), utc_date=iso)
 
 
 def _vtg(talker: str, f: list[str]) -> Vtg:
     kmh = _opt_float(f[6]) if len(f) > 6 else None
     knots = _opt_float(f[4])
     speed = kmh * KMH_TO_MPS if kmh is not None else (None if knots is None else knots * KNOTS_TO_MPS)
-    return Vtg(talker=talker, course_deg=_opt_float(f[0]), speed_mps=speed)
+    return Vtg(talker=talker, course_deg=_in_range(_opt_float(f[0]), 0.0, 360.0),
+               speed_mps=_in_range(speed, 0.0, MAX_SPEED_MPS))
 
 
 _DECODERS = {"GGA": _gga, "RMC": _rmc, "VTG": _vtg}

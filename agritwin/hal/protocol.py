@@ -110,10 +110,11 @@ class FrameStats:
     bad_length: int = 0
     noise_bytes: int = 0
     lost: int = 0                 # frames missing by sequence number
+    duplicates: int = 0           # a frame repeated with the previous one's sequence number (dropped)
 
     def as_dict(self) -> dict:
         return {"good": self.good, "bad_crc": self.bad_crc, "bad_length": self.bad_length,
-                "noise_bytes": self.noise_bytes, "lost": self.lost}
+                "noise_bytes": self.noise_bytes, "lost": self.lost, "duplicates": self.duplicates}
 
     @property
     def rejected(self) -> int:
@@ -161,6 +162,11 @@ class FrameDecoder:
                 del buf[:1]
                 continue
             seq = buf[4]
+            if seq == self._last_seq:
+                # The same number again is a repeat (a serial bridge resending), not 255 frames lost.
+                self.stats.duplicates += 1
+                del buf[:total]
+                continue
             self._count_gap(seq)
             out.append(BoardFrame(msg_type=msg_type, seq=seq, payload=bytes(buf[HEADER_BYTES:HEADER_BYTES + length])))
             self.stats.good += 1
