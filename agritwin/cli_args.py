@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import tempfile
 from pathlib import Path
 
 from agritwin.errors import AgritwinError
@@ -55,12 +56,21 @@ def _nearest_existing(path: Path) -> Path:
     return p
 
 
+def _probe_writable(folder: Path, path: Path, what: str) -> None:
+    """Create and remove a file in `folder`: the only check that holds for root, read-only mounts and /proc."""
+    try:
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".agritwin-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise AgritwinError(f"{what} {path}: cannot write in {folder} ({exc.strerror or exc})") from None
+
+
 def _check_parent(path: Path, what: str) -> None:
     anchor = _nearest_existing(path.parent)
     if not anchor.is_dir():
         raise AgritwinError(f"{what} {path}: {anchor} is a file, not a folder")
-    if not os.access(anchor, os.W_OK | os.X_OK):
-        raise AgritwinError(f"{what} {path}: cannot write in {anchor} (permission denied)")
+    _probe_writable(anchor, path, what)
 
 
 def check_output_file(path: Path, *, what: str, extensions: tuple[str, ...] | None = None) -> None:
@@ -80,8 +90,7 @@ def check_output_dir(path: Path, *, what: str) -> None:
     if path.exists():
         if not path.is_dir():
             raise AgritwinError(f"{what} {path}: exists and is not a folder")
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise AgritwinError(f"{what} {path}: cannot write in it (permission denied)")
+        _probe_writable(path, path, what)
         return
     _check_parent(path, what)
 

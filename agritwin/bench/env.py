@@ -6,6 +6,7 @@ import platform
 import time
 
 import numpy as np
+from agritwin import cli_args
 
 # The first steps of an episode build the soil tiles the camera sees first: kept out of the per-step times.
 WARMUP_STEPS = 5
@@ -13,9 +14,9 @@ WARMUP_STEPS = 5
 
 def add_arguments(parser) -> None:
     parser.add_argument("--scenario", default="straight", help="scenario path or name (default straight)")
-    parser.add_argument("--steps", type=int, default=200, help="steps timed per case (default 200)")
-    parser.add_argument("--processes", type=int, default=2, help="AsyncVectorEnv worker processes (default 2)")
-    parser.add_argument("--seed", type=int, default=0, help="field seed of the first episode (default 0)")
+    parser.add_argument("--steps", type=cli_args.count, default=200, help="steps timed per case (default 200)")
+    parser.add_argument("--processes", type=cli_args.count, default=2, help="AsyncVectorEnv worker processes (default 2)")
+    parser.add_argument("--seed", type=cli_args.seed, default=0, help="field seed of the first episode (default 0)")
 
 
 def _single(scenario: str, obs: str, steps: int, seed: int, *, baseline: bool) -> dict:

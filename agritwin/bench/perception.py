@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from agritwin import cli_args
 
 FRAME_WIDTH_PX = 400
 FRAME_HEIGHT_PX = 300
@@ -16,8 +17,8 @@ NOISE_GREY = 12
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--frames", type=int, default=2000, help="frames per unit (default 2000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic frames")
+    parser.add_argument("--frames", type=cli_args.count, default=2000, help="frames per unit (default 2000)")
+    parser.add_argument("--seed", type=cli_args.seed, default=0, help="seed of the synthetic frames")
 
 
 def _frames(rng: np.random.Generator, count: int) -> list[np.ndarray]:

@@ -7,15 +7,16 @@ import resource
 import time
 
 import numpy as np
+from agritwin import cli_args
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--frames", type=int, default=150, help="frames rendered per field (default 150)")
-    parser.add_argument("--speed", type=float, default=0.5, help="robot speed between frames, m/s (default 0.5)")
-    parser.add_argument("--robots", type=int, default=0,
+    parser.add_argument("--frames", type=cli_args.count, default=150, help="frames rendered per field (default 150)")
+    parser.add_argument("--speed", type=cli_args.positive_float, default=0.5, help="robot speed between frames, m/s (default 0.5)")
+    parser.add_argument("--robots", type=cli_args.non_negative_int, default=0,
                         help="instead: closed-loop run of N robots (1-4) of scenarios/four-robots.yaml; real-time factor")
-    parser.add_argument("--duration", type=float, default=20.0, help="with --robots: simulated seconds (default 20)")
-    parser.add_argument("--workers", type=int, nargs="+", default=[0, 2],
+    parser.add_argument("--duration", type=cli_args.positive_float, default=20.0, help="with --robots: simulated seconds (default 20)")
+    parser.add_argument("--workers", type=cli_args.non_negative_int, nargs="+", default=[0, 2],
                         help="with --robots: render worker counts to compare (default 0 2)")
 
 

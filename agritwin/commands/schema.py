@@ -5,6 +5,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from agritwin import cli_args
+from agritwin.atomic import write_text_atomic
+
 
 def scenario_schema() -> dict:
     from agritwin.scenario import Scenario
@@ -22,9 +25,11 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    if args.out:
+        cli_args.check_output_file(args.out, what="--out")
     text = json.dumps(scenario_schema(), indent=2, sort_keys=True) + "\n"
     if args.out:
-        args.out.write_text(text)
+        write_text_atomic(args.out, text)
     else:
         print(text, end="")
     return 0
