@@ -22,8 +22,6 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from agritwin.scenario import load_scenario
-    from agritwin.sim.setup import build_sim
-    from agritwin.sim.world import robot_ground_transform
 
     cli_args.check_output_file(args.out, what="--out", extensions=cli_args.IMAGE_EXTENSIONS)
     scenario, field_spec = load_scenario(args.scenario)
@@ -31,6 +29,8 @@ def run(args) -> int:
     if robot_id not in {r.id for r in scenario.robots}:
         known = ", ".join(r.id for r in scenario.robots)
         raise ScenarioError(f"{args.scenario}: robots: no robot '{robot_id}' (known: {known})")
+    from agritwin.sim.setup import build_sim  # PyBullet loads only for a good scenario
+    from agritwin.sim.world import robot_ground_transform
     setup = build_sim(scenario, field_spec, seed=args.seed)
     try:
         robot = setup.robots[robot_id]

@@ -48,15 +48,16 @@ class ProgressBar:
 
 
 def run(args) -> int:
-    from agritwin.runner.outputs import TrajectoryStream, summary, write_all, write_interrupted_before_start
-    from agritwin.runner.simrun import run_scenario
-    from agritwin.runner.stop import stop_signals
     from agritwin.scenario import load_scenario
 
     scenario, field_spec = load_scenario(args.scenario)
     out = args.out or Path("runs") / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     # Before anything runs: a run whose results cannot be written is not started.
     cli_args.check_output_dir(out, what="--out")
+    # The simulator loads only now: bad input is told in a second, not after all of PyBullet and perception.
+    from agritwin.runner.outputs import TrajectoryStream, summary, write_all, write_interrupted_before_start
+    from agritwin.runner.simrun import run_scenario
+    from agritwin.runner.stop import stop_signals
     bar = None if args.quiet else ProgressBar()
     client, feed = _mirror_feed(args, scenario) if args.mirror else (None, None)
     created = not out.exists()
