@@ -1,14 +1,14 @@
 """Writing a run's results: metrics.json, trajectory.csv, report.png, and the one-screen summary.
 
-The trajectory is streamed to disk while the run goes (flushed at least every TRAJECTORY_FLUSH_S of wall time, so a
-`kill -9` loses at most that much); metrics.json and report.png are written atomically at the end (temp + rename).
+The trajectory is streamed to disk while the run goes, flushed at every control tick (a write of a few hundred
+bytes, nothing next to a frame's rendering), so a `kill -9` loses nothing recorded before the last tick;
+metrics.json and report.png are written atomically at the end (temp + rename).
 """
 
 from __future__ import annotations
 
 import csv
 import json
-import time
 from pathlib import Path
 from typing import Optional
 
@@ -22,7 +22,6 @@ from agritwin.viz.field_map import MapParams, draw_field_map
 PATH_COLOURS_BGR = [(0, 215, 255), (255, 0, 255), (255, 255, 0), (0, 0, 255), (255, 128, 0), (128, 255, 0)]
 PLOT_HEIGHT_PX = 260
 PLOT_LIMIT_M = 0.08
-TRAJECTORY_FLUSH_S = 0.5
 
 
 def _fmt(v) -> str:
@@ -37,15 +36,13 @@ class TrajectoryStream:
     """trajectory.csv written as the run records it: the run's observer hands it the records at every control
     tick and it appends the samples it has not written yet (rows come in time order, robots interleaved)."""
 
-    def __init__(self, path: Path, *, flush_every_s: float = TRAJECTORY_FLUSH_S) -> None:
+    def __init__(self, path: Path) -> None:
         self.path = Path(path)
         self._fh = self.path.open("w", newline="")
         self._writer = csv.writer(self._fh)
         self._writer.writerow(TRAJECTORY_COLUMNS)
         self._fh.flush()
         self._written: dict[str, int] = {}
-        self._flush_every_s = flush_every_s
-        self._last_flush = time.monotonic()
         self.rows = 0
 
     def update(self, records: dict) -> None:
@@ -59,10 +56,7 @@ class TrajectoryStream:
             # Counted right after the write: a signal between the two would repeat at most these rows.
             self._written[rid] = end
             self.rows += end - start
-        now = time.monotonic()
-        if now - self._last_flush >= self._flush_every_s:
-            self._fh.flush()
-            self._last_flush = now
+        self._fh.flush()  # to the OS: a kill -9 of this process no longer loses it
 
     def observer(self, _t: float, view) -> None:
         self.update(view.records)
