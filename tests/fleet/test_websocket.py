@@ -213,3 +213,34 @@ def _exchange(agent, endpoint, now):
         agent.receive(msg, now)
     for msg in agent.outgoing(now):
         endpoint.send(msg, now)
+
+
+def test_a_flood_of_malformed_messages_closes_the_connection(server):
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    limit = WsParams().max_bad_messages
+    with connect(server.url, additional_headers={"Authorization": f"Bearer {TOKEN}"}, open_timeout=10) as ws:
+        with pytest.raises(ConnectionClosed) as info:
+            for _ in range(limit + 5):
+                ws.send("{not json")
+            ws.recv(timeout=10)
+    assert info.value.rcvd.code == 1008
+    assert _wait_for(lambda: server.rejected == limit)
+
+
+def test_a_second_robot_with_the_same_id_stops_the_first_with_a_clear_error(server):
+    first = WebSocketClient(server.url, token=TOKEN)
+    second = WebSocketClient(server.url, token=TOKEN)
+    try:
+        assert first.wait_connected(TIMEOUT_S)
+        first.send(Hello(robot_id="r1", seq=0, stamp_s=0.0, applied_seq=-1), 0.0)
+        assert _wait_for(lambda: server.connected == ["r1"])
+        assert second.wait_connected(TIMEOUT_S)
+        second.send(Hello(robot_id="r1", seq=0, stamp_s=0.0, applied_seq=-1), 0.0)
+        assert _wait_for(lambda: first.error is not None)
+        assert "another robot connected with the same id" in first.error
+        assert second.error is None and server.replaced == 1
+    finally:
+        first.close()
+        second.close()
