@@ -148,6 +148,8 @@ def _in_range(x: Optional[float], lo: float, hi: float) -> Optional[float]:
 
 
 def _opt_int(s: str) -> Optional[int]:
+    if s.startswith("-") and s[1:].isdigit():
+        raise _Implausible(s)  # a count below zero (-5 satellites)
     return _digits(s) if s else None
 
 
