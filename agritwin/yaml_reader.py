@@ -83,14 +83,18 @@ def _expanded_size(node, memo: dict) -> int:
 def parse_yaml_text(text: str, *, limits: YamlLimits = YamlLimits()) -> Any:
     """Parse one YAML document under `limits`. Raises ScenarioError (without the source; callers add it)."""
     loader_cls = type("_Loader", (_BoundedLoader,), {"limits": limits})
-    loader = loader_cls(text)
+    loader = None
     try:
+        loader = loader_cls(text)  # the reader checks the characters here already
         node = loader.get_single_node()
         if node is None:
             return None
         if _expanded_size(node, {}) > limits.max_nodes:
             raise ScenarioError(f"more than {limits.max_nodes} values once aliases are expanded")
         return loader.construct_document(node)
+    except yaml.reader.ReaderError as exc:  # a control character: found by fuzzing (tests/fuzz)
+        line = text[: exc.position].count("\n") + 1
+        raise ScenarioError(f"line {line}: character U+{exc.character:04X} is not allowed in YAML") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}: " if mark is not None else ""
@@ -99,7 +103,8 @@ def parse_yaml_text(text: str, *, limits: YamlLimits = YamlLimits()) -> Any:
     except RecursionError:
         raise ScenarioError("nested too deeply") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def read_yaml_file(path: Path, *, limits: YamlLimits = YamlLimits()) -> Any:
