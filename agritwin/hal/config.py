@@ -20,7 +20,7 @@ from pydantic import BaseModel, Field, ValidationError
 from agritwin.strict_model import StrictModel
 
 from agritwin.config import describe_validation_error, read_yaml
-from agritwin.errors import DeviceError, ScenarioError
+from agritwin.errors import DeviceError, ScenarioError, excerpt
 
 from .geodesy import GeoOrigin
 from .protocol import BAUD
@@ -115,7 +115,7 @@ def parse_hal(data: Any, *, source: Path | str = "config") -> HalConfig:
     where = f"{source}: hal"
     if not isinstance(data, dict):
         raise DeviceError(f"{where}: expected a mapping of devices, got {type(data).__name__}")
-    unknown = sorted(set(data) - set(KINDS) - {"origin_wgs84"})
+    unknown = sorted(str(k) for k in set(data) - set(KINDS) - {"origin_wgs84"})  # keys may be of any type
     if unknown:
         raise DeviceError(f"{where}.{unknown[0]}: unknown key (known: origin_wgs84, {', '.join(KINDS)})")
     origin = None
@@ -129,9 +129,10 @@ def parse_hal(data: Any, *, source: Path | str = "config") -> HalConfig:
         if not isinstance(entry, dict) or "driver" not in entry:
             raise DeviceError(f"{where}.{kind}.driver: missing required key (known drivers: "
                               f"{', '.join(DRIVER_SPECS[kind])})")
-        model = DRIVER_SPECS[kind].get(entry["driver"])
+        driver = entry["driver"]
+        model = DRIVER_SPECS[kind].get(driver) if isinstance(driver, str) else None  # (a list is unhashable)
         if model is None:
-            raise DeviceError(f"{where}.{kind}.driver: unknown driver {entry['driver']!r} "
+            raise DeviceError(f"{where}.{kind}.driver: unknown driver {excerpt(driver)} "
                               f"(known: {', '.join(DRIVER_SPECS[kind])})")
         devices[kind] = _validate(model, entry, f"{where}.{kind}")
     return HalConfig(origin_wgs84=origin, devices=devices)

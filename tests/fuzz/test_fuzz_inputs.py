@@ -95,6 +95,9 @@ def dump(doc) -> str:
 @example(where=(0, ("seed",)), value=7, extra=("control", {"max_yaw_rate_radps": float("nan")}))
 @example(where=(0, ("seed",)), value=7, extra=("control", {"rate_hz": 1e300}))
 @example(where=(1, ("robots", 0, "hal", "gps", "rate_hz")), value=float("inf"), extra=None)
+# Found by this test: a list as a HAL driver name was hashed (TypeError), keys of mixed types were sorted.
+@example(where=(1, ("robots", 0, "hal", "imu", "driver")), value=[], extra=None)
+@example(where=(1, ("robots", 0, "hal")), value={1: {"driver": "sim"}, "x": None}, extra=None)
 @example(where=(2, ("fleet", "outages_s", "r2")), value=[[float("nan"), 1.0]], extra=None)
 def test_scenario_documents(tmp_path_factory, where, value, extra):
     k, path = where
