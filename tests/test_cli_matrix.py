@@ -109,6 +109,8 @@ CASES = [
     (["robot", "ws://127.0.0.1:1/", "--id", "r1", "--timeout", "nan"], "--timeout"),
     (["schema", "--out", OUT], "is a folder"),
     (["bench", "sim", "--frames", "0"], "--frames"),
+    (["weeds", "train", "--out", OUT], "is a folder"),
+    (["weeds", "table", "--train-seeds", "0"], "--train-seeds"),
     (["nosuchcommand"], "invalid choice"),
 ]
 

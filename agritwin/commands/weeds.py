@@ -48,6 +48,8 @@ def _train(args) -> int:
     from agritwin.perception.weeds.training import train
     from agritwin.perception.weeds.unit import PARAMS_FILE, WeedParams
 
+    if args.out is not None:
+        cli_args.check_output_file(args.out, what="--out")  # before minutes of training, not after
     clf, report = train(WeedParams(), _train_params(args))
     out = args.out or PARAMS_FILE
     try:
@@ -69,6 +71,8 @@ def _table(args) -> int:
     from agritwin.perception.weeds.training import scale_angle_table, table_markdown
     from agritwin.perception.weeds.unit import WeedParams
 
+    if args.out:
+        cli_args.check_output_file(args.out, what="--out")
     table, info = scale_angle_table(WeedParams(), _train_params(args))
     text = table_markdown(table, info)
     print(text, end="")
