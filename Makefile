@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench clean firmware
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,5 +22,10 @@ bench: $(STAMP)
 	$(BIN)/agritwin bench sim
 	$(BIN)/agritwin bench perception
 
+# The board's sketch for the Mega 2560 and the simavr harness that runs it (Debian: gcc-avr avr-libc
+# arduino-core-avr libsimavr-dev), into firmware/build/; prints flash and RAM use.
+firmware:
+	$(MAKE) -C firmware
+
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) runs .pytest_cache firmware/build

@@ -1,38 +1,58 @@
-// agribot board firmware: the board side of docs/arduino-protocol.md (version 2).
+// agribot board firmware: the board side of docs/arduino-protocol.md (version 3).
 //
 // Target: Arduino Mega 2560 (Serial = host over USB at 115200 baud, Serial1 = GPS receiver at 9600 baud).
-// Sensors on I2C (Wire): ITG-3200 gyro at 0x68, ADXL345 accelerometer at 0x53, axes mounted along the body
-// (x forward, y left, z up). Two H-bridge channels drive the left and right wheel pairs; 32 MOSFETs (low-side
-// drivers, e.g. four ULN2803 or TPIC6B273) switch the spray valves on pins 22..53: valve i = section (i / 2) with
-// the broad-leaf (even i) or the grass herbicide (odd i), the host's NozzleParams.valve().
+// Sensors on I2C (Wire): ITG-3200 gyro at 0x68 (AD0 low) or 0x69 (AD0 high, most breakouts), ADXL345
+// accelerometer at 0x53 (SDO low) or 0x1D (SDO high), axes mounted along the body (x forward, y left, z up).
+// Both are 3.3 V parts: see docs/hal.md for the level shifting. Two H-bridge channels drive the left and right
+// wheel pairs; 32 MOSFETs (low-side drivers, e.g. four ULN2803 or TPIC6B273) switch the spray valves on pins
+// 22..53: valve i = section (i / 2) with the broad-leaf (even i) or the grass herbicide (odd i), the host's
+// NozzleParams.valve(). Two quadrature wheel encoders on A8..A11 (pin-change interrupts) count ticks.
 //
-// Not compiled in this repository's CI (no Arduino toolchain there): it is kept faithful to the protocol
-// document and to the Python codec (agritwin/hal/protocol.py), whose tests pin the byte layout and CRC.
+// Built by `make firmware` (firmware/Makefile, Debian's avr-gcc and Arduino core) and run unmodified in the
+// simavr harness (firmware/fil/) by the firmware tests.
 
 #include <Wire.h>
+#include <avr/wdt.h>
+#include <util/atomic.h>
 
 // ---- protocol (must match docs/arduino-protocol.md) ----
 const uint8_t SYNC0 = 0xAA, SYNC1 = 0x55;
 const uint8_t MAX_PAYLOAD = 96;
-const uint8_t MSG_IMU = 0x01, MSG_GPS_NMEA = 0x02, MSG_STATUS = 0x03, MSG_DRIVE = 0x10, MSG_SPRAY = 0x11;
-const uint8_t IMU_PAYLOAD = 18, STATUS_PAYLOAD = 11, DRIVE_PAYLOAD = 4, SPRAY_PAYLOAD = 6;  // SPRAY: u32 mask, u16 ms
+const uint8_t MSG_IMU = 0x01, MSG_GPS_NMEA = 0x02, MSG_STATUS = 0x03, MSG_ENCODER = 0x04, MSG_DRIVE = 0x10,
+              MSG_SPRAY = 0x11;
+const uint8_t IMU_PAYLOAD = 18, STATUS_PAYLOAD = 11, ENCODER_PAYLOAD = 12, DRIVE_PAYLOAD = 4,
+              SPRAY_PAYLOAD = 6;                 // SPRAY: u32 mask, u16 ms
 const uint8_t FLAG_IMU_OK = 0x01, FLAG_GPS_SEEN = 0x02, FLAG_WATCHDOG = 0x04;
 const long HOST_BAUD = 115200, GPS_BAUD = 9600;
 const unsigned long IMU_PERIOD_US = 10000UL;     // 100 Hz
+const uint8_t IMU_TICKS_PER_ENCODER = 2;         // ENCODER frames at 50 Hz, after every second IMU tick
 const unsigned long STATUS_PERIOD_MS = 1000UL;
 const unsigned long WATCHDOG_MS = 500UL;         // motors stop without a DRIVE frame for this long
 const unsigned long GPS_SEEN_MS = 1000UL;
 const int16_t FULL_SCALE_PERMILLE = 1000;
 
+// ---- I2C robustness ----
+// A transfer that has not finished in this long is abandoned and the TWI block reset (Wire's own timeout): a
+// 14-byte burst at 400 kHz takes about 0.4 ms.
+const uint32_t WIRE_TIMEOUT_US = 3000UL;
+const uint8_t I2C_TRIES = 3;                     // a read is retried before the sample counts as failed
+const unsigned long IMU_RETRY_MS = 100UL;        // a lost IMU is looked for again this often
+// A bus that stays stuck (SDA held low after the recovery clocks) this long is handed to the hardware watchdog:
+// a board reset is the one complete re-initialisation of the TWI block and both sensors. Motors stop first.
+const unsigned long BUS_STUCK_RESET_MS = 300UL;
+const uint8_t RECOVERY_CLOCKS = 9;               // enough for a slave to finish any byte it was sending
+const uint8_t RECOVERY_HALF_PERIOD_US = 5;       // 100 kHz
+
 // ---- sensors ----
-const uint8_t ITG3200_ADDR = 0x68, ITG_WHO_AM_I = 0x00, ITG_SMPLRT_DIV = 0x15, ITG_DLPF_FS = 0x16,
-              ITG_TEMP_OUT_H = 0x1B, ITG_PWR_MGM = 0x3E;
+const uint8_t ITG3200_ADDR_LOW = 0x68, ITG3200_ADDR_HIGH = 0x69, ITG_WHO_AM_I = 0x00, ITG_SMPLRT_DIV = 0x15,
+              ITG_DLPF_FS = 0x16, ITG_TEMP_OUT_H = 0x1B, ITG_PWR_MGM = 0x3E;
+const uint8_t ITG_ID_MASK = 0x7E;                // WHO_AM_I bits 6..1 hold 0x68 whatever AD0 is
 const uint8_t ITG_FS_2000DPS = 0x18;             // FS_SEL = 3: 14.375 LSB per deg/s
 const uint8_t ITG_DLPF_42HZ = 0x03;              // DLPF_CFG = 3, internal sample rate 1 kHz
 const uint8_t ITG_DIV_100HZ = 9;                 // 1 kHz / (9 + 1)
 const uint8_t ITG_CLK_PLL_X = 0x01;
-const uint8_t ADXL345_ADDR = 0x53, ADXL_DEVID = 0x00, ADXL_BW_RATE = 0x2C, ADXL_POWER_CTL = 0x2D,
-              ADXL_DATA_FORMAT = 0x31, ADXL_DATAX0 = 0x32;
+const uint8_t ADXL345_ADDR_LOW = 0x53, ADXL345_ADDR_HIGH = 0x1D, ADXL_DEVID = 0x00, ADXL_BW_RATE = 0x2C,
+              ADXL_POWER_CTL = 0x2D, ADXL_DATA_FORMAT = 0x31, ADXL_DATAX0 = 0x32;
 const uint8_t ADXL_DEVID_VALUE = 0xE5, ADXL_RATE_100HZ = 0x0A, ADXL_MEASURE = 0x08,
               ADXL_FULL_RES_16G = 0x0B;          // FULL_RES | range +-16 g: 3.9 mg per LSB
 
@@ -41,15 +61,56 @@ const uint8_t PIN_LEFT_PWM = 5, PIN_LEFT_DIR = 4, PIN_RIGHT_PWM = 6, PIN_RIGHT_D
 const uint8_t VALVES = 32;                       // the SPRAY mask's bits
 const uint8_t PIN_FIRST_VALVE = 22;              // Mega pins 22..53: valve i on pin 22 + i
 const int PWM_MAX = 255;
+// Encoders on port K (A8 = PK0 left A, A9 = PK1 left B, A10 = PK2 right A, A11 = PK3 right B): one pin-change
+// interrupt sees every edge of all four lines (x4 decoding). Pins 2/3/18/19 are not enough: 18/19 are Serial1.
+const uint8_t PIN_ENC_LEFT_A = A8, PIN_ENC_LEFT_B = A9, PIN_ENC_RIGHT_A = A10, PIN_ENC_RIGHT_B = A11;
+const uint8_t ENC_PINS_MASK = 0x0F;
 
 uint8_t txSeq = 0;
 bool imuOk = false;
 bool watchdogStopped = true;
 uint16_t rxBadFrames = 0;
 int16_t leftPermille = 0, rightPermille = 0;
-unsigned long lastDriveMs = 0, lastGpsMs = 0, lastStatusMs = 0, nextImuUs = 0;
+unsigned long lastDriveMs = 0, lastGpsMs = 0, lastStatusMs = 0, nextImuUs = 0, lastImuTryMs = 0;
+unsigned long busStuckSinceMs = 0;
+bool busStuck = false;
+uint8_t imuTicks = 0;
+uint8_t itgAddr = ITG3200_ADDR_LOW, adxlAddr = ADXL345_ADDR_LOW;
 unsigned long valveCloseMs[VALVES];
 bool valveOpen[VALVES];
+
+// Kept over a watchdog reset (not cleared by the C start-up code): a board that has already reset once for a
+// stuck bus does not reset again for it (it keeps retrying), so a bus that stays held cannot make it loop.
+uint8_t busResetMarker __attribute__((section(".noinit")));
+const uint8_t BUS_RESET_MARK = 0xB5;
+bool busResetDone = false;
+
+// The watchdog stays enabled (at its shortest period) over a watchdog reset: it must be switched off before
+// the C start-up code and setup() run, or the board resets again and again.
+uint8_t resetFlags __attribute__((section(".noinit")));
+void earlyWatchdogOff() __attribute__((naked, used, section(".init3")));
+void earlyWatchdogOff() {
+  resetFlags = MCUSR;
+  MCUSR = 0;
+  wdt_disable();
+}
+
+volatile int32_t encLeft = 0, encRight = 0;
+volatile uint8_t encLast = 0;
+// Quadrature x4: index (previous AB << 2) | current AB, with AB = (A << 1) | B. Forward (A leads B) is
+// 00 -> 10 -> 11 -> 01 -> 00 and counts up; a skipped state (both lines changed) counts nothing.
+const int8_t QDEC[16] = {0, -1, +1, 0, +1, 0, 0, -1, -1, 0, 0, +1, 0, +1, -1, 0};
+
+ISR(PCINT2_vect) {
+  uint8_t now = PINK & ENC_PINS_MASK;
+  uint8_t last = encLast;
+  // PK0 = left A, PK1 = left B: AB = (A << 1) | B.
+  uint8_t lPrev = ((last & 1) << 1) | ((last >> 1) & 1), lNow = ((now & 1) << 1) | ((now >> 1) & 1);
+  uint8_t rPrev = (((last >> 2) & 1) << 1) | ((last >> 3) & 1), rNow = (((now >> 2) & 1) << 1) | ((now >> 3) & 1);
+  encLeft += QDEC[(lPrev << 2) | lNow];
+  encRight += QDEC[(rPrev << 2) | rNow];
+  encLast = now;
+}
 
 // CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF ("123456789" -> 0x29B1).
 uint16_t crc16(uint16_t crc, uint8_t b) {
@@ -78,14 +139,23 @@ uint32_t get32(const uint8_t *p) {
   return v;
 }
 
-void writeReg(uint8_t addr, uint8_t reg, uint8_t value) {
-  Wire.beginTransmission(addr);
-  Wire.write(reg);
-  Wire.write(value);
-  Wire.endTransmission();
+void startWire() {
+  Wire.begin();
+  Wire.setClock(400000UL);                       // both chips support fast-mode I2C
+  Wire.setWireTimeout(WIRE_TIMEOUT_US, true);    // true: reset the TWI block after a timeout
 }
 
-bool readRegs(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t n) {
+bool writeReg(uint8_t addr, uint8_t reg, uint8_t value) {
+  for (uint8_t t = 0; t < I2C_TRIES; t++) {
+    Wire.beginTransmission(addr);
+    Wire.write(reg);
+    Wire.write(value);
+    if (Wire.endTransmission() == 0) return true;
+  }
+  return false;
+}
+
+bool readOnce(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t n) {
   Wire.beginTransmission(addr);
   Wire.write(reg);
   if (Wire.endTransmission(false) != 0) return false;
@@ -94,35 +164,95 @@ bool readRegs(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t n) {
   return true;
 }
 
+bool readRegs(uint8_t addr, uint8_t reg, uint8_t *buf, uint8_t n) {
+  for (uint8_t t = 0; t < I2C_TRIES; t++) {
+    if (readOnce(addr, reg, buf, n)) return true;
+  }
+  return false;
+}
+
+// Bus recovery (NXP UM10204 3.1.16): a slave stuck in the middle of a byte holds SDA low; clocking SCL until it
+// lets go, then a STOP, frees the bus. Returns whether SDA is high (the bus free) afterwards.
+bool recoverBus() {
+  Wire.end();
+  pinMode(SDA, INPUT_PULLUP);
+  pinMode(SCL, INPUT_PULLUP);
+  for (uint8_t i = 0; i < RECOVERY_CLOCKS && digitalRead(SDA) == LOW; i++) {
+    pinMode(SCL, OUTPUT);
+    digitalWrite(SCL, LOW);
+    delayMicroseconds(RECOVERY_HALF_PERIOD_US);
+    pinMode(SCL, INPUT_PULLUP);
+    delayMicroseconds(RECOVERY_HALF_PERIOD_US);
+  }
+  bool free = digitalRead(SDA) == HIGH;
+  if (free) {                                    // STOP: SDA rises while SCL is high
+    pinMode(SDA, OUTPUT);
+    digitalWrite(SDA, LOW);
+    delayMicroseconds(RECOVERY_HALF_PERIOD_US);
+    pinMode(SDA, INPUT_PULLUP);
+    delayMicroseconds(RECOVERY_HALF_PERIOD_US);
+  }
+  startWire();
+  return free;
+}
+
+bool findGyro() {
+  const uint8_t candidates[2] = {ITG3200_ADDR_LOW, ITG3200_ADDR_HIGH};
+  for (uint8_t i = 0; i < 2; i++) {
+    uint8_t id = 0;
+    if (readRegs(candidates[i], ITG_WHO_AM_I, &id, 1) && (id & ITG_ID_MASK) == ITG3200_ADDR_LOW) {
+      itgAddr = candidates[i];
+      return true;
+    }
+  }
+  return false;
+}
+
+bool findAccel() {
+  const uint8_t candidates[2] = {ADXL345_ADDR_LOW, ADXL345_ADDR_HIGH};
+  for (uint8_t i = 0; i < 2; i++) {
+    uint8_t id = 0;
+    if (readRegs(candidates[i], ADXL_DEVID, &id, 1) && id == ADXL_DEVID_VALUE) {
+      adxlAddr = candidates[i];
+      return true;
+    }
+  }
+  return false;
+}
+
 bool setupImu() {
-  uint8_t id = 0;
-  bool itg = readRegs(ITG3200_ADDR, ITG_WHO_AM_I, &id, 1) && ((id & 0x7E) == ITG3200_ADDR);
-  if (itg) {
-    writeReg(ITG3200_ADDR, ITG_PWR_MGM, ITG_CLK_PLL_X);
-    writeReg(ITG3200_ADDR, ITG_SMPLRT_DIV, ITG_DIV_100HZ);
-    writeReg(ITG3200_ADDR, ITG_DLPF_FS, ITG_FS_2000DPS | ITG_DLPF_42HZ);
-  }
-  bool adxl = readRegs(ADXL345_ADDR, ADXL_DEVID, &id, 1) && id == ADXL_DEVID_VALUE;
-  if (adxl) {
-    writeReg(ADXL345_ADDR, ADXL_BW_RATE, ADXL_RATE_100HZ);
-    writeReg(ADXL345_ADDR, ADXL_DATA_FORMAT, ADXL_FULL_RES_16G);
-    writeReg(ADXL345_ADDR, ADXL_POWER_CTL, ADXL_MEASURE);
-  }
+  bool itg = findGyro() && writeReg(itgAddr, ITG_PWR_MGM, ITG_CLK_PLL_X) &&
+             writeReg(itgAddr, ITG_SMPLRT_DIV, ITG_DIV_100HZ) &&
+             writeReg(itgAddr, ITG_DLPF_FS, ITG_FS_2000DPS | ITG_DLPF_42HZ);
+  bool adxl = findAccel() && writeReg(adxlAddr, ADXL_BW_RATE, ADXL_RATE_100HZ) &&
+              writeReg(adxlAddr, ADXL_DATA_FORMAT, ADXL_FULL_RES_16G) &&
+              writeReg(adxlAddr, ADXL_POWER_CTL, ADXL_MEASURE);
   return itg && adxl;
 }
 
-void sendImu(uint32_t tUs) {
+bool sendImu(uint32_t tUs) {
   uint8_t g[8], a[6], p[IMU_PAYLOAD];
   // ITG-3200: TEMP_OUT_H..GYRO_ZOUT_L in one burst, big-endian. ADXL345: DATAX0..DATAZ1, little-endian.
-  if (!readRegs(ITG3200_ADDR, ITG_TEMP_OUT_H, g, 8) || !readRegs(ADXL345_ADDR, ADXL_DATAX0, a, 6)) {
-    imuOk = false;
-    return;
-  }
+  if (!readRegs(itgAddr, ITG_TEMP_OUT_H, g, 8) || !readRegs(adxlAddr, ADXL_DATAX0, a, 6)) return false;
   put32(p, tUs);
   for (uint8_t i = 0; i < 3; i++) put16(p + 4 + 2 * i, (int16_t)((g[2 + 2 * i] << 8) | g[3 + 2 * i]));
   for (uint8_t i = 0; i < 3; i++) put16(p + 10 + 2 * i, (int16_t)(a[2 * i] | (a[2 * i + 1] << 8)));
   put16(p + 16, (int16_t)((g[0] << 8) | g[1]));
   sendFrame(MSG_IMU, p, IMU_PAYLOAD);
+  return true;
+}
+
+void sendEncoders(uint32_t tUs) {
+  int32_t left, right;
+  ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+    left = encLeft;
+    right = encRight;
+  }
+  uint8_t p[ENCODER_PAYLOAD];
+  put32(p, tUs);
+  put32(p + 4, (uint32_t)left);
+  put32(p + 8, (uint32_t)right);
+  sendFrame(MSG_ENCODER, p, ENCODER_PAYLOAD);
 }
 
 void setMotor(uint8_t pwmPin, uint8_t dirPin, int16_t permille) {
@@ -221,7 +351,36 @@ void sendStatus(unsigned long now) {
   sendFrame(MSG_STATUS, p, STATUS_PAYLOAD);
 }
 
+// The IMU lost: look for it again every IMU_RETRY_MS, after the bus-recovery clocks if the last transfers timed
+// out. Transfers that still time out for BUS_STUCK_RESET_MS stop the motors and let the hardware watchdog reset
+// the board (once per held bus: after that reset it keeps retrying).
+void reviveImu(unsigned long now) {
+  if (now - lastImuTryMs < IMU_RETRY_MS) return;
+  lastImuTryMs = now;
+  if (Wire.getWireTimeoutFlag()) {
+    Wire.clearWireTimeoutFlag();
+    recoverBus();
+  }
+  imuOk = setupImu();
+  bool stuck = !imuOk && Wire.getWireTimeoutFlag();
+  if (!stuck) {
+    busStuck = false;
+    return;
+  }
+  if (!busStuck) {
+    busStuck = true;
+    busStuckSinceMs = now;
+  } else if (!busResetDone && now - busStuckSinceMs >= BUS_STUCK_RESET_MS) {
+    applyDrive(0, 0);
+    busResetMarker = BUS_RESET_MARK;
+    for (;;) {}                                  // no wdt_reset(): the watchdog resets the board
+  }
+}
+
 void setup() {
+  // A power-on (or brown-out, external) reset clears the marker; only a watchdog reset keeps it.
+  busResetDone = (resetFlags & _BV(WDRF)) && busResetMarker == BUS_RESET_MARK;
+  if (!(resetFlags & _BV(WDRF))) busResetMarker = 0;
   pinMode(PIN_LEFT_PWM, OUTPUT); pinMode(PIN_LEFT_DIR, OUTPUT);
   pinMode(PIN_RIGHT_PWM, OUTPUT); pinMode(PIN_RIGHT_DIR, OUTPUT);
   for (uint8_t v = 0; v < VALVES; v++) {
@@ -231,23 +390,37 @@ void setup() {
     valveCloseMs[v] = 0;
   }
   applyDrive(0, 0);
+  pinMode(PIN_ENC_LEFT_A, INPUT_PULLUP); pinMode(PIN_ENC_LEFT_B, INPUT_PULLUP);
+  pinMode(PIN_ENC_RIGHT_A, INPUT_PULLUP); pinMode(PIN_ENC_RIGHT_B, INPUT_PULLUP);
+  encLast = PINK & ENC_PINS_MASK;
+  PCMSK2 |= ENC_PINS_MASK;
+  PCICR |= _BV(PCIE2);
   Serial.begin(HOST_BAUD);
   Serial1.begin(GPS_BAUD);
-  Wire.begin();
-  Wire.setClock(400000UL);                       // both chips support fast-mode I2C
+  startWire();
   imuOk = setupImu();
+  lastImuTryMs = millis();
   nextImuUs = micros();
+  // 250 ms: far above the longest loop pass (a few ms even with every I2C transfer timing out), well inside the
+  // 500 ms the drive watchdog promises.
+  wdt_enable(WDTO_250MS);
 }
 
 void loop() {
+  wdt_reset();
   unsigned long nowUs = micros(), now = millis();
   if ((long)(nowUs - nextImuUs) >= 0) {
     nextImuUs += IMU_PERIOD_US;
-    if (imuOk) sendImu(nowUs);
+    if (imuOk) imuOk = sendImu(nowUs);
+    if (++imuTicks >= IMU_TICKS_PER_ENCODER) {
+      imuTicks = 0;
+      sendEncoders(nowUs);
+    }
   }
+  if (!imuOk) reviveImu(now);
   while (Serial.available()) receive(Serial.read());
   pollGps();
-  if (!watchdogStopped && now - lastDriveMs > WATCHDOG_MS) {
+  if (!watchdogStopped && now - lastDriveMs >= WATCHDOG_MS) {
     watchdogStopped = true;
     applyDrive(0, 0);
   }

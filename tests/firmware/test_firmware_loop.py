@@ -1,0 +1,127 @@
+"""The real sketch, built with the Debian toolchain, running in simavr against the real host driver."""
+
+import math
+import statistics
+
+import pytest
+
+from agritwin.hal.board import STANDARD_GRAVITY_MPS2, ArduinoBoard, BoardImu
+from agritwin.hal.firmware_board import FirmwareBoard, FirmwareParams, SensorInput
+from agritwin.hal.port import ReconnectingPort
+from agritwin.hal.protocol import DRIVE_STRUCT, MsgType, encode_frame
+
+STEP_S = 0.005
+TRUTH = SensorInput(rate_dps=(12.3, -45.6, 78.9), specific_force_g=(0.12, -0.34, 0.98), temperature_c=31.5)
+GYRO_LSB_RADPS = math.radians(1.0 / 14.375)
+ACCEL_LSB_MPS2 = 0.0039 * STANDARD_GRAVITY_MPS2
+
+
+class Rig:
+    """A harness and the host driver on its pty, stepped together on one simulated clock."""
+
+    def __init__(self, build_dir, params=FirmwareParams()):
+        self.fw = FirmwareBoard(params, build_dir=build_dir)
+        self.t_s = 0.0
+        self.host = ArduinoBoard(ReconnectingPort(self.fw.open_port, name="fil"), clock=lambda: self.t_s)
+        self.imu = BoardImu(self.host)
+
+    def run(self, seconds, *, sensors=TRUTH, bus_held=False, drive=None, drive_period_s=0.1, step_s=STEP_S):
+        """Steps for `seconds`; `drive` (left, right ‰) is sent every drive_period_s. Yields (t_s, pins)."""
+        next_drive = self.t_s
+        for _ in range(round(seconds / step_s)):
+            if drive is not None and self.t_s >= next_drive - 1e-9:
+                self.host.send(MsgType.DRIVE, DRIVE_STRUCT.pack(*drive))
+                next_drive += drive_period_s
+            pins = self.fw.step(step_s, sensors, left_ticks=0, right_ticks=0, bus_held=bus_held)
+            self.t_s += step_s
+            self.host.poll()
+            yield self.t_s, pins
+
+    def advance(self, seconds, **kw):
+        return list(self.run(seconds, **kw))
+
+    def close(self):
+        self.host.close()
+        self.fw.close()
+
+
+@pytest.fixture
+def rig(firmware_built):
+    r = Rig(firmware_built)
+    yield r
+    r.close()
+
+
+def test_imu_frames_at_100_hz_within_one_lsb_of_the_truth(rig):
+    rig.advance(0.3)                     # boot and sensor set-up
+    rig.imu.read()
+    rig.advance(1.0)
+    samples = rig.imu.read()
+    assert 99 <= len(samples) <= 101
+    periods = [b.board_time_us - a.board_time_us for a, b in zip(samples, samples[1:])]
+    assert abs(statistics.mean(periods) - 10_000) < 50 and max(periods) - min(periods) < 1_000
+    for s in samples:
+        for got, want_dps in zip(s.gyro_radps, TRUTH.rate_dps):
+            assert abs(got - math.radians(want_dps)) <= GYRO_LSB_RADPS
+        for got, want_g in zip(s.accel_mps2, TRUTH.specific_force_g):
+            assert abs(got - want_g * STANDARD_GRAVITY_MPS2) <= ACCEL_LSB_MPS2
+        assert abs(s.temperature_c - TRUTH.temperature_c) <= 1.0 / 280.0
+    assert rig.host.status is not None and rig.host.status.imu_ok
+
+
+def test_a_corrupted_drive_frame_is_counted_not_obeyed(rig):
+    rig.advance(0.3)
+    frame = bytearray(encode_frame(MsgType.DRIVE, 0, DRIVE_STRUCT.pack(700, 700)))
+    frame[-1] ^= 0xFF                    # CRC broken
+    rig.host.port.write(bytes(frame))
+    steps = rig.advance(1.0)
+    assert all(p.left_permille == 0 and p.right_permille == 0 for _, p in steps)
+    assert rig.host.status.rx_bad_frames == 1 and rig.host.status.watchdog_stopped
+    steps = rig.advance(0.2, drive=(700, -700))   # the same command, intact, is obeyed
+    pins = steps[-1][1]
+    assert abs(pins.left_permille - 700) <= 4 and abs(pins.right_permille + 700) <= 4
+
+
+def test_the_drive_watchdog_stops_the_motors_within_500_ms_of_silence(rig):
+    rig.advance(0.3)
+    steps = rig.advance(0.5, drive=(500, -300))
+    last_drive_s = rig.t_s - 0.1 + STEP_S          # the last DRIVE went out one period before the end
+    assert abs(steps[-1][1].left_permille - 500) <= 4 and abs(steps[-1][1].right_permille + 300) <= 4
+    steps = rig.advance(0.7, step_s=0.001)
+    stopped = [t for t, p in steps if p.left_permille == 0 and p.right_permille == 0]
+    assert stopped, "motors never stopped"
+    assert stopped[0] - last_drive_s <= 0.500 + 0.002   # + the frame's 1 ms on the wire and one step
+    assert stopped[0] - last_drive_s > 0.4              # and not early: the host was only 100 ms late
+
+
+def test_a_held_i2c_bus_resets_the_board_stops_the_motors_and_imu_frames_resume(rig):
+    rig.advance(0.3, drive=(600, 600))
+    rig.imu.read()
+    hold_s = rig.t_s
+    steps = rig.advance(1.0, drive=(600, 600), bus_held=True)
+    resets = [t for t, p in steps if p.resets > 0]
+    assert resets and resets[0] - hold_s <= 1.0
+    stopped = [t for t, p in steps if p.left_permille == 0 and p.right_permille == 0]
+    assert stopped and stopped[0] - hold_s <= 1.0
+    print(f"held at {hold_s:.3f} s: motors 0 at {stopped[0]:.3f} s, reset at {resets[0]:.3f} s")
+    steps = rig.advance(0.8, drive=(600, 600), bus_held=True)
+    assert not rig.imu.read() and not rig.host.status.imu_ok
+    assert steps[-1][1].resets == 1                    # one reset per held bus, not a reset loop
+    rig.advance(0.5, drive=(600, 600))                 # released
+    resumed = rig.imu.read()
+    assert len(resumed) >= 30
+    last = resumed[-1]
+    assert abs(last.gyro_radps[2] - math.radians(TRUTH.rate_dps[2])) <= GYRO_LSB_RADPS
+    pins = rig.fw.pins
+    assert abs(pins.left_permille - 600) <= 4          # the host's commands are obeyed again
+
+
+def test_a_gyro_strapped_to_0x69_is_found(firmware_built):
+    rig = Rig(firmware_built, FirmwareParams(gyro_address=0x69))
+    try:
+        rig.advance(0.5)
+        samples = rig.imu.read()
+        assert len(samples) >= 15
+        assert abs(samples[-1].gyro_radps[1] - math.radians(TRUTH.rate_dps[1])) <= GYRO_LSB_RADPS
+    finally:
+        rig.close()
