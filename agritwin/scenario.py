@@ -85,7 +85,7 @@ class Scenario(StrictModel):
     robots: list[RobotSpec] = Field(min_length=1)
     control: dict[str, Any] = Field(default_factory=dict, description="overrides of agritwin.robot ControlParams")
     outputs: OutputsSpec = OutputsSpec()
-    transport: Literal["direct", "wire"] = "direct"
+    transport: Literal["direct", "wire", "firmware"] = "direct"
     render_workers: int = Field(0, ge=0, le=16, description="camera render processes; 0 renders in the main process")
     fleet: Optional[FleetSpec] = None
     spraying: bool = Field(False, description="run the weed unit and the spot sprayer on board; score the sprays")

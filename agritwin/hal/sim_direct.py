@@ -4,6 +4,7 @@
   real drivers read, exactly as on the robot (`resolve.open_hal`);
 - `direct`: the same sensor models (the same noise, bias, quantisation to counts, outages), their values handed
   over as samples without encoding and parsing.
+- `firmware`: the board is the real sketch running in simavr (`sim_firmware`), the real drivers on its pty.
 Running a scenario both ways shows what the wire path itself does to the closed loop.
 """
 
@@ -24,7 +25,7 @@ from .sim_gps import SECONDS_PER_DAY, SimGps
 from .sim_imu import SimImuParams, imu_counts
 from .sim_params import sim_gps_params, sim_imu_params
 
-Transport = Literal["direct", "wire"]
+Transport = Literal["direct", "wire", "firmware"]
 PERMILLE = 1000.0
 
 
@@ -115,6 +116,18 @@ def open_sim_hal(config: HalConfig, *, transport: Transport, rng: np.random.Gene
         return open_hal(wired, rng=rng, clock=clock, frame_source=frame_source,
                         on_drive=lambda left, right: on_drive_mps(left * scale, right * scale))
     imu_rng, gps_rng = rng.spawn(2)
+    if transport == "firmware":
+        from .sim_firmware import open_firmware_hal   # starts a process: only when asked for
+
+        scale = max_wheel_speed_mps / PERMILLE
+        gps = (SimGps(sim_gps_params(config.spec("gps")), origin=config.origin_wgs84.origin(), rng=gps_rng)
+               if has_gps else None)
+        feed, imu, gps_view, drive, closers = open_firmware_hal(
+            imu=sim_imu_params(config.spec("imu")), gps=gps, rng=imu_rng, clock=clock,
+            on_drive=lambda left, right: on_drive_mps(left * scale, right * scale),
+            max_wheel_speed_mps=max_wheel_speed_mps)
+        return Hal(imu=imu, gps=gps_view, camera=SourceCamera(frame_source), drive=drive, sim_feeds=[feed],
+                   closers=closers)
     imu = DirectImu(sim_imu_params(config.spec("imu")), rng=imu_rng)
     gps = (DirectGps(SimGps(sim_gps_params(config.spec("gps")), origin=config.origin_wgs84.origin(), rng=gps_rng))
            if has_gps else None)

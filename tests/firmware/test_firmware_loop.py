@@ -2,6 +2,7 @@
 
 import math
 import statistics
+import struct
 
 import pytest
 
@@ -10,7 +11,9 @@ from agritwin.hal.firmware_board import FirmwareBoard, FirmwareParams, SensorInp
 from agritwin.hal.port import ReconnectingPort
 from agritwin.hal.protocol import DRIVE_STRUCT, MsgType, encode_frame
 
-STEP_S = 0.005
+STEP_S = 0.01
+ENCODER_TYPE = 0x04                  # protocol v3: u32 t_us, i32 left_ticks, i32 right_ticks
+ENCODER = struct.Struct("<Iii")
 TRUTH = SensorInput(rate_dps=(12.3, -45.6, 78.9), specific_force_g=(0.12, -0.34, 0.98), temperature_c=31.5)
 GYRO_LSB_RADPS = math.radians(1.0 / 14.375)
 ACCEL_LSB_MPS2 = 0.0039 * STANDARD_GRAVITY_MPS2
@@ -24,15 +27,29 @@ class Rig:
         self.t_s = 0.0
         self.host = ArduinoBoard(ReconnectingPort(self.fw.open_port, name="fil"), clock=lambda: self.t_s)
         self.imu = BoardImu(self.host)
+        self.encoder_frames = []
+        dispatch = self.host._dispatch
 
-    def run(self, seconds, *, sensors=TRUTH, bus_held=False, drive=None, drive_period_s=0.1, step_s=STEP_S):
-        """Steps for `seconds`; `drive` (left, right ‰) is sent every drive_period_s. Yields (t_s, pins)."""
+        def record(msg_type, seq, payload, now):
+            if msg_type == ENCODER_TYPE:
+                self.encoder_frames.append(ENCODER.unpack(payload))
+            dispatch(msg_type, seq, payload, now)
+
+        self.host._dispatch = record
+        self.ticks = (0, 0)
+
+    def run(self, seconds, *, sensors=TRUTH, bus_held=False, drive=None, drive_period_s=0.1, step_s=STEP_S,
+            ticks_per_step=(0, 0)):
+        """Steps for `seconds`; `drive` (left, right ‰) is sent every drive_period_s; the encoders turn by
+        ticks_per_step. Yields (t_s, pins)."""
         next_drive = self.t_s
         for _ in range(round(seconds / step_s)):
             if drive is not None and self.t_s >= next_drive - 1e-9:
                 self.host.send(MsgType.DRIVE, DRIVE_STRUCT.pack(*drive))
                 next_drive += drive_period_s
-            pins = self.fw.step(step_s, sensors, left_ticks=0, right_ticks=0, bus_held=bus_held)
+            self.ticks = (self.ticks[0] + ticks_per_step[0], self.ticks[1] + ticks_per_step[1])
+            pins = self.fw.step(step_s, sensors, left_ticks=self.ticks[0], right_ticks=self.ticks[1],
+                                bus_held=bus_held)
             self.t_s += step_s
             self.host.poll()
             yield self.t_s, pins
@@ -87,7 +104,7 @@ def test_the_drive_watchdog_stops_the_motors_within_500_ms_of_silence(rig):
     steps = rig.advance(0.5, drive=(500, -300))
     last_drive_s = rig.t_s - 0.1 + STEP_S          # the last DRIVE went out one period before the end
     assert abs(steps[-1][1].left_permille - 500) <= 4 and abs(steps[-1][1].right_permille + 300) <= 4
-    steps = rig.advance(0.7, step_s=0.001)
+    steps = rig.advance(0.7, step_s=0.002)
     stopped = [t for t, p in steps if p.left_permille == 0 and p.right_permille == 0]
     assert stopped, "motors never stopped"
     assert stopped[0] - last_drive_s <= 0.500 + 0.002   # + the frame's 1 ms on the wire and one step
@@ -114,6 +131,22 @@ def test_a_held_i2c_bus_resets_the_board_stops_the_motors_and_imu_frames_resume(
     assert abs(last.gyro_radps[2] - math.radians(TRUTH.rate_dps[2])) <= GYRO_LSB_RADPS
     pins = rig.fw.pins
     assert abs(pins.left_permille - 600) <= 4          # the host's commands are obeyed again
+
+
+def test_wheel_encoders_counted_on_interrupts_sent_at_50_hz(rig):
+    rig.advance(0.2)
+    rig.encoder_frames.clear()
+    rig.advance(1.0, ticks_per_step=(7, -3))       # 700 ticks/s forward on the left, 300 back on the right
+    frames = rig.encoder_frames
+    assert 49 <= len(frames) <= 51
+    periods = [b[0] - a[0] for a, b in zip(frames, frames[1:])]
+    assert abs(statistics.mean(periods) - 20_000) < 100
+    lefts, rights = [f[1] for f in frames], [f[2] for f in frames]
+    assert lefts == sorted(lefts) and rights == sorted(rights, reverse=True)
+    # the last frame is sent inside the last two steps: within their ticks of what was fed
+    assert rig.ticks[0] - 14 <= lefts[-1] <= rig.ticks[0] and rig.ticks[1] <= rights[-1] <= rig.ticks[1] + 6
+    rig.advance(0.1, ticks_per_step=(-7, 3))       # reversing counts back down
+    assert rig.encoder_frames[-1][1] < lefts[-1] and rig.encoder_frames[-1][2] > rights[-1]
 
 
 def test_a_gyro_strapped_to_0x69_is_found(firmware_built):
