@@ -141,7 +141,7 @@ class FirmwareBoard:
         return self._host_bytes_before + (self.port.written if self.port is not None else 0)
 
     def send_gps(self, data: bytes) -> None:
-        """Bytes from the GPS receiver onto the board's Serial1 (paced there at 9600 baud)."""
+        """Bytes from the GPS receiver onto the board's Serial1 (paced there at the baud rate the firmware set)."""
         if data:
             self._command(f"G {data.hex()}\n", reply=False)
 

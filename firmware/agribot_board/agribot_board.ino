@@ -1,6 +1,6 @@
 // agribot board firmware: the board side of docs/arduino-protocol.md (version 3).
 //
-// Target: Arduino Mega 2560 (Serial = host over USB at 115200 baud, Serial1 = GPS receiver at 9600 baud).
+// Target: Arduino Mega 2560 (Serial = host over USB at 115200 baud, Serial1 = GPS receiver at 38400 baud).
 // Sensors on I2C (Wire): ITG-3200 gyro at 0x68 (AD0 low) or 0x69 (AD0 high, most breakouts), ADXL345
 // accelerometer at 0x53 (SDO low) or 0x1D (SDO high), axes mounted along the body (x forward, y left, z up).
 // Both are 3.3 V parts: see docs/hal.md for the level shifting. Two H-bridge channels drive the left and right
@@ -23,7 +23,9 @@ const uint8_t MSG_IMU = 0x01, MSG_GPS_NMEA = 0x02, MSG_STATUS = 0x03, MSG_ENCODE
 const uint8_t IMU_PAYLOAD = 18, STATUS_PAYLOAD = 11, ENCODER_PAYLOAD = 12, DRIVE_PAYLOAD = 4,
               SPRAY_PAYLOAD = 6;                 // SPRAY: u32 mask, u16 ms
 const uint8_t FLAG_IMU_OK = 0x01, FLAG_GPS_SEEN = 0x02, FLAG_WATCHDOG = 0x04;
-const long HOST_BAUD = 115200, GPS_BAUD = 9600;
+// 38400, not the receivers' usual 9600: a 5 Hz RMC+VTG+GGA stream is about 980 B/s, more than 9600 baud carries
+// (960 B/s), so at 9600 the fixes fall ever further behind (found in the simavr harness). Set the receiver to it.
+const long HOST_BAUD = 115200, GPS_BAUD = 38400;
 const unsigned long IMU_PERIOD_US = 10000UL;     // 100 Hz
 const uint8_t IMU_TICKS_PER_ENCODER = 2;         // ENCODER frames at 50 Hz, after every second IMU tick
 const unsigned long STATUS_PERIOD_MS = 1000UL;
