@@ -112,9 +112,12 @@ class FirmwareBoard:
             raise DeviceError(reason)
         d = build_dir or firmware_build_dir()
         self.params = params
-        self._proc = subprocess.Popen(
-            [str(d / HARNESS_NAME), str(d / FIRMWARE_NAME), hex(params.gyro_address), hex(params.accel_address)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1)
+        try:
+            self._proc = subprocess.Popen(
+                [str(d / HARNESS_NAME), str(d / FIRMWARE_NAME), hex(params.gyro_address), hex(params.accel_address)],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1)
+        except OSError as exc:
+            raise DeviceError(f"firmware harness {d / HARNESS_NAME}: cannot start ({exc.strerror or exc})") from None
         first = self._proc.stdout.readline().split()
         if len(first) != 2 or first[0] != "PTY":
             raise DeviceError(f"firmware harness did not start: {self._stderr_line()}")

@@ -158,3 +158,22 @@ def test_a_gyro_strapped_to_0x69_is_found(firmware_built):
         assert abs(samples[-1].gyro_radps[1] - math.radians(TRUTH.rate_dps[1])) <= GYRO_LSB_RADPS
     finally:
         rig.close()
+
+
+def test_the_lockstep_is_deterministic(firmware_built):
+    """Two runs with the same inputs see the same frames and pins, whatever the machine's load."""
+
+    def one_run():
+        rig = Rig(firmware_built)
+        frames = []
+        dispatch = rig.host._dispatch
+        rig.host._dispatch = lambda t, seq, payload, now: (frames.append((t, seq, payload, now)),
+                                                           dispatch(t, seq, payload, now))
+        try:
+            pins = [p for _, p in rig.run(1.2, drive=(250, -400), ticks_per_step=(5, -2))]
+        finally:
+            rig.close()
+        return frames, pins
+
+    first, second = one_run(), one_run()
+    assert len(first[0]) > 150 and first == second
