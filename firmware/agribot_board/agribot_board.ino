@@ -82,7 +82,8 @@ unsigned long valveCloseMs[VALVES];
 bool valveOpen[VALVES];
 
 // Kept over a watchdog reset (not cleared by the C start-up code): a board that has already reset once for a
-// stuck bus does not reset again for it (it keeps retrying), so a bus that stays held cannot make it loop.
+// stuck bus does not reset again until the IMU has answered (it keeps retrying), so a bus that stays held cannot
+// make it reset in a loop.
 uint8_t busResetMarker __attribute__((section(".noinit")));
 const uint8_t BUS_RESET_MARK = 0xB5;
 bool busResetDone = false;
@@ -367,6 +368,10 @@ void reviveImu(unsigned long now) {
   bool stuck = !imuOk && Wire.getWireTimeoutFlag();
   if (!stuck) {
     busStuck = false;
+    if (imuOk) {                                 // the bus is back: a later hold may reset the board again
+      busResetDone = false;
+      busResetMarker = 0;
+    }
     return;
   }
   if (!busStuck) {

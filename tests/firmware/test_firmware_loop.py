@@ -120,7 +120,6 @@ def test_a_held_i2c_bus_resets_the_board_stops_the_motors_and_imu_frames_resume(
     assert resets and resets[0] - hold_s <= 1.0
     stopped = [t for t, p in steps if p.left_permille == 0 and p.right_permille == 0]
     assert stopped and stopped[0] - hold_s <= 1.0
-    print(f"held at {hold_s:.3f} s: motors 0 at {stopped[0]:.3f} s, reset at {resets[0]:.3f} s")
     steps = rig.advance(0.8, drive=(600, 600), bus_held=True)
     assert not rig.imu.read() and not rig.host.status.imu_ok
     assert steps[-1][1].resets == 1                    # one reset per held bus, not a reset loop
