@@ -295,8 +295,10 @@ static void run_cycles(avr_cycle_count_t n)
 {
 	avr_cycle_count_t end = sim_cycles + n;
 	while (sim_cycles < end) {
-		feed_uart(&host_rx, '0', 0);
-		feed_uart(&gps_rx, '1', 1);
+		if (host_rx.tail != host_rx.head)
+			feed_uart(&host_rx, '0', 0);
+		if (gps_rx.tail != gps_rx.head)
+			feed_uart(&gps_rx, '1', 1);
 		avr_cycle_count_t before = avr->cycle;
 		if (avr->pc == 0 && before > 0)
 			resets++;
