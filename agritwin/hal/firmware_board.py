@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -112,10 +113,12 @@ class FirmwareBoard:
             raise DeviceError(reason)
         d = build_dir or firmware_build_dir()
         self.params = params
+        # The harness's messages go to a file, not a pipe: a pipe nobody drains fills up and blocks it mid-step.
+        self._stderr = tempfile.TemporaryFile(mode="w+")
         try:
             self._proc = subprocess.Popen(
                 [str(d / HARNESS_NAME), str(d / FIRMWARE_NAME), hex(params.gyro_address), hex(params.accel_address)],
-                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1)
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr, text=True, bufsize=1)
         except OSError as exc:
             raise DeviceError(f"firmware harness {d / HARNESS_NAME}: cannot start ({exc.strerror or exc})") from None
         first = self._proc.stdout.readline().split()
@@ -192,7 +195,8 @@ class FirmwareBoard:
     def _stderr_line(self) -> str:
         if self._proc.poll() is None:
             return "no reply"
-        text = self._proc.stderr.read().strip()
+        self._stderr.seek(0)
+        text = self._stderr.read().strip()
         return text.splitlines()[-1] if text else f"exit status {self._proc.returncode}"
 
     def close(self) -> None:
@@ -207,3 +211,4 @@ class FirmwareBoard:
             except (BrokenPipeError, OSError, subprocess.TimeoutExpired):
                 self._proc.kill()
                 self._proc.wait()
+        self._stderr.close()

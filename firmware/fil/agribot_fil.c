@@ -122,7 +122,7 @@ static void die(const char *fmt, ...)
 static void logger(avr_t *a, const int level, const char *fmt, va_list ap)
 {
 	(void)a;
-	if (level <= LOG_WARNING)
+	if (level <= LOG_ERROR)          /* 1.6 warns at every OCR write of timers 3 and 4 */
 		vfprintf(stderr, fmt, ap);
 }
 
@@ -386,7 +386,7 @@ int main(int argc, char **argv)
 		die("simavr has no %s", MCU);
 	avr_init(avr);
 	avr->frequency = F_CPU_HZ;
-	avr->log = LOG_WARNING;
+	avr->log = LOG_ERROR;
 	avr_load_firmware(avr, &fw);
 
 	itg3200_init(&chips[0], (uint8_t)gyro);

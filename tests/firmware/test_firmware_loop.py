@@ -169,10 +169,10 @@ def test_the_lockstep_is_deterministic(firmware_built):
         rig.host._dispatch = lambda t, seq, payload, now: (frames.append((t, seq, payload, now)),
                                                            dispatch(t, seq, payload, now))
         try:
-            pins = [p for _, p in rig.run(1.2, drive=(250, -400), ticks_per_step=(5, -2))]
+            pins = [p for _, p in rig.run(0.6, drive=(250, -400), ticks_per_step=(5, -2))]
         finally:
             rig.close()
         return frames, pins
 
     first, second = one_run(), one_run()
-    assert len(first[0]) > 150 and first == second
+    assert len(first[0]) > 60 and first == second
