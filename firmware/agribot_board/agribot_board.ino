@@ -12,6 +12,7 @@
 // simavr harness (firmware/fil/) by the firmware tests.
 
 #include <Wire.h>
+#include <avr/eeprom.h>
 #include <avr/wdt.h>
 #include <util/atomic.h>
 
@@ -81,10 +82,11 @@ uint8_t itgAddr = ITG3200_ADDR_LOW, adxlAddr = ADXL345_ADDR_LOW;
 unsigned long valveCloseMs[VALVES];
 bool valveOpen[VALVES];
 
-// Kept over a watchdog reset (not cleared by the C start-up code): a board that has already reset once for a
-// stuck bus does not reset again until the IMU has answered (it keeps retrying), so a bus that stays held cannot
-// make it reset in a loop.
-uint8_t busResetMarker __attribute__((section(".noinit")));
+// Kept over the reset, in EEPROM (SRAM would do on the chip, which keeps it over a watchdog reset, but not in
+// simavr, which clears it): a board that has already reset once for a stuck bus does not reset again until the
+// IMU has answered (it keeps retrying), so a bus that stays held cannot make it reset in a loop. Written once per
+// held bus and once when it is freed: no EEPROM wear to speak of.
+uint8_t busResetMarker EEMEM;
 const uint8_t BUS_RESET_MARK = 0xB5;
 bool busResetDone = false;
 
@@ -368,9 +370,9 @@ void reviveImu(unsigned long now) {
   bool stuck = !imuOk && Wire.getWireTimeoutFlag();
   if (!stuck) {
     busStuck = false;
-    if (imuOk) {                                 // the bus is back: a later hold may reset the board again
+    if (imuOk && busResetDone) {                 // the bus is back: a later hold may reset the board again
       busResetDone = false;
-      busResetMarker = 0;
+      eeprom_update_byte(&busResetMarker, 0);
     }
     return;
   }
@@ -379,15 +381,15 @@ void reviveImu(unsigned long now) {
     busStuckSinceMs = now;
   } else if (!busResetDone && now - busStuckSinceMs >= BUS_STUCK_RESET_MS) {
     applyDrive(0, 0);
-    busResetMarker = BUS_RESET_MARK;
+    eeprom_update_byte(&busResetMarker, BUS_RESET_MARK);
     for (;;) {}                                  // no wdt_reset(): the watchdog resets the board
   }
 }
 
 void setup() {
   // A power-on (or brown-out, external) reset clears the marker; only a watchdog reset keeps it.
-  busResetDone = (resetFlags & _BV(WDRF)) && busResetMarker == BUS_RESET_MARK;
-  if (!(resetFlags & _BV(WDRF))) busResetMarker = 0;
+  busResetDone = (resetFlags & _BV(WDRF)) && eeprom_read_byte(&busResetMarker) == BUS_RESET_MARK;
+  if (!busResetDone) eeprom_update_byte(&busResetMarker, 0);
   pinMode(PIN_LEFT_PWM, OUTPUT); pinMode(PIN_LEFT_DIR, OUTPUT);
   pinMode(PIN_RIGHT_PWM, OUTPUT); pinMode(PIN_RIGHT_DIR, OUTPUT);
   for (uint8_t v = 0; v < VALVES; v++) {
@@ -427,6 +429,10 @@ void loop() {
   if (!imuOk) reviveImu(now);
   while (Serial.available()) receive(Serial.read());
   pollGps();
+  // millis() again, not `now`: a DRIVE frame handled above is stamped later than `now`, and `now - lastDriveMs`
+  // would wrap to a huge value and stop the motors at once (found in simavr, where a slow I2C retry made it happen
+  // at every frame).
+  now = millis();
   if (!watchdogStopped && now - lastDriveMs >= WATCHDOG_MS) {
     watchdogStopped = true;
     applyDrive(0, 0);
