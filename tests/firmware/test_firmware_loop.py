@@ -123,6 +123,9 @@ def test_a_held_i2c_bus_resets_the_board_stops_the_motors_and_imu_frames_resume(
     steps = rig.advance(0.8, drive=(600, 600), bus_held=True)
     assert not rig.imu.read() and not rig.host.status.imu_ok
     assert steps[-1][1].resets == 1                    # one reset per held bus, not a reset loop
+    # after the reset the host's commands are obeyed (the host decides; it sees imu_ok false), and a DRIVE frame
+    # arriving during a slow I2C retry is not undone by the drive watchdog
+    assert all(abs(p.left_permille - 600) <= 4 for _, p in steps[-40:])
     rig.advance(0.5, drive=(600, 600))                 # released
     resumed = rig.imu.read()
     assert len(resumed) >= 30
