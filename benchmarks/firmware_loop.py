@@ -1,0 +1,37 @@
+"""gnss-ekf with each transport, back to back: cross-track error, pose estimate and CPU time (Python and the
+firmware harness process apart), e.g. `PYTHONPATH=. python benchmarks/firmware_loop.py 80 direct firmware`.
+Needs `make firmware` for the firmware transport. CPU times, not wall-clock, compare on a shared machine."""
+
+import argparse
+import resource
+import time
+
+from agritwin.runner.simrun import run_scenario
+from agritwin.scenario import load_scenario
+
+KEYS = ("samples", "cte_rms_m", "cte_p95_m", "cte_max_m", "pose_estimate_rms_m", "plants_damaged")
+
+
+def cpu_s() -> tuple[float, float]:
+    me, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime, children.ru_utime + children.ru_stime
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("duration_s", type=float)
+    parser.add_argument("transports", nargs="+", choices=("direct", "wire", "firmware"))
+    parser.add_argument("--scenario", default="scenarios/gnss-ekf.yaml")
+    args = parser.parse_args()
+    scenario, field = load_scenario(args.scenario)
+    for transport in args.transports:
+        t0, (py0, ch0) = time.time(), cpu_s()
+        m = run_scenario(scenario.model_copy(update={"transport": transport}), field,
+                         duration_s=args.duration_s).metrics()["robots"]["r1"]
+        wall, (py1, ch1) = time.time() - t0, cpu_s()
+        print(f"{transport}: wall {wall:.1f} s, cpu python {py1 - py0:.1f} s + harness {ch1 - ch0:.1f} s",
+              {k: m[k] for k in KEYS if k in m}, flush=True)
+
+
+if __name__ == "__main__":
+    main()
