@@ -27,6 +27,8 @@ COMMANDS: dict[str, str] = {
     "mirror": "agritwin.commands.mirror",
     "central": "agritwin.commands.central",
     "robot": "agritwin.commands.robot",
+    "sweep": "agritwin.commands.sweep",
+    "compare": "agritwin.commands.compare",
 }
 
 

@@ -9,13 +9,15 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from agritwin import resources
 from agritwin.errors import ScenarioError
 
 M = TypeVar("M", bound=BaseModel)
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-FIELDS_DIR = REPO_ROOT / "assets" / "fields"
-SCENARIOS_DIR = REPO_ROOT / "scenarios"
+# Shipped files through agritwin.resources: the repository's folders in a checkout, the wheel's copies when installed.
+FIELDS_DIR = resources.fields_dir()
+SCENARIOS_DIR = resources.scenarios_dir()
 
 
 def key_path(loc: tuple) -> str:

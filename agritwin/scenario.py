@@ -137,7 +137,12 @@ def load_field_spec(path: Path | str, overrides: Optional[dict] = None, *, sourc
 
 def load_scenario(path: Path | str) -> tuple[Scenario, FieldSpec]:
     path = Path(path)
-    data = read_yaml(path)
+    return scenario_from_data(read_yaml(path), path=path)
+
+
+def scenario_from_data(data: dict, *, path: Path) -> tuple[Scenario, FieldSpec]:
+    """A scenario mapping as read from `path` (which names it in errors and anchors its field file), validated."""
+    path = Path(path)
     scenario = validate(Scenario, data, source=path)
     field_path = resolve_field_path(scenario.field.file, relative_to=path.parent, source=path)
     field = load_field_spec(field_path, scenario.field.overrides, source=path)

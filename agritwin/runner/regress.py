@@ -9,9 +9,10 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from agritwin.config import REPO_ROOT, SCENARIOS_DIR
+from agritwin.config import SCENARIOS_DIR
+from agritwin.resources import baseline_path
 
-BASELINE_PATH = REPO_ROOT / "tests" / "regression" / "baseline.json"
+BASELINE_PATH = baseline_path()
 
 # Short versions: long enough for the controller to settle and to cross gaps, weeds and shadows.
 CASES: dict[str, float] = {

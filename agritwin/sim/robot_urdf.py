@@ -13,7 +13,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-SHIPPED_URDF_PATH = Path(__file__).resolve().parents[2] / "assets" / "urdf" / "agribot.urdf"
+from agritwin.resources import urdf_dir
+
+SHIPPED_URDF_PATH = urdf_dir() / "agribot.urdf"
 
 # Link names the robot code looks up; wheel order is the order of every per-wheel array in agritwin.sim.
 WHEEL_LINKS = ("wheel_front_left", "wheel_front_right", "wheel_rear_left", "wheel_rear_right")
