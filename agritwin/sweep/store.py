@@ -110,7 +110,7 @@ def _cell_text(v: Any) -> str:
     if v is None:
         return ""
     if isinstance(v, float):
-        return "nan" if math.isnan(v) else repr(v)
+        return "nan" if math.isnan(v) else repr(float(v))  # float(): numpy scalars print as np.float64(...)
     if isinstance(v, (list, dict)):
         return json.dumps(v, sort_keys=True)
     return str(v)
