@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 from agritwin.errors import ScenarioError
@@ -22,6 +23,10 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def run(args) -> int:
     from agritwin.resources import code_version
     from agritwin.sweep.driver import run_sweep
@@ -31,8 +36,13 @@ def run(args) -> int:
         raise ScenarioError(f"--jobs: must be at least 1, got {args.jobs}")
     plan = load_sweep(args.sweep, code_version=code_version())
     use_ray = args.ray is not None
-    report = run_sweep(plan, args.out, jobs=args.jobs, use_ray=use_ray,
-                       ray_address=None if args.ray in (None, LOCAL_RAY) else args.ray, quiet=args.quiet)
+    # A kill (SIGTERM) stops the sweep as Ctrl-C does: the runs done are kept and results.csv is written.
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        report = run_sweep(plan, args.out, jobs=args.jobs, use_ray=use_ray,
+                           ray_address=None if args.ray in (None, LOCAL_RAY) else args.ray, quiet=args.quiet)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(f"sweep {args.sweep}: {report.planned} runs planned, {report.skipped} already done, {report.ran} ran "
           f"({report.failed} failed) in {report.wall_time_s:.1f} s" + ("  [INTERRUPTED]" if report.interrupted else ""))
     print(f"outputs: {args.out}/results.csv, summary.csv, summary.png")
