@@ -41,14 +41,17 @@ def _available_commands() -> dict[str, str]:
 
 
 def build_parser(argv: list[str]) -> argparse.ArgumentParser:
+    from agritwin import __version__
+
     parser = argparse.ArgumentParser(prog="agritwin", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"agritwin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     commands = _available_commands()
     wanted = next((a for a in argv if not a.startswith("-")), None)
     # Import only the requested command's module (all of them for --help).
     for name, module in commands.items():
-        if wanted in commands and name != wanted:
+        if (wanted in commands and name != wanted) or (wanted is None and "--version" in argv):
             sub.add_parser(name)
             continue
         importlib.import_module(module).register(sub)

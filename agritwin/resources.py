@@ -72,6 +72,13 @@ def scenario_path(name: str) -> Optional[Path]:
     return None
 
 
+def shipped_or_given(path: Path) -> Path:
+    """`path` when it exists, else the shipped scenario of that name (so `agritwin run quickstart` works anywhere)."""
+    if Path(path).exists():
+        return Path(path)
+    return scenario_path(str(path)) or Path(path)
+
+
 @lru_cache(maxsize=None)
 def code_version() -> str:
     """The package version and a hash of its Python sources: two runs with the same code share it."""

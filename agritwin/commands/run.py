@@ -11,7 +11,7 @@ from agritwin.errors import ScenarioError
 
 def register(sub) -> None:
     p = sub.add_parser("run", help="run a scenario headless and write metrics, trajectory and report")
-    p.add_argument("scenario", type=Path)
+    p.add_argument("scenario", type=Path, help="a scenario file, or the name of a shipped one (e.g. quickstart)")
     p.add_argument("--out", type=Path, help="output folder (default runs/<scenario>-<timestamp>/)")
     p.add_argument("--seed", type=int, help="override the scenario's seed")
     p.add_argument("--duration", type=float, help="override the scenario's duration (s of simulated time)")
@@ -50,9 +50,10 @@ class ProgressBar:
 def run(args) -> int:
     from agritwin.runner.outputs import summary, write_all
     from agritwin.runner.simrun import run_scenario
+    from agritwin.resources import shipped_or_given
     from agritwin.scenario import load_scenario
 
-    scenario, field_spec = load_scenario(args.scenario)
+    scenario, field_spec = load_scenario(shipped_or_given(args.scenario))
     if args.duration is not None and args.duration <= 0:
         raise ScenarioError(f"--duration: must be > 0, got {args.duration}")
     out = args.out or Path("runs") / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
