@@ -19,6 +19,8 @@ def register(sub) -> None:
     p.add_argument("--mirror", metavar="URL", help="stream the robots to a mirror (agritwin mirror), e.g. "
                                                  "http://127.0.0.1:8765")
     p.add_argument("--token", help="the mirror's token (default: $AGRITWIN_MIRROR_TOKEN)")
+    p.add_argument("--record", type=Path, metavar="FILE.mcap",
+                   help="record frames, poses, commands, tf and markers as MCAP (ROS 2 encoding; docs/research.md)")
     p.set_defaults(func=run)
 
 
@@ -59,20 +61,41 @@ def run(args) -> int:
     out = args.out or Path("runs") / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     bar = None if args.quiet else ProgressBar()
     client, feed = _mirror_feed(args, scenario) if args.mirror else (None, None)
+    recorder = None
+    if args.record is not None:
+        from agritwin.recording.mcap_recorder import McapRecorder
+
+        recorder = McapRecorder(args.record)
+    observers = [o for o in (feed, recorder) if o is not None]
     try:
         result = run_scenario(scenario, field_spec, seed=args.seed, duration_s=args.duration, progress=bar,
-                              observer=feed)
+                              observer=_fan_out(observers) if observers else None)
     finally:
         if bar is not None:
             bar.close()
         if client is not None:
             client.close()
+        if recorder is not None:
+            recorder.close()
     metrics = write_all(result, out)
     print(summary(metrics, out))
+    if recorder is not None:
+        size = args.record.stat().st_size
+        print(f"recording: {args.record} ({size / 1e6:.2f} MB, {recorder.images} camera frames)")
     if client is not None:
         print(f"mirror: {client.sent} messages sent, {client.dropped} dropped" +
               (f" ({client.error})" if client.error else ""))
     return 130 if result.interrupted else 0
+
+
+def _fan_out(observers):
+    if len(observers) == 1:
+        return observers[0]
+
+    def observe(t, view):
+        for o in observers:
+            o(t, view)
+    return observe
 
 
 def _mirror_feed(args, scenario):

@@ -41,6 +41,8 @@ class OnboardHarness:
         self.frame_source = frame_source
         self.hal = None
         self.estimator = None
+        self.last_imu = None
+        self.last_fix = None
         self._last_distance_m = robot.wheel_odometry().distance_m
         self._last_speed_mps = 0.0
         self._stopped = True
@@ -127,11 +129,14 @@ class OnboardHarness:
         frame = self.hal.camera.read()
         # Wheel encoders are not on the board protocol yet: the distance driven comes from the simulated wheels.
         distance = self.robot.wheel_odometry().distance_m
-        self.estimator.step(dt_s=dt_s, distance_m=distance - self._last_distance_m, imu=self.hal.imu.read(),
+        # last_imu / last_fix: what the HAL gave this tick, kept for observers (a recording), never read back here.
+        self.last_imu = self.hal.imu.read()
+        self.estimator.step(dt_s=dt_s, distance_m=distance - self._last_distance_m, imu=self.last_imu,
                             stationary=self._stopped)
         self._last_distance_m = distance
         if self.hal.gps is not None:
-            self.estimator.gps(self.hal.gps.read())
+            self.last_fix = self.hal.gps.read()
+            self.estimator.gps(self.last_fix)
         cmd = self.loop.step(t_s, frame, self.estimated_pose())
         half = self.robot.params.effective_track_m / 2.0
         self.hal.drive.command(cmd.speed_mps - cmd.yaw_rate_radps * half, cmd.speed_mps + cmd.yaw_rate_radps * half)
