@@ -2,8 +2,8 @@
 
 from agritwin.envs.baseline import BaselinePolicy, baseline_policy
 from agritwin.envs.evaluate import EpisodeStats, run_episode
-from agritwin.envs.params import ActionParams, EnvError, RewardParams, StartParams
+from agritwin.envs.params import ActionParams, EnvError, RewardParams, StartParams, VarietyParams
 from agritwin.envs.row_follow import RowFollowEnv
 
 __all__ = ["ActionParams", "BaselinePolicy", "EnvError", "EpisodeStats", "RewardParams", "RowFollowEnv",
-           "StartParams", "baseline_policy", "run_episode"]
+           "StartParams", "VarietyParams", "baseline_policy", "run_episode"]

@@ -45,10 +45,11 @@ class RewardParams:
 class StartParams:
     """The robot starts at the scenario's start pose, shifted across the row by a uniform draw in
     ±offset_range_m and turned by one in ±heading_range_deg (from the environment's np_random; 0 keeps the
-    scenario's pose, as the runner does)."""
+    scenario's pose, as the runner does). The defaults make a fixed straight action leave the row band
+    (0.375 m) within a few metres on most episodes: 10° of heading error is 0.17 m of drift per metre."""
 
-    offset_range_m: float = 0.0
-    heading_range_deg: float = 0.0
+    offset_range_m: float = 0.15
+    heading_range_deg: float = 10.0
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.offset_range_m <= 0.5:
@@ -67,3 +68,29 @@ class FeatureParams:
     offset_limit_m: float = 1.0
     speed_limit_mps: float = 2.0
     yaw_rate_limit_radps: float = 5.0
+
+
+@dataclass(frozen=True)
+class VarietyParams:
+    """What every reset draws on top of the scenario (uniform draws from the environment's np_random), so an
+    agent meets curved and straight rows, gaps, weeds and low and high sun: sine rows in sine_fraction of the
+    episodes (amplitude and period in their ranges; the scenario's shape otherwise), the plants' gap fraction, the
+    weed density, the sun's elevation and azimuth. Ranges stay inside the shipped scenarios' (curved: 0.3 m over
+    10 m; gappy, weedy, low-sun, noon)."""
+
+    sine_fraction: float = 0.5
+    amplitude_range_m: tuple[float, float] = (0.1, 0.3)
+    period_range_m: tuple[float, float] = (10.0, 20.0)
+    gap_fraction_range: tuple[float, float] = (0.0, 0.25)
+    weed_density_range_per_m2: tuple[float, float] = (0.0, 4.0)
+    sun_elevation_range_deg: tuple[float, float] = (25.0, 80.0)
+    sun_azimuth_range_deg: tuple[float, float] = (0.0, 359.0)
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.sine_fraction <= 1.0:
+            raise EnvError(f"sine_fraction must be in [0, 1], got {self.sine_fraction}")
+        for name in ("amplitude_range_m", "period_range_m", "gap_fraction_range", "weed_density_range_per_m2",
+                     "sun_elevation_range_deg", "sun_azimuth_range_deg"):
+            lo, hi = getattr(self, name)
+            if not lo <= hi:
+                raise EnvError(f"{name}: low {lo} above high {hi}")

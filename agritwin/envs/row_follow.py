@@ -10,7 +10,9 @@ import gymnasium as gym
 import numpy as np
 
 from agritwin.config import SCENARIOS_DIR
-from agritwin.envs.params import OBS_MODES, ActionParams, EnvError, FeatureParams, RewardParams, StartParams
+from agritwin.config import deep_merge
+from agritwin.envs.params import (OBS_MODES, ActionParams, EnvError, FeatureParams, RewardParams, StartParams,
+                                  VarietyParams)
 from agritwin.envs.rowband import RowBand, RowBandParams, row_half_width_m
 from agritwin.sim.crop_damage import CropDamage
 from agritwin.perception.guidance import NO_GUIDANCE
@@ -67,8 +69,12 @@ class RowFollowEnv(gym.Env):
 
     ## Starting State
     The scenario's start pose for the robot (`start_row`, `start_along_m`, `start_offset_m`, `start_heading_deg`),
-    optionally shifted by uniform draws in ±`start_offset_range_m` across the row and ±`start_heading_range_deg`,
-    after the robot has settled on its wheels.
+    shifted by uniform draws in ±`start_offset_range_m` (default 0.15 m) across the row and
+    ±`start_heading_range_deg` (default 10°), after the robot has settled on its wheels. By default each reset also
+    draws scenario variety (`VarietyParams`): sine rows in half the episodes (amplitude 0.1–0.3 m, period 10–20 m,
+    any phase), the gap fraction (0–0.25), the weed density (0–4 /m²) and the sun (elevation 25–80°, any azimuth);
+    `env.episode_variety` says what was drawn. So driving straight does not solve the task. `variety=None` and
+    both ranges 0 give the scenario as it is (as `agritwin run` drives it).
 
     ## Episode End
     Terminated when the robot leaves its row band: more than half a row spacing (0.375 m) from the centre-line, so
@@ -86,7 +92,8 @@ class RowFollowEnv(gym.Env):
     ```python
     import gymnasium, agritwin
     env = gymnasium.make("agritwin/RowFollow-v0", scenario="straight", obs="image", robot_id=None,
-                         start_offset_range_m=0.0, start_heading_range_deg=0.0, render_mode=None)
+                         start_offset_range_m=0.15, start_heading_range_deg=10.0, variety=VarietyParams(),
+                         render_mode=None)
     ```
     `scenario`: a scenario YAML path or a name in scenarios/ (default "straight"); `obs`: "image" or "features";
     `robot_id`: which of the scenario's robots (default the first; the others are left out); the start ranges
@@ -94,13 +101,15 @@ class RowFollowEnv(gym.Env):
     the shipped navigation unit + on-board controller as a policy.
 
     ## Version History
-    - v0: initial version.
+    - v0: initial version; the start randomisation and the scenario variety are on by default (issue 21).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, scenario: str | Path = DEFAULT_SCENARIO, obs: str = "image", *, robot_id: str | None = None,
-                 start_offset_range_m: float = 0.0, start_heading_range_deg: float = 0.0,
+                 start_offset_range_m: float = StartParams.offset_range_m,
+                 start_heading_range_deg: float = StartParams.heading_range_deg,
+                 variety: VarietyParams | None = VarietyParams(),
                  render_mode: str | None = None, action_params: ActionParams = ActionParams(),
                  reward_params: RewardParams = RewardParams(), band_params: RowBandParams = RowBandParams(),
                  feature_params: FeatureParams = FeatureParams()):
@@ -124,6 +133,8 @@ class RowFollowEnv(gym.Env):
         self.action_params, self.reward_params, self.band_params = action_params, reward_params, band_params
         self.feature_params = feature_params
         self.start_params = StartParams(start_offset_range_m, start_heading_range_deg)
+        self.variety = variety
+        self.episode_variety: dict[str, float] = {}
         self.dt_s = 1.0 / self.control_params.rate_hz
         self.camera_model = self.scenario.camera.model()
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -151,8 +162,8 @@ class RowFollowEnv(gym.Env):
         super().reset(seed=seed)
         self.close()
         self.sim_seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
-        scenario = self._start_scenario()
-        self._setup = build_sim(scenario, self.field_spec, seed=self.sim_seed)
+        scenario, field_spec = self._varied(self._start_scenario())
+        self._setup = build_sim(scenario, field_spec, seed=self.sim_seed)
         s = self._setup
         self._robot = s.robots[self.robot_id]
         self._camera = s.cameras[self.robot_id]
@@ -182,6 +193,33 @@ class RowFollowEnv(gym.Env):
         moved = spec.model_copy(update={"start_offset_m": float(np.clip(spec.start_offset_m + d_off, -1.0, 1.0)),
                                         "start_heading_deg": float(np.clip(spec.start_heading_deg + d_head, -45, 45))})
         return self.scenario.model_copy(update={"robots": [moved]})
+
+    def _varied(self, scenario: Scenario):
+        """The episode's field and lighting: the scenario's, with VarietyParams' draws when variety is on."""
+        v = self.variety
+        if v is None:
+            return scenario, self.field_spec
+        from agritwin.sim.field_spec import FieldSpec
+        from agritwin.sim.lighting import LightingSpec
+
+        rng = self.np_random
+        rows: dict[str, Any] = {}
+        if rng.uniform() < v.sine_fraction:
+            rows = {"shape": "sine", "amplitude_m": float(rng.uniform(*v.amplitude_range_m)),
+                    "period_m": float(rng.uniform(*v.period_range_m)), "phase_deg": float(rng.uniform(0, 360))}
+        overrides = {"rows": rows, "plants": {"gap_fraction": float(rng.uniform(*v.gap_fraction_range))},
+                     "weeds": {"density_per_m2": float(rng.uniform(*v.weed_density_range_per_m2))}}
+        field_spec = FieldSpec.model_validate(deep_merge(self.field_spec.model_dump(), overrides))
+        lighting = LightingSpec.model_validate({**scenario.lighting.model_dump(),
+                                                "sun_elevation_deg": float(rng.uniform(*v.sun_elevation_range_deg)),
+                                                "sun_azimuth_deg": float(rng.uniform(*v.sun_azimuth_range_deg))})
+        self.episode_variety = {**{f"rows.{k}": x for k, x in rows.items() if k != "shape"},
+                                "rows.sine": float(bool(rows)),
+                                "plants.gap_fraction": overrides["plants"]["gap_fraction"],
+                                "weeds.density_per_m2": overrides["weeds"]["density_per_m2"],
+                                "sun_elevation_deg": lighting.sun_elevation_deg,
+                                "sun_azimuth_deg": lighting.sun_azimuth_deg}
+        return scenario.model_copy(update={"lighting": lighting}), field_spec
 
     def step(self, action):
         if self._setup is None:

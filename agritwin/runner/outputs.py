@@ -6,15 +6,9 @@ import csv
 import json
 from pathlib import Path
 
-import cv2
-import numpy as np
-
 from agritwin.runner.simrun import TRAJECTORY_COLUMNS, RunResult
-from agritwin.viz.field_map import MapParams, draw_field_map
+from agritwin.viz.report import write_report
 
-PATH_COLOURS_BGR = [(0, 215, 255), (255, 0, 255), (255, 255, 0), (0, 0, 255), (255, 128, 0), (128, 255, 0)]
-PLOT_HEIGHT_PX = 260
-PLOT_LIMIT_M = 0.08
 
 
 def _fmt(v) -> str:
@@ -40,59 +34,13 @@ def write_metrics(result: RunResult, path: Path) -> dict:
     return metrics
 
 
-def draw_report(result: RunResult) -> np.ndarray:
-    """The field map with the driven paths on top, the cross-track error over time below."""
-    canvas = draw_field_map(result.field, params=MapParams(max_size_px=1200), extra_height_px=PLOT_HEIGHT_PX)
-    img = canvas.image
-    for k, rec in enumerate(result.records.values()):
-        colour = PATH_COLOURS_BGR[k % len(PATH_COLOURS_BGR)]
-        xy = np.array([(s[2], s[3]) for s in rec.samples]) if rec.samples else np.zeros((0, 2))
-        if len(xy) > 1:
-            cv2.polylines(img, [canvas.to_px(xy).round().astype(np.int32)], False, colour, 2, cv2.LINE_AA)
-        cv2.putText(img, rec.robot_id, (10 + 60 * k, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.55, colour, 2, cv2.LINE_AA)
-    _plot_cte(img, result, top=canvas.height_px)
-    return img
-
-
-def _plot_cte(img: np.ndarray, result: RunResult, *, top: int) -> None:
-    h, w = PLOT_HEIGHT_PX, img.shape[1]
-    x0, x1, y0, y1 = 60, w - 20, top + 30, top + h - 30
-    cv2.rectangle(img, (0, top), (w, top + h), (255, 255, 255), -1)
-    cv2.rectangle(img, (x0, y0), (x1, y1), (120, 120, 120), 1)
-    t_end = max(result.sim_time_s, 1e-3)
-
-    def to_px(t, e):
-        u = x0 + (x1 - x0) * t / t_end
-        v = (y0 + y1) / 2 - (y1 - y0) / 2 * np.clip(e / PLOT_LIMIT_M, -1, 1)
-        return u, v
-
-    for e in (-PLOT_LIMIT_M / 2, 0.0, PLOT_LIMIT_M / 2):
-        _, v = to_px(0, e)
-        cv2.line(img, (x0, int(v)), (x1, int(v)), (220, 220, 220), 1)
-        cv2.putText(img, f"{e * 100:+.0f} cm", (5, int(v) + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (60, 60, 60), 1)
-    cv2.putText(img, f"cross-track error on rows (cm) over {t_end:.0f} s of simulated time", (x0, top + 20),
-                cv2.FONT_HERSHEY_SIMPLEX, 0.5, (30, 30, 30), 1, cv2.LINE_AA)
-    for k, rec in enumerate(result.records.values()):
-        colour = PATH_COLOURS_BGR[k % len(PATH_COLOURS_BGR)]
-        seg = []
-        for s in rec.samples:
-            if s[12] is None:
-                if len(seg) > 1:
-                    cv2.polylines(img, [np.array(seg, dtype=np.int32)], False, colour, 1, cv2.LINE_AA)
-                seg = []
-                continue
-            seg.append(tuple(int(round(c)) for c in to_px(s[0], s[12])))
-        if len(seg) > 1:
-            cv2.polylines(img, [np.array(seg, dtype=np.int32)], False, colour, 1, cv2.LINE_AA)
-
-
 def write_all(result: RunResult, out_dir: Path) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     metrics = write_metrics(result, out_dir / "metrics.json")
     if result.scenario.outputs.trajectory:
         write_trajectory(result, out_dir / "trajectory.csv")
     if result.scenario.outputs.report:
-        cv2.imwrite(str(out_dir / "report.png"), draw_report(result))
+        write_report(result, out_dir / "report.png")
     return metrics
 
 
@@ -123,5 +71,24 @@ def summary(metrics: dict, out_dir: Path) -> str:
                 lines.append(f"{'':<8} {event}")
         if r.get("pose_estimate_rms_m") is not None:
             lines.append(f"{'':<8} pose estimate (on-board) rms {r['pose_estimate_rms_m'] * 100:.1f} cm from the truth")
+    lines += fleet_summary(metrics)
     lines.append(f"outputs: {out_dir}/")
     return "\n".join(lines)
+
+
+def fleet_summary(metrics: dict) -> list[str]:
+    """The fleet block of the console summary: rows, coverage, messages, and the robots the central unit lost."""
+    fleet = metrics.get("fleet")
+    if fleet is None:
+        return []
+    rows, msgs = fleet["rows"], fleet["messages"]
+    makespan = f"{fleet['makespan_s']:.0f} s" if fleet.get("makespan_s") is not None else "not finished"
+    lines = [f"fleet: {rows['completed']}/{rows['total']} rows reported done ({rows.get('driven', '?')} driven, "
+             f"{rows.get('driven_twice', 0)} twice, {rows['reassigned']} handed over), coverage "
+             f"{fleet['coverage_fraction'] * 100:.0f} %, makespan {makespan}; messages {msgs['sent']} sent, "
+             f"{msgs['lost']} lost, {fleet.get('rejected', 0)} rejected"]
+    robots = fleet.get("robots", {})
+    lost = [f"{rid} ({r['status']}, {r['rows_completed']}/{r['rows_assigned']} rows)"
+            for rid, r in robots.items() if r.get("status") != "online"]
+    lines.append("lost robots: " + (", ".join(lost) if lost else "none"))
+    return lines

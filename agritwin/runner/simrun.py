@@ -82,6 +82,7 @@ class RunResult:
     fleet: Optional[dict] = None
     clearance: Optional["RobotClearance"] = None
     weeds: Optional[dict] = None  # per robot: the spraying score against the ground truth
+    spray_logs: Optional[dict] = None  # per robot: the sprayer's log (SprayInterval), for the report
 
     def metrics(self) -> dict:
         robots = {}
@@ -93,7 +94,9 @@ class RunResult:
                     ctes.append(s[12])
                     heads.append(s[13])
             stats = follow_stats(np.asarray(ctes), np.asarray(heads)).as_dict()
-            weeds = {"weeds": self.weeds[rid]} if self.weeds is not None else {}
+            # The weeds' plant indices (missed, wrong tank) are for the report, not for metrics.json.
+            weeds = ({"weeds": {k: v for k, v in self.weeds[rid].items() if not k.endswith("_indices")}}
+                     if self.weeds is not None else {})
             robots[rid] = {**stats, **weeds, "distance_m": round(rec.distance_m, 4),
                            "rows_completed": len(rows_done(rec.max_along, lengths)),
                            "rows_assigned": (len(self.missions[rid].legs) if self.fleet is None else
@@ -262,12 +265,14 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
         if pool is not None:
             pool.close()
         setup.close()
-    weeds = None
+    weeds = spray_logs = None
     if scenario.spraying:
         weeds = {rid: spray_score(fm, records[rid], harnesses[rid]) for rid in records}
+        spray_logs = {rid: list(harnesses[rid].spray.sprayer.log) for rid in records}
     return RunResult(scenario=scenario, field=fm, seed=seed, records=records, missions=missions, sim_time_s=t,
                      wall_time_s=wall, interrupted=interrupted, all_done=all(l.done for l in loops.values()),
-                     fleet=fleet.metrics() if fleet is not None else None, clearance=clearance, weeds=weeds)
+                     fleet=fleet.metrics() if fleet is not None else None, clearance=clearance, weeds=weeds,
+                     spray_logs=spray_logs)
 
 
 @dataclass
@@ -305,7 +310,7 @@ def spray_score(fm: FieldModel, rec: RobotRecord, harness: OnboardHarness) -> di
     traj = Trajectory(np.array([s[0] for s in samples]), np.array([(s[2], s[3]) for s in samples]),
                       np.array([s[4] for s in samples]))
     sprayer = harness.spray.sprayer
-    score = score_spraying(fm.plants, traj, sprayer.log, nozzle=sprayer.nozzle, params=ScoringParams())
+    score = score_spraying(fm.plants, traj, sprayer.log, nozzle=sprayer.nozzle, params=ScoringParams(), detail=True)
     score["tank_events"] = [f"{t:.1f} s: {e}" for t, e in sprayer.events]
     score["tanks_left_l"] = {k: round(v, 4) for k, v in harness.robot.tanks.levels_l().items()}
     return score

@@ -11,3 +11,8 @@ def short_row_scenario(tmp_path):
     path = tmp_path / "short-row.yaml"
     path.write_text(yaml.safe_dump(data), encoding="utf-8")
     return path
+
+
+# RowFollow-v0 randomises the start and the field at each reset by default; these keep the scenario as it is
+# (tests comparing with the runner, or asserting on one known field).
+AS_SCENARIO = {"start_offset_range_m": 0.0, "start_heading_range_deg": 0.0, "variety": None}

@@ -6,12 +6,14 @@ from agritwin.envs import EnvError, RowFollowEnv, baseline_policy, run_episode
 from agritwin.runner.simrun import run_scenario
 from agritwin.scenario import load_scenario
 
+from .conftest import AS_SCENARIO
+
 
 def test_baseline_drives_as_the_runner_does(short_row_scenario):
     """Same scenario, same seed: the policy's trajectory is the runner's (on-board loop driven by the runner)."""
     scenario, field_spec = load_scenario(short_row_scenario)
     runner = run_scenario(scenario, field_spec, duration_s=3.0).records["r1"].samples
-    env = gym.make("agritwin/RowFollow-v0", scenario=str(short_row_scenario), obs="image")
+    env = gym.make("agritwin/RowFollow-v0", scenario=str(short_row_scenario), obs="image", **AS_SCENARIO)
     try:
         policy = baseline_policy(env)
         obs, info = env.reset(seed=scenario.seed)
@@ -30,7 +32,7 @@ def test_baseline_drives_as_the_runner_does(short_row_scenario):
 def test_baseline_follows_the_row_to_its_end_in_both_observation_modes(short_row_scenario):
     results = {}
     for obs in ("image", "features"):
-        env = RowFollowEnv(scenario=short_row_scenario, obs=obs)
+        env = RowFollowEnv(scenario=short_row_scenario, obs=obs, **AS_SCENARIO)
         try:
             results[obs] = run_episode(env, baseline_policy(env), seed=7)
         finally:

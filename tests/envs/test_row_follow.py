@@ -10,6 +10,8 @@ from gymnasium.utils.env_checker import check_env
 import agritwin  # noqa: F401  (registers the environments)
 from agritwin.envs import EnvError, RowFollowEnv
 
+from .conftest import AS_SCENARIO
+
 ENV_ID = "agritwin/RowFollow-v0"
 
 
@@ -67,7 +69,7 @@ def test_each_seed_is_a_new_field_and_the_same_seed_the_same_one():
 
 
 def test_reward_and_info_follow_the_truth(short_row_scenario):
-    env = RowFollowEnv(scenario=short_row_scenario, obs="features")
+    env = RowFollowEnv(scenario=short_row_scenario, obs="features", **AS_SCENARIO)
     try:
         obs, info = env.reset(seed=2)
         assert obs.shape == (5,) and obs.dtype == np.float32 and env.observation_space.contains(obs)
@@ -85,7 +87,7 @@ def test_reward_and_info_follow_the_truth(short_row_scenario):
 
 
 def test_leaving_the_row_band_terminates(short_row_scenario):
-    env = RowFollowEnv(scenario=short_row_scenario, obs="image")
+    env = RowFollowEnv(scenario=short_row_scenario, obs="image", **AS_SCENARIO)
     try:
         env.reset(seed=2)
         for step in range(40):
@@ -102,7 +104,7 @@ def test_truncated_at_the_scenario_duration(tmp_path, short_row_scenario):
     text = short_row_scenario.read_text(encoding="utf-8").replace("duration_s: 10.0", "duration_s: 0.5")
     path = tmp_path / "half-second.yaml"
     path.write_text(text, encoding="utf-8")
-    env = RowFollowEnv(scenario=path, obs="image")
+    env = RowFollowEnv(scenario=path, obs="image", **AS_SCENARIO)
     try:
         env.reset(seed=0)
         flags = [env.step(np.zeros(2, dtype=np.float32))[3] for _ in range(5)]
@@ -143,5 +145,21 @@ def test_step_before_reset_and_bad_actions():
             env.step(np.array([np.nan, 0.0]))
         with pytest.raises(EnvError, match="2 finite numbers"):
             env.step(np.zeros(3))
+    finally:
+        env.close()
+
+
+def test_each_reset_draws_scenario_variety_from_the_seed():
+    env = RowFollowEnv(obs="features")
+    try:
+        drawn = []
+        for seed in (11, 12, 11):
+            env.reset(seed=seed)
+            drawn.append((dict(env.episode_variety), env._setup.field.spec.plants.gap_fraction,
+                          env.scenario.lighting.sun_elevation_deg))
+        assert drawn[0] == drawn[2] and drawn[0][0] != drawn[1][0]
+        variety, gap, _ = drawn[0]
+        assert gap == variety["plants.gap_fraction"] and 0.0 <= gap <= 0.25
+        assert 25.0 <= variety["sun_elevation_deg"] <= 80.0
     finally:
         env.close()
