@@ -180,6 +180,6 @@ def write_report(result, path: Path, *, params: ReportParams = ReportParams()) -
 
     fig = draw_report(result, params=params)
     tmp = Path(path).with_name(f".{Path(path).name}.tmp.png")
-    fig.savefig(tmp, dpi=params.dpi)
+    fig.savefig(tmp, dpi=params.dpi, bbox_inches="tight")  # the legend sits right of the map
     plt.close(fig)
     tmp.replace(path)
