@@ -40,10 +40,17 @@ def _available_commands() -> dict[str, str]:
     return found
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """Usage mistakes are one line on stderr (the command and the problem) and exit status 2; --help has the rest."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(argv: list[str]) -> argparse.ArgumentParser:
     from agritwin import __version__
 
-    parser = argparse.ArgumentParser(prog="agritwin", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="agritwin", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"agritwin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
