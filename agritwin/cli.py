@@ -27,6 +27,8 @@ COMMANDS: dict[str, str] = {
     "mirror": "agritwin.commands.mirror",
     "central": "agritwin.commands.central",
     "robot": "agritwin.commands.robot",
+    "sweep": "agritwin.commands.sweep",
+    "compare": "agritwin.commands.compare",
 }
 
 
@@ -46,14 +48,17 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser(argv: list[str]) -> argparse.ArgumentParser:
+    from agritwin import __version__
+
     parser = OneLineParser(prog="agritwin", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"agritwin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     commands = _available_commands()
     wanted = next((a for a in argv if not a.startswith("-")), None)
     # Import only the requested command's module (all of them for --help).
     for name, module in commands.items():
-        if wanted in commands and name != wanted:
+        if (wanted in commands and name != wanted) or (wanted is None and "--version" in argv):
             sub.add_parser(name)
             continue
         importlib.import_module(module).register(sub)

@@ -11,7 +11,7 @@ from agritwin import cli_args
 
 def register(sub) -> None:
     p = sub.add_parser("run", help="run a scenario headless and write metrics, trajectory and report")
-    p.add_argument("scenario", type=Path)
+    p.add_argument("scenario", type=Path, help="a scenario file, or the name of a shipped one (e.g. quickstart)")
     p.add_argument("--out", type=Path, help="output folder (default runs/<scenario>-<timestamp>/)")
     p.add_argument("--seed", type=cli_args.seed, help="override the scenario's seed")
     p.add_argument("--duration", type=cli_args.positive_float, help="override the scenario's duration (s of simulated time)")
@@ -19,6 +19,8 @@ def register(sub) -> None:
     p.add_argument("--mirror", metavar="URL", help="stream the robots to a mirror (agritwin mirror), e.g. "
                                                  "http://127.0.0.1:8765")
     p.add_argument("--token", help="the mirror's token (default: $AGRITWIN_MIRROR_TOKEN)")
+    p.add_argument("--record", type=Path, metavar="FILE.mcap",
+                   help="record frames, poses, commands, tf and markers as MCAP (ROS 2 encoding; docs/research.md)")
     p.set_defaults(func=run)
 
 
@@ -48,9 +50,10 @@ class ProgressBar:
 
 
 def run(args) -> int:
+    from agritwin.resources import shipped_or_given
     from agritwin.scenario import load_scenario
 
-    scenario, field_spec = load_scenario(args.scenario)
+    scenario, field_spec = load_scenario(shipped_or_given(args.scenario))
     out = args.out or Path("runs") / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     # Before anything runs: a run whose results cannot be written is not started.
     cli_args.check_output_dir(out, what="--out")
@@ -63,7 +66,12 @@ def run(args) -> int:
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     stream = TrajectoryStream(out / "trajectory.csv") if scenario.outputs.trajectory else None
-    observers = [o for o in (feed, stream.observer if stream else None) if o is not None]
+    recorder = None
+    if args.record is not None:
+        from agritwin.recording.mcap_recorder import McapRecorder
+
+        recorder = McapRecorder(args.record)
+    observers = [o for o in (feed, stream.observer if stream else None, recorder) if o is not None]
 
     def observe(t, view) -> None:
         for o in observers:
@@ -90,6 +98,8 @@ def run(args) -> int:
                 bar.close()
             if client is not None:
                 client.close()
+            if recorder is not None:
+                recorder.close()
         with signals.shield():
             if result is None:
                 if stream is not None:
@@ -100,6 +110,9 @@ def run(args) -> int:
             else:
                 metrics = write_all(result, out, trajectory=stream)
     print(summary(metrics, out))
+    if recorder is not None:
+        size = args.record.stat().st_size
+        print(f"recording: {args.record} ({size / 1e6:.2f} MB, {recorder.images} camera frames)")
     if client is not None:
         print(f"mirror: {client.sent} messages sent, {client.dropped} dropped" +
               (f" ({client.error})" if client.error else ""))
