@@ -174,7 +174,7 @@ def robot_hal_config(scenario: Scenario, field: FieldSpec, robot: RobotSpec, *, 
             # The IMU is required (the estimator runs on gyro + wheels); a GPS is optional.
             if (spec is None and kind == "imu") or (spec is not None and spec.driver != "sim"):
                 raise DeviceError(f"{source}: hal.{kind}: a simulated robot needs {{driver: sim}} here")
-        for kind in ("camera", "drive", "sprayer"):
+        for kind in ("camera", "drive", "sprayer", "encoders"):
             if config.spec(kind) is not None:
                 raise DeviceError(f"{source}: hal.{kind}: the simulation provides it; leave it out")
         if config.origin_wgs84 is None and config.spec("gps") is not None:

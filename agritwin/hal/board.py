@@ -1,6 +1,6 @@
 """The host side of the Arduino board protocol: IMU and GPS pass-through in, drive and spray commands out.
 
-One `ArduinoBoard` owns the port; `BoardImu`, `BoardGps`, `BoardDrive` and `BoardSprayer` are the interface views
+One `ArduinoBoard` owns the port; `BoardImu`, `BoardEncoders`, `BoardGps`, `BoardDrive` and `BoardSprayer` are the interface views
 the on-board code holds. Any view's read() polls the port once and files what arrived into every view's queue.
 """
 
@@ -13,10 +13,10 @@ from typing import Callable, Optional
 
 from .nmea_stream import NmeaStream
 from .port import ReconnectingPort
-from .protocol import (DRIVE_FULL_SCALE_PERMILLE, DRIVE_STRUCT, IMU_STRUCT, SPRAY_MAX_MS, STATUS_GPS_SEEN,
+from .protocol import (DRIVE_FULL_SCALE_PERMILLE, DRIVE_STRUCT, IMU_STRUCT, decode_encoder, SPRAY_MAX_MS, STATUS_GPS_SEEN,
                        STATUS_IMU_OK, STATUS_STRUCT, STATUS_WATCHDOG, FrameDecoder, MsgType, Sequencer,
                        encode_frame, encode_spray)
-from .samples import BoardStatus, GpsFix, ImuSample
+from .samples import BoardStatus, EncoderSample, GpsFix, ImuSample
 
 STANDARD_GRAVITY_MPS2 = 9.80665
 
@@ -63,6 +63,7 @@ class ArduinoBoard:
         self.status: Optional[BoardStatus] = None
         self.imu_queue: deque[ImuSample] = deque(maxlen=QUEUE_LIMIT)
         self.gps_queue: deque[GpsFix] = deque(maxlen=QUEUE_LIMIT)
+        self.encoder_queue: deque[EncoderSample] = deque(maxlen=QUEUE_LIMIT)
         self._clock = clock
         self._tx = Sequencer()
         self._reconnects_seen = 0
@@ -90,6 +91,10 @@ class ArduinoBoard:
         t_us, *counts = IMU_STRUCT.unpack(payload)
         self.imu_queue.append(imu_sample(counts, board_time_us=t_us, stamp_s=now, seq=seq, scale=self.scale))
 
+    def _on_encoder(self, seq: int, payload: bytes, now: float) -> None:
+        t_us, left, right = decode_encoder(payload)
+        self.encoder_queue.append(EncoderSample(stamp_s=now, board_time_us=t_us, left_ticks=left, right_ticks=right))
+
     def _on_gps(self, seq: int, payload: bytes, now: float) -> None:
         self.gps_queue.extend(self.nmea.feed(payload, stamp_s=now))
 
@@ -107,7 +112,7 @@ class ArduinoBoard:
 
 
 _HANDLERS = {MsgType.IMU: ArduinoBoard._on_imu, MsgType.GPS_NMEA: ArduinoBoard._on_gps,
-             MsgType.STATUS: ArduinoBoard._on_status}
+             MsgType.STATUS: ArduinoBoard._on_status, MsgType.ENCODER: ArduinoBoard._on_encoder}
 
 
 class BoardImu:
@@ -118,6 +123,20 @@ class BoardImu:
         self.board.poll()
         out = list(self.board.imu_queue)
         self.board.imu_queue.clear()
+        return out
+
+    def close(self) -> None:
+        self.board.close()
+
+
+class BoardEncoders:
+    def __init__(self, board: ArduinoBoard) -> None:
+        self.board = board
+
+    def read(self) -> list[EncoderSample]:
+        self.board.poll()
+        out = list(self.board.encoder_queue)
+        self.board.encoder_queue.clear()
         return out
 
     def close(self) -> None:

@@ -25,7 +25,7 @@ from agritwin.errors import DeviceError, ScenarioError
 from .geodesy import GeoOrigin
 from .protocol import BAUD
 
-KINDS = ("imu", "gps", "camera", "drive", "sprayer")
+KINDS = ("imu", "gps", "camera", "drive", "sprayer", "encoders")
 
 
 class OriginSpec(StrictModel):
@@ -60,6 +60,13 @@ class SerialDriveSpec(SerialSpec):
 class SimDriveSpec(StrictModel):
     driver: Literal["sim"]
     max_wheel_speed_mps: float = Field(1.0, gt=0, le=10)
+
+
+class SimEncoderSpec(StrictModel):
+    driver: Literal["sim"]
+    # The simulated wheels' rolling radius: the encoders count the wheel's turns, the world knows the distance.
+    wheel_radius_m: float = Field(0.15, gt=0, le=2)
+    ticks_per_rev: int = Field(1024, ge=1)
 
 
 class SimImuSpec(StrictModel):
@@ -99,6 +106,7 @@ DRIVER_SPECS: dict[str, dict[str, type[BaseModel]]] = {
     "camera": {"sim": SimSpec, "ip": IpCameraSpec},
     "drive": {"sim": SimDriveSpec, "serial": SerialDriveSpec},
     "sprayer": {"sim": SimSpec, "serial": SerialSpec},
+    "encoders": {"sim": SimEncoderSpec, "serial": SerialSpec},
 }
 
 

@@ -10,7 +10,7 @@ from typing import Optional, Protocol, runtime_checkable
 
 from agritwin.types import Frame
 
-from .samples import GpsFix, ImuSample
+from .samples import EncoderSample, GpsFix, ImuSample
 
 
 @runtime_checkable
@@ -38,6 +38,14 @@ class Imu(Protocol):
 class Gps(Protocol):
     def read(self) -> list[GpsFix]:
         """Every fix that arrived since the previous call, oldest first (no-fix epochs yield nothing)."""
+
+    def close(self) -> None: ...
+
+
+@runtime_checkable
+class Encoders(Protocol):
+    def read(self) -> list[EncoderSample]:
+        """Every reading of both wheel encoders since the previous call, oldest first (cumulative counts)."""
 
     def close(self) -> None: ...
 

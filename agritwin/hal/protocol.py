@@ -6,6 +6,9 @@ length..payload. All multi-byte fields are little-endian (the AVR's byte order).
 Version 2 widened the SPRAY valve mask from 8 to 32 bits (a boom of 16 sections × 2 tanks): its payload grew from
 3 to 6 bytes, so a board and a host of different versions reject each other's SPRAY frames by their length
 (counted as bad frames) instead of opening the wrong valves.
+
+Version 3 added ENCODER (0x04, board → host): the two wheel encoders' cumulative quadrature counts at 50 Hz. A
+version-2 host skips the unknown type; a version-3 host talking to a version-2 board simply gets no encoder frames.
 """
 
 from __future__ import annotations
@@ -24,16 +27,21 @@ MAX_PAYLOAD_BYTES = 96        # the longest NMEA chunk (82) fits with room; boun
 CRC_INIT = 0xFFFF
 CRC_POLY = 0x1021
 SEQ_MODULO = 256
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 BAUD = 115200
 IMU_RATE_HZ = 100.0
 DRIVE_FULL_SCALE_PERMILLE = 1000
+# The board sends one ENCODER frame after every ENCODER_EVERY_IMU-th IMU frame: 50 Hz.
+ENCODER_EVERY_IMU = 2
+# A 256-line quadrature encoder read on both edges of both channels (x4). Host-side: the board only counts.
+ENCODER_TICKS_PER_REV = 1024
 
 
 class MsgType(IntEnum):
     IMU = 0x01        # board → host, 100 Hz
     GPS_NMEA = 0x02   # board → host, raw bytes from the GPS UART
     STATUS = 0x03     # board → host, 1 Hz
+    ENCODER = 0x04    # board → host, 50 Hz (version 3)
     DRIVE = 0x10      # host → board
     SPRAY = 0x11      # host → board
 
@@ -41,12 +49,16 @@ class MsgType(IntEnum):
 IMU_STRUCT = struct.Struct("<I3h3hh")       # board µs, gyro x y z, accel x y z, ITG-3200 temperature (raw)
 STATUS_STRUCT = struct.Struct("<IBHhh")     # uptime ms, flags, bad frames received, left, right (‰)
 DRIVE_STRUCT = struct.Struct("<hh")         # left, right (‰ of full PWM, signed)
+ENCODER_STRUCT = struct.Struct("<Iii")      # board µs, left, right ticks (cumulative since reset, int32 wrapping)
 SPRAY_STRUCT = struct.Struct("<IH")         # valve mask (bit i = valve i), open time ms (0 closes)
 SPRAY_VALVES = 8 * 4                        # the mask's bits: u32
 SPRAY_MAX_MS = 0xFFFF                       # u16
 STATUS_IMU_OK, STATUS_GPS_SEEN, STATUS_WATCHDOG = 0x01, 0x02, 0x04
 
-PAYLOAD_SIZES = {MsgType.IMU: IMU_STRUCT.size, MsgType.STATUS: STATUS_STRUCT.size,
+INT32_MODULO = 1 << 32
+UINT32_MODULO = 1 << 32
+
+PAYLOAD_SIZES = {MsgType.IMU: IMU_STRUCT.size, MsgType.STATUS: STATUS_STRUCT.size, MsgType.ENCODER: ENCODER_STRUCT.size,
                  MsgType.DRIVE: DRIVE_STRUCT.size, MsgType.SPRAY: SPRAY_STRUCT.size}
 
 
@@ -94,6 +106,28 @@ def decode_spray(payload: bytes) -> tuple[int, int]:
                             f"(protocol version {PROTOCOL_VERSION})")
     mask, ms = SPRAY_STRUCT.unpack(payload)
     return mask, ms
+
+
+def wrap_int32(value: int) -> int:
+    """A count as the board's int32 holds it (two's complement wrap)."""
+    return (int(value) + (1 << 31)) % INT32_MODULO - (1 << 31)
+
+
+def encode_encoder(t_us: int, left_ticks: int, right_ticks: int) -> bytes:
+    """The ENCODER payload: board µs (wrapping at 2^32) and both sides' cumulative counts (wrapping int32)."""
+    return ENCODER_STRUCT.pack(int(t_us) % UINT32_MODULO, wrap_int32(left_ticks), wrap_int32(right_ticks))
+
+
+def decode_encoder(payload: bytes) -> tuple[int, int, int]:
+    """(t_us, left_ticks, right_ticks) of an ENCODER payload."""
+    if len(payload) != ENCODER_STRUCT.size:
+        raise ProtocolError(f"ENCODER payload of {len(payload)} bytes, expected {ENCODER_STRUCT.size}")
+    return ENCODER_STRUCT.unpack(payload)
+
+
+def tick_delta(new_ticks: int, old_ticks: int) -> int:
+    """Signed counts between two int32 readings, across a wrap (a wheel never turns 2^31 counts between frames)."""
+    return wrap_int32(new_ticks - old_ticks)
 
 
 def encode_frame(msg_type: int, seq: int, payload: bytes) -> bytes:

@@ -1,7 +1,7 @@
 """Config → devices, in one function (`open_hal`) over one plain dict registry (`OPENERS`).
 
-Serial devices that name the same port share one Arduino board connection (IMU, drive, sprayer and a GPS wired
-to the board all travel on it). Simulated IMU, drive and sprayer share one simulated board; the world drives the
+Serial devices that name the same port share one Arduino board connection (IMU, wheel encoders, drive, sprayer and
+a GPS wired to the board all travel on it). Simulated IMU, encoders, drive and sprayer share one simulated board; the world drives the
 simulated devices through `Hal.feed(truth)` and receives commands through the `on_drive` / `on_spray` hooks.
 """
 
@@ -16,13 +16,14 @@ import numpy as np
 from agritwin.errors import DeviceError
 from agritwin.types import Frame
 
-from .board import ArduinoBoard, BoardDrive, BoardGps, BoardImu, BoardSprayer, DriveParams
+from .board import ArduinoBoard, BoardDrive, BoardEncoders, BoardGps, BoardImu, BoardSprayer, DriveParams
 from .config import HalConfig
 from .gps_serial import NmeaGps
 from .ip_camera import IpCamera, IpCameraParams
 from .port import SERIAL_READ_TIMEOUT_S, ReconnectingPort, serial_opener
 from .samples import TruthState
 from .sim_devices import SimBoard, SimNmeaGps, make_sim_board
+from .sim_encoders import sim_encoder_params
 from .sim_gps import SimGps
 from .sim_params import sim_gps_params, sim_imu_params
 
@@ -32,6 +33,7 @@ class Hal:
 
     imu: Any = None
     gps: Any = None
+    encoders: Any = None
     camera: Any = None
     drive: Any = None
     sprayer: Any = None
@@ -78,7 +80,10 @@ def _sim_host(ctx: _Context) -> ArduinoBoard:
     if ctx.sim_host is None:
         imu = ctx.config.spec("imu")
         params = sim_imu_params(imu if imu is not None and imu.driver == "sim" else None)
-        ctx.sim_board = make_sim_board(rng=ctx.rng.spawn(1)[0], imu=params, on_drive=ctx.on_drive, on_spray=ctx.on_spray)
+        enc = ctx.config.spec("encoders")
+        encoders = sim_encoder_params(enc) if enc is not None and enc.driver == "sim" else None
+        ctx.sim_board = make_sim_board(rng=ctx.rng.spawn(1)[0], imu=params, encoders=encoders, on_drive=ctx.on_drive,
+                                       on_spray=ctx.on_spray)
         ctx.sim_host = ArduinoBoard(ReconnectingPort(lambda: ctx.sim_board.line, name="sim:board"), clock=ctx.clock)
         ctx.hal.sim_feeds.append(ctx.sim_board)
     return ctx.sim_host
@@ -129,6 +134,8 @@ def _ip_camera(ctx: _Context, spec):
 OPENERS: dict[tuple[str, str], Callable[[_Context, Any], Any]] = {
     ("imu", "serial"): lambda ctx, spec: BoardImu(_board(ctx, spec)),
     ("imu", "sim"): lambda ctx, spec: BoardImu(_sim_host(ctx)),
+    ("encoders", "serial"): lambda ctx, spec: BoardEncoders(_board(ctx, spec)),
+    ("encoders", "sim"): lambda ctx, spec: BoardEncoders(_sim_host(ctx)),
     ("gps", "serial"): _serial_gps,
     ("gps", "board"): lambda ctx, spec: BoardGps(_board(ctx, spec)),
     ("gps", "sim"): _sim_gps,

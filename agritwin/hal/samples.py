@@ -40,6 +40,19 @@ class GpsFix:
 
 
 @dataclass(frozen=True)
+class EncoderSample:
+    """Both wheel encoders' cumulative counts (int32, wrapping; forward positive) at one board tick.
+
+    stamp_s is the host clock when the frame was parsed; board_time_us the board's own clock (wraps at 2^32 µs).
+    """
+
+    stamp_s: float
+    board_time_us: int
+    left_ticks: int
+    right_ticks: int
+
+
+@dataclass(frozen=True)
 class BoardStatus:
     """The board's 1 Hz STATUS message (docs/arduino-protocol.md)."""
 
@@ -69,3 +82,6 @@ class TruthState:
     yaw_rate_radps: float = 0.0
     accel_fwd_mps2: float = 0.0
     up_m: float = 0.0
+    # Distance each side's wheels have rolled since the start (forward positive): what their encoders count.
+    left_wheel_m: float = 0.0
+    right_wheel_m: float = 0.0

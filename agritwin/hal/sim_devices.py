@@ -15,9 +15,10 @@ from .board import ArduinoBoard, BoardDrive, BoardGps, BoardImu, BoardSprayer, D
 from .geodesy import GeoOrigin
 from .gps_serial import NmeaGps
 from .port import ReconnectingPort
-from .protocol import (DRIVE_STRUCT, STATUS_GPS_SEEN, STATUS_IMU_OK, STATUS_STRUCT, STATUS_WATCHDOG,
-                       FrameDecoder, MsgType, Sequencer, decode_spray, encode_frame)
+from .protocol import (DRIVE_STRUCT, ENCODER_EVERY_IMU, STATUS_GPS_SEEN, STATUS_IMU_OK, STATUS_STRUCT,
+                       STATUS_WATCHDOG, FrameDecoder, MsgType, Sequencer, decode_spray, encode_encoder, encode_frame)
 from .samples import TruthState
+from .sim_encoders import SimEncoderParams, encoder_counts
 from .sim_gps import SimGps, SimGpsParams
 from .sim_imu import SimImu, SimImuParams
 
@@ -53,15 +54,17 @@ class LoopbackPort:
 
 
 class SimBoard:
-    """The board side in Python, as the sketch: IMU frames, GPS pass-through and 1 Hz STATUS out; DRIVE/SPRAY frames
+    """The board side in Python, as the sketch: IMU frames, ENCODER frames (after every second IMU frame, when the
+    board has encoders), GPS pass-through and 1 Hz STATUS out; DRIVE/SPRAY frames
     applied to the world's hooks `on_drive(left_permille, right_permille)` and `on_spray(valve_mask, open_ms)`;
     the same 500 ms drive watchdog."""
 
-    def __init__(self, *, imu: SimImu, gps: Optional[SimGps] = None,
+    def __init__(self, *, imu: SimImu, gps: Optional[SimGps] = None, encoders: Optional[SimEncoderParams] = None,
                  on_drive: Optional[Callable[[int, int], None]] = None,
                  on_spray: Optional[Callable[[int, int], None]] = None) -> None:
         self.imu = imu
         self.gps = gps
+        self.encoders = encoders
         self.on_drive = on_drive
         self.on_spray = on_spray
         self.line = LoopbackPort()
@@ -73,7 +76,16 @@ class SimBoard:
         self._next_status_s = 0.0
 
     def feed(self, truth: TruthState) -> None:
+        first_tick = self.imu.next_tick
         self.line.to_host += self.imu.feed(truth)
+        if self.encoders is not None:
+            # The board samples its counters right after the IMU read of every second tick (a feed spans one
+            # physics step, so at most one IMU tick: the counts are the truth of this step).
+            left, right = encoder_counts(truth, params=self.encoders)
+            for tick in range(first_tick, self.imu.next_tick):
+                if (tick + 1) % ENCODER_EVERY_IMU == 0:
+                    t_us = int(round(tick / self.imu.params.rate_hz * 1e6))
+                    self.line.to_host += encode_frame(MsgType.ENCODER, self.seq.next(), encode_encoder(t_us, left, right))
         if self.gps is not None:
             nmea = self.gps.feed(truth)
             for i in range(0, len(nmea), NMEA_CHUNK_BYTES):
@@ -119,13 +131,15 @@ class SimNmeaGps:
 
 def sim_board_views(board: SimBoard, *, clock: Callable[[], float] = time.monotonic,
                     drive: DriveParams = DriveParams()):
-    """The host driver on the simulated board's line: (ArduinoBoard, BoardImu, BoardGps, BoardDrive, BoardSprayer)."""
+    """The host driver on the simulated board's line: (ArduinoBoard, BoardImu, BoardGps, BoardDrive, BoardSprayer);
+    `BoardEncoders(host)` reads its ENCODER frames."""
     host = ArduinoBoard(ReconnectingPort(lambda: board.line, name="sim:board"), clock=clock)
     return host, BoardImu(host), BoardGps(host), BoardDrive(host, drive), BoardSprayer(host)
 
 
 def make_sim_board(*, rng: np.random.Generator, imu: SimImuParams = SimImuParams(),
-                   gps: Optional[SimGpsParams] = None, origin: Optional[GeoOrigin] = None, **hooks) -> SimBoard:
+                   gps: Optional[SimGpsParams] = None, origin: Optional[GeoOrigin] = None,
+                   encoders: Optional[SimEncoderParams] = None, **hooks) -> SimBoard:
     seq = Sequencer()
     sim_gps = SimGps(gps, origin=origin, rng=rng.spawn(1)[0]) if gps is not None else None
-    return SimBoard(imu=SimImu(imu, rng=rng.spawn(1)[0], sequencer=seq), gps=sim_gps, **hooks)
+    return SimBoard(imu=SimImu(imu, rng=rng.spawn(1)[0], sequencer=seq), gps=sim_gps, encoders=encoders, **hooks)

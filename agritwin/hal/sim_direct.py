@@ -17,15 +17,18 @@ from agritwin.errors import DeviceError
 from agritwin.types import Frame
 
 from .board import imu_sample
-from .config import HalConfig, SimDriveSpec, SimSpec
+from .config import HalConfig, SimDriveSpec, SimEncoderSpec, SimSpec
+from .protocol import ENCODER_EVERY_IMU, IMU_RATE_HZ
 from .resolve import Hal, SourceCamera, open_hal
-from .samples import GpsFix, ImuSample, TruthState
+from .samples import EncoderSample, GpsFix, ImuSample, TruthState
+from .sim_encoders import SimEncoderParams, encoder_counts
 from .sim_gps import SECONDS_PER_DAY, SimGps
 from .sim_imu import SimImuParams, imu_counts
 from .sim_params import sim_gps_params, sim_imu_params
 
 Transport = Literal["direct", "wire"]
 PERMILLE = 1000.0
+MS_PER_S = 1000.0
 
 
 class DirectImu:
@@ -47,6 +50,31 @@ class DirectImu:
             self._seq += 1
 
     def read(self) -> list[ImuSample]:
+        out, self._queue = self._queue, []
+        return out
+
+    def close(self) -> None:
+        pass
+
+
+class DirectEncoders:
+    """The simulated encoders' 50 Hz counts (whole ticks, int32 wrapping as on the board), without ENCODER frames."""
+
+    def __init__(self, params: SimEncoderParams, *, rate_hz: float = IMU_RATE_HZ / ENCODER_EVERY_IMU) -> None:
+        self.params, self.rate_hz = params, rate_hz
+        self._next_tick = 1   # the board's first encoder frame follows its second IMU tick
+        self._queue: list[EncoderSample] = []
+
+    def feed(self, truth: TruthState) -> None:
+        period_s = 1.0 / self.rate_hz
+        while self._next_tick * period_s - period_s / ENCODER_EVERY_IMU <= truth.stamp_s + 1e-12:
+            t_s = self._next_tick * period_s - period_s / ENCODER_EVERY_IMU
+            left, right = encoder_counts(truth, params=self.params)
+            self._queue.append(EncoderSample(stamp_s=truth.stamp_s, board_time_us=int(round(t_s * 1e6)),
+                                             left_ticks=left, right_ticks=right))
+            self._next_tick += 1
+
+    def read(self) -> list[EncoderSample]:
         out, self._queue = self._queue, []
         return out
 
@@ -95,28 +123,44 @@ class DirectDrive:
         pass
 
 
+class DirectSprayer:
+    def __init__(self, on_spray_s: Callable[[int, float], None]) -> None:
+        self.on_spray_s = on_spray_s
+
+    def spray(self, valve_mask: int, *, duration_s: float) -> None:
+        self.on_spray_s(valve_mask, max(0.0, float(duration_s)))
+
+    def close(self) -> None:
+        pass
+
+
 def open_sim_hal(config: HalConfig, *, transport: Transport, rng: np.random.Generator, clock: Callable[[], float],
-                 on_drive_mps: Callable[[float, float], None], frame_source: Callable[[], Optional[Frame]],
-                 max_wheel_speed_mps: float) -> Hal:
-    """A robot's HAL in simulation: IMU simulated (required), GPS simulated (optional: without one the estimator
-    dead-reckons on gyro + wheels), camera and drive from the world."""
+                 on_drive_mps: Callable[[float, float], None], on_spray_s: Callable[[int, float], None],
+                 frame_source: Callable[[], Optional[Frame]], max_wheel_speed_mps: float,
+                 wheel_radius_m: float) -> Hal:
+    """A robot's HAL in simulation: camera, wheel encoders, drive and sprayer from the world; IMU and GPS simulated
+    when configured (without an IMU the robot dead-reckons on its encoders, without a GPS on gyro + encoders)."""
     for kind in ("imu", "gps"):
         spec = config.spec(kind)
-        if (spec is None and kind == "imu") or (spec is not None and spec.driver != "sim"):
+        if spec is not None and spec.driver != "sim":
             raise DeviceError(f"hal.{kind}: a simulated robot needs {{driver: sim}} here")
     has_gps = config.spec("gps") is not None
+    has_imu = config.spec("imu") is not None
     if has_gps and config.origin_wgs84 is None:
         raise DeviceError("hal.origin_wgs84: missing required key (the simulated GPS needs the field's WGS84 origin)")
+    encoders = SimEncoderSpec(driver="sim", wheel_radius_m=wheel_radius_m)
     if transport == "wire":
-        devices = {**config.devices, "camera": SimSpec(driver="sim"),
+        devices = {**config.devices, "camera": SimSpec(driver="sim"), "encoders": encoders, "sprayer": SimSpec(driver="sim"),
                    "drive": SimDriveSpec(driver="sim", max_wheel_speed_mps=max_wheel_speed_mps)}
         wired = config.model_copy(update={"devices": devices})
         scale = max_wheel_speed_mps / PERMILLE
         return open_hal(wired, rng=rng, clock=clock, frame_source=frame_source,
-                        on_drive=lambda left, right: on_drive_mps(left * scale, right * scale))
+                        on_drive=lambda left, right: on_drive_mps(left * scale, right * scale),
+                        on_spray=lambda mask, open_ms: on_spray_s(mask, open_ms / MS_PER_S))
     imu_rng, gps_rng = rng.spawn(2)
-    imu = DirectImu(sim_imu_params(config.spec("imu")), rng=imu_rng)
+    imu = DirectImu(sim_imu_params(config.spec("imu")), rng=imu_rng) if has_imu else None
     gps = (DirectGps(SimGps(sim_gps_params(config.spec("gps")), origin=config.origin_wgs84.origin(), rng=gps_rng))
            if has_gps else None)
-    return Hal(imu=imu, gps=gps, camera=SourceCamera(frame_source), drive=DirectDrive(on_drive_mps),
-               sim_feeds=[imu] + ([gps] if gps is not None else []))
+    enc = DirectEncoders(SimEncoderParams(wheel_radius_m=wheel_radius_m, ticks_per_rev=encoders.ticks_per_rev))
+    return Hal(imu=imu, gps=gps, encoders=enc, camera=SourceCamera(frame_source), drive=DirectDrive(on_drive_mps),
+               sprayer=DirectSprayer(on_spray_s), sim_feeds=[d for d in (imu, gps, enc) if d is not None])

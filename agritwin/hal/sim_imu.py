@@ -83,6 +83,11 @@ class SimImu:
         self.seq = sequencer or Sequencer()
         self._next_tick = 0
 
+    @property
+    def next_tick(self) -> int:
+        """The index of the next 100 Hz tick to be sent (= ticks sent so far)."""
+        return self._next_tick
+
     def feed(self, truth: TruthState) -> bytes:
         out = bytearray()
         period_s = 1.0 / self.params.rate_hz

@@ -17,7 +17,7 @@ import numpy as np
 from agritwin.fleet.central import CentralParams
 from agritwin.fleet.link import LinkParams
 from agritwin.fleet.robot_link import RobotLinkParams
-from agritwin.robot.loop import OnboardLoop
+from agritwin.hal.interfaces import ManualClock
 from agritwin.runner.fleet_run import FleetHarness, fleet_plan
 from agritwin.runner.onboard import OnboardHarness
 from agritwin.robot.mission import Mission, RowLeg
@@ -165,10 +165,6 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                                   release_ahead_rows=(CentralParams.release_ahead_rows
                                                       if fs.offline_policy == "continue_released" else 0)),
             robot=RobotLinkParams(offline_policy=fs.offline_policy), control=params)
-    loops = {rid: OnboardLoop(missions[rid], setup.cameras[rid].model, setup.start_poses[rid], params=params,
-                              dispatched=plan is not None,
-                              turn_zone_m=fleet.layout.turn_zone_m if fleet is not None else None)
-             for rid in setup.robots}
     clearance = RobotClearance()
     records = {rid: RobotRecord(rid, CropDamage(fm, r.wheel_contact_points())) for rid, r in setup.robots.items()}
     row_lines = {r.index: r.centerline for r in fm.rows}
@@ -178,7 +174,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     next_cam, next_ctl = 0.0, 0.0
     tick_pose: dict[str, tuple[float, np.ndarray]] = {}
     rendered: dict[str, Frame] = {}
-    clock = [0.0]
+    clock = ManualClock(0.0)
     pool = _render_pool(scenario, setup) if scenario.render_workers > 0 else None
     submitted: dict[str, float] = {}
 
@@ -207,11 +203,13 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
 
     harnesses = {}
     for spec in scenario.robots:
-        hal_config = robot_hal_config(scenario, field_spec, spec)
-        harnesses[spec.id] = OnboardHarness(
-            loops[spec.id], setup.robots[spec.id], setup.start_poses[spec.id], frame_source=frame_source(spec.id),
-            clock=lambda: clock[0], hal_config=hal_config, transport=scenario.transport, rng=setup.hal_rngs[spec.id],
-            spraying=scenario.spraying, camera=setup.cameras[spec.id].model)
+        rid = spec.id
+        harnesses[rid] = OnboardHarness(
+            setup.robots[rid], missions[rid], setup.start_poses[rid], frame_source=frame_source(rid), clock=clock,
+            camera=setup.cameras[rid].model, hal_config=robot_hal_config(scenario, field_spec, spec),
+            transport=scenario.transport, rng=setup.hal_rngs[rid], spraying=scenario.spraying, control=params,
+            dispatched=plan is not None, turn_zone_m=fleet.layout.turn_zone_m if fleet is not None else None)
+    loops = {rid: h.loop for rid, h in harnesses.items()}
     last_xy = {rid: np.array([r.pose().x_m, r.pose().y_m]) for rid, r in setup.robots.items()}
     view = RunView(fm, records, harnesses, rendered, missions, fleet)
     wall0 = time.perf_counter()
@@ -250,7 +248,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                     progress(t, duration, time.perf_counter() - wall0)
             world.step()
             t = world.time_s - t0_sim
-            clock[0] = t
+            clock.set(t)
             for h in harnesses.values():
                 h.world_step(t, world.dt_s)
     except KeyboardInterrupt:

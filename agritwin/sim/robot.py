@@ -187,7 +187,11 @@ class SimRobot:
         """Skid-steer mixing to the wheel motors. Returns the (left, right) rim speeds commanded (m/s): both are
         scaled down together when one would exceed the limit, so the commanded curvature is kept."""
         half = self.params.effective_track_m / 2.0
-        left, right = speed_mps - yaw_rate_radps * half, speed_mps + yaw_rate_radps * half
+        return self.set_wheel_speeds(speed_mps - yaw_rate_radps * half, speed_mps + yaw_rate_radps * half)
+
+    def set_wheel_speeds(self, left: float, right: float) -> tuple[float, float]:
+        """Rim speeds (m/s) of the left and right wheels, as the motor board drives them; both are scaled down
+        together when one would exceed the limit. Returns what was commanded."""
         peak = max(abs(left), abs(right))
         if peak > self.params.max_wheel_speed_mps:
             scale = self.params.max_wheel_speed_mps / peak

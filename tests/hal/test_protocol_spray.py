@@ -12,7 +12,7 @@ from agritwin.hal.sim_devices import make_sim_board, sim_board_views
 
 
 def test_version_2_spray_payload_is_a_little_endian_u32_mask_and_u16_time():
-    assert PROTOCOL_VERSION == 2 and SPRAY_VALVES == 32 and SPRAY_STRUCT.size == 6
+    assert PROTOCOL_VERSION >= 2 and SPRAY_VALVES == 32 and SPRAY_STRUCT.size == 6
     payload = encode_spray((1 << 31) | 0b101, 250)
     assert payload == bytes([0x05, 0x00, 0x00, 0x80, 0xFA, 0x00])
     frame = encode_frame(MsgType.SPRAY, 7, payload)

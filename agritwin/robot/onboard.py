@@ -1,0 +1,168 @@
+"""One on-board robot: a HAL, a clock and a mission (plus its own configuration), nothing else.
+
+Every control tick it reads the camera, the wheel encoders, the IMU and the GPS through the HAL, estimates its
+pose (EKF on encoders + gyro + GPS when it has an IMU; encoder dead reckoning when it has none), runs the
+mission loop, mixes the command once into wheel speeds for `hal.drive`, and schedules sprays. Valve commands go
+out through `hal.sprayer` when they are due: `service_sprayer()` is the robot's spray timer, called as often as
+the host can (a real robot runs it on its own timer; the simulation calls it every physics step).
+
+The same object runs in the twin and on hardware: the simulation connects only as HAL backends.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Optional
+
+from agritwin.camera_model import CameraModel
+from agritwin.estimation.ekf import initial_state
+from agritwin.estimation.estimator import PoseEstimator
+from agritwin.hal.geodesy import GeoOrigin
+from agritwin.hal.interfaces import Clock
+from agritwin.robot.control import Command, ControlParams
+from agritwin.robot.loop import OnboardLoop
+from agritwin.robot.mission import Mission
+from agritwin.robot.odometry import DriveGeometry, WheelOdometer, wheel_speeds
+from agritwin.robot.sprayer import NozzleParams, ScheduleParams, SprayCommand, SpotSprayer, SprayController
+from agritwin.robot.weed_tracker import TrackerParams, WeedTracker
+from agritwin.types import Frame, Pose2D
+
+# Poses kept to place a frame taken up to this many control ticks ago (a camera frame is at most 1/15 s old).
+POSE_HISTORY_TICKS = 8
+# The estimator starts from the mission's start pose, known to about this much (a robot placed by hand).
+START_POSITION_SIGMA_M = 0.05
+START_YAW_SIGMA_RAD = math.radians(2.0)
+START_GYRO_BIAS_SIGMA_RADPS = math.radians(1.0)
+# Loop modes in which the robot is over its row and sprays.
+SPRAY_MODES = ("row", "exit")
+
+
+@dataclass(frozen=True)
+class OnboardParams:
+    """The robot's own configuration: what a real robot reads from its config file at start-up."""
+
+    camera: CameraModel
+    drive: DriveGeometry
+    start_pose: Pose2D
+    control: ControlParams = field(default_factory=ControlParams)
+    origin: Optional[GeoOrigin] = None           # the field's WGS84 origin (needed with a GPS)
+    spraying: bool = False
+    tank_levels_l: tuple[tuple[str, float], ...] = ()
+    nozzle: NozzleParams = field(default_factory=NozzleParams)
+    dispatched: bool = False                     # rows released one at a time by the central unit
+    turn_zone_m: Optional[float] = None
+
+
+class OnboardRobot:
+    def __init__(self, hal, clock: Clock, mission: Mission, *, params: OnboardParams) -> None:
+        if hal.camera is None or hal.encoders is None or hal.drive is None:
+            missing = [k for k in ("camera", "encoders", "drive") if getattr(hal, k) is None]
+            raise ValueError(f"robot {mission.robot_id}: the HAL has no {', '.join(missing)}")
+        self.hal = hal
+        self.clock = clock
+        self.mission = mission
+        self.params = params
+        p = params
+        self.loop = OnboardLoop(mission, p.camera, p.start_pose, params=p.control, dispatched=p.dispatched,
+                                turn_zone_m=p.turn_zone_m)
+        self.odometer = WheelOdometer(p.drive, p.start_pose)
+        self.estimator: Optional[PoseEstimator] = None
+        if hal.imu is not None:
+            state = initial_state(p.start_pose.x_m, p.start_pose.y_m, p.start_pose.yaw_rad,
+                                  position_sigma_m=START_POSITION_SIGMA_M, yaw_sigma_rad=START_YAW_SIGMA_RAD,
+                                  bias_sigma_radps=START_GYRO_BIAS_SIGMA_RADPS)
+            self.estimator = PoseEstimator(state, origin=p.origin)
+        if hal.gps is not None and (self.estimator is None or p.origin is None):
+            raise ValueError(f"robot {mission.robot_id}: a GPS needs an IMU and the field's WGS84 origin")
+        self.spray: Optional[SprayController] = None
+        if p.spraying:
+            if hal.sprayer is None:
+                raise ValueError(f"robot {mission.robot_id}: spraying without a sprayer in the HAL")
+            sprayer = SpotSprayer(p.nozzle, ScheduleParams(), dict(p.tank_levels_l))
+            self.spray = SprayController(tracker=WeedTracker(p.camera, TrackerParams()), sprayer=sprayer)
+        self._pending: list[SprayCommand] = []
+        self._stopped = True
+        self._poses: deque[tuple[float, Pose2D]] = deque(maxlen=POSE_HISTORY_TICKS)
+        self.last_frame: Optional[Frame] = None
+
+    def estimated_pose(self) -> Pose2D:
+        if self.estimator is None:
+            return self.odometer.pose
+        s = self.estimator.state
+        return Pose2D(s.x_m, s.y_m, s.yaw_rad)
+
+    def step(self, dt_s: float) -> Command:
+        """One control tick: sensors → pose → mission loop → wheel speeds, and the sprays it schedules."""
+        t_s = self.clock.now_s()
+        hal = self.hal
+        frame = hal.camera.read()
+        if frame is not None:
+            self.last_frame = frame
+        distance_m = self.odometer.update(hal.encoders.read())
+        if self.estimator is not None:
+            self.estimator.step(dt_s=dt_s, distance_m=distance_m, imu=hal.imu.read(), stationary=self._stopped)
+            if hal.gps is not None:
+                self.estimator.gps(hal.gps.read())
+        cmd = self.loop.step(t_s, frame, self.estimated_pose())
+        left, right = wheel_speeds(cmd.speed_mps, cmd.yaw_rate_radps, geometry=self.params.drive)
+        hal.drive.command(left, right)
+        self._stopped = cmd.speed_mps == 0.0 and cmd.yaw_rate_radps == 0.0
+        self._spray_step(t_s, frame, cmd)
+        return cmd
+
+    def stop(self) -> None:
+        """Wheels to zero (a robot that has broken down, or is told to stand)."""
+        self.hal.drive.command(0.0, 0.0)
+        self._stopped = True
+
+    # --- spraying ---------------------------------------------------------------------------------------------
+
+    def _spray_step(self, t_s: float, frame: Optional[Frame], cmd: Command) -> None:
+        """Weeds of the frame → tracks → valve commands, held until due."""
+        if self.spray is None:
+            return
+        pose = self.estimated_pose()
+        self._poses.append((t_s, pose))
+        if frame is not None and cmd.mode in SPRAY_MODES:
+            due = self.spray.step(t_s, frame.rgb, self._frame_pose(frame.stamp_s), pose, cmd.speed_mps,
+                                  frame_stamp_s=frame.stamp_s)
+            self._pending.extend(due)
+            self._pending.sort(key=lambda c: c.open_s)
+        self.service_sprayer()
+
+    def service_sprayer(self) -> None:
+        """The spray timer: every valve command whose open time has come goes out through hal.sprayer now, for
+        what is left of its interval."""
+        if not self._pending:
+            return
+        now = self.clock.now_s()
+        while self._pending and self._pending[0].open_s <= now:
+            c = self._pending.pop(0)
+            if c.close_s > now:
+                self.hal.sprayer.spray(c.valve_mask, duration_s=c.close_s - now)
+
+    def _frame_pose(self, stamp_s: float) -> Pose2D:
+        """The (estimated) pose at the frame's time, interpolated between the control ticks around it: the camera
+        (15 fps) and the loop (10 Hz) do not tick together, and the tick before a frame can be 1/15 s older (3 cm
+        at 0.5 m/s, which would place every weed of that frame 3 cm behind)."""
+        if not self._poses:
+            return self.estimated_pose()
+        before = after = None
+        for t, pose in self._poses:
+            if t <= stamp_s + 1e-9:
+                before = (t, pose)
+            elif after is None:
+                after = (t, pose)
+        if before is None:
+            return self._poses[0][1]
+        if after is None or after[0] - before[0] <= 0:
+            return before[1]
+        (t0, p0), (t1, p1) = before, after
+        f = (stamp_s - t0) / (t1 - t0)
+        dyaw = math.atan2(math.sin(p1.yaw_rad - p0.yaw_rad), math.cos(p1.yaw_rad - p0.yaw_rad))
+        return Pose2D(p0.x_m + f * (p1.x_m - p0.x_m), p0.y_m + f * (p1.y_m - p0.y_m), p0.yaw_rad + f * dyaw)
+
+    def close(self) -> None:
+        self.hal.close()
