@@ -84,7 +84,7 @@ class SimBoard:
             left, right = encoder_counts(truth, params=self.encoders)
             for tick in range(first_tick, self.imu.next_tick):
                 if (tick + 1) % ENCODER_EVERY_IMU == 0:
-                    t_us = int(round(tick / self.imu.params.rate_hz * 1e6))
+                    t_us = int(round(tick * (1.0 / self.imu.params.rate_hz) * 1e6))
                     self.line.to_host += encode_frame(MsgType.ENCODER, self.seq.next(), encode_encoder(t_us, left, right))
         if self.gps is not None:
             nmea = self.gps.feed(truth)

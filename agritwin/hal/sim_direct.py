@@ -58,21 +58,24 @@ class DirectImu:
 
 
 class DirectEncoders:
-    """The simulated encoders' 50 Hz counts (whole ticks, int32 wrapping as on the board), without ENCODER frames."""
+    """The simulated encoders' 50 Hz counts (whole ticks, int32 wrapping as on the board), without ENCODER frames:
+    sampled on the board's 100 Hz tick clock, after every second tick, as `SimBoard` sends them."""
 
-    def __init__(self, params: SimEncoderParams, *, rate_hz: float = IMU_RATE_HZ / ENCODER_EVERY_IMU) -> None:
-        self.params, self.rate_hz = params, rate_hz
-        self._next_tick = 1   # the board's first encoder frame follows its second IMU tick
+    def __init__(self, params: SimEncoderParams, *, tick_rate_hz: float = IMU_RATE_HZ) -> None:
+        self.params, self.tick_rate_hz = params, tick_rate_hz
+        self._next_tick = 0
         self._queue: list[EncoderSample] = []
 
     def feed(self, truth: TruthState) -> None:
-        period_s = 1.0 / self.rate_hz
-        while self._next_tick * period_s - period_s / ENCODER_EVERY_IMU <= truth.stamp_s + 1e-12:
-            t_s = self._next_tick * period_s - period_s / ENCODER_EVERY_IMU
-            left, right = encoder_counts(truth, params=self.params)
-            self._queue.append(EncoderSample(stamp_s=truth.stamp_s, board_time_us=int(round(t_s * 1e6)),
-                                             left_ticks=left, right_ticks=right))
+        period_s = 1.0 / self.tick_rate_hz
+        while self._next_tick * period_s <= truth.stamp_s:
+            tick = self._next_tick
             self._next_tick += 1
+            if (tick + 1) % ENCODER_EVERY_IMU:
+                continue
+            left, right = encoder_counts(truth, params=self.params)
+            self._queue.append(EncoderSample(stamp_s=truth.stamp_s, board_time_us=int(round(tick * period_s * 1e6)),
+                                             left_ticks=left, right_ticks=right))
 
     def read(self) -> list[EncoderSample]:
         out, self._queue = self._queue, []
