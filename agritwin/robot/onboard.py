@@ -22,6 +22,7 @@ from agritwin.estimation.estimator import PoseEstimator
 from agritwin.hal.geodesy import GeoOrigin
 from agritwin.hal.interfaces import Clock
 from agritwin.robot.control import Command, ControlParams
+from agritwin.robot.frame_perception import FramePerception
 from agritwin.robot.loop import OnboardLoop
 from agritwin.robot.mission import Mission
 from agritwin.robot.odometry import DriveGeometry, WheelOdometer, wheel_speeds
@@ -65,8 +66,8 @@ class OnboardRobot:
         self.mission = mission
         self.params = params
         p = params
-        self.loop = OnboardLoop(mission, p.camera, p.start_pose, params=p.control, dispatched=p.dispatched,
-                                turn_zone_m=p.turn_zone_m)
+        self.loop = OnboardLoop(mission, p.camera, p.start_pose, params=p.control, guidance_fn=self._guidance,
+                                dispatched=p.dispatched, turn_zone_m=p.turn_zone_m)
         self.odometer = WheelOdometer(p.drive, p.start_pose)
         self.estimator: Optional[PoseEstimator] = None
         if hal.imu is not None:
@@ -85,7 +86,8 @@ class OnboardRobot:
         self._pending: list[SprayCommand] = []
         self._stopped = True
         self._poses: deque[tuple[float, Pose2D]] = deque(maxlen=POSE_HISTORY_TICKS)
-        self.last_frame: Optional[Frame] = None
+        # The newest frame's perception, made once and shared by the loop, the sprayer and the mirror feed.
+        self.perception: Optional[FramePerception] = None
 
     def estimated_pose(self) -> Pose2D:
         if self.estimator is None:
@@ -98,8 +100,6 @@ class OnboardRobot:
         t_s = self.clock.now_s()
         hal = self.hal
         frame = hal.camera.read()
-        if frame is not None:
-            self.last_frame = frame
         distance_m = self.odometer.update(hal.encoders.read())
         if self.estimator is not None:
             self.estimator.step(dt_s=dt_s, distance_m=distance_m, imu=hal.imu.read(), stationary=self._stopped)
@@ -111,6 +111,15 @@ class OnboardRobot:
         self._stopped = cmd.speed_mps == 0.0 and cmd.yaw_rate_radps == 0.0
         self._spray_step(t_s, frame, cmd)
         return cmd
+
+    def perceive(self, frame: Frame) -> FramePerception:
+        """The frame's perception, made on first use."""
+        if self.perception is None or self.perception.stamp_s != frame.stamp_s:
+            self.perception = FramePerception(frame, self.params.camera)
+        return self.perception
+
+    def _guidance(self, frame: Frame, camera, *, prior=None):
+        return self.perceive(frame).guidance(prior=prior)
 
     def stop(self) -> None:
         """Wheels to zero (a robot that has broken down, or is told to stand)."""
@@ -127,7 +136,7 @@ class OnboardRobot:
         self._poses.append((t_s, pose))
         if frame is not None and cmd.mode in SPRAY_MODES:
             due = self.spray.step(t_s, frame.rgb, self._frame_pose(frame.stamp_s), pose, cmd.speed_mps,
-                                  frame_stamp_s=frame.stamp_s)
+                                  frame_stamp_s=frame.stamp_s, perception=self.perceive(frame))
             self._pending.extend(due)
             self._pending.sort(key=lambda c: c.open_s)
         self.service_sprayer()

@@ -320,20 +320,21 @@ class SprayController:
     _row_offset_m: float = 0.0
 
     def step(self, t_s: float, frame_rgb, frame_pose: Pose2D, pose_now: Pose2D, speed_mps: float, *,
-             frame_stamp_s: float | None = None) -> list[SprayCommand]:
+             frame_stamp_s: float | None = None, perception=None) -> list[SprayCommand]:
         """frame_rgb: the newest camera frame (None when there is none); frame_pose: the robot's pose (odometry or
-        estimator) when it was taken; pose_now/speed_mps: now. A frame already consumed (same stamp) is skipped."""
-        from agritwin.perception.guidance import row_guidance
-        from agritwin.perception.rows import detect_rows
-        from agritwin.perception.weeds import detect_weeds
-
+        estimator) when it was taken; pose_now/speed_mps: now. A frame already consumed (same stamp) is skipped.
+        perception: that frame's FramePerception, shared with the loop (None: made here)."""
         stamp = t_s if frame_stamp_s is None else frame_stamp_s
         if frame_rgb is not None and stamp > self._last_frame_s:
             self._last_frame_s = stamp
-            rows = detect_rows(frame_rgb)
-            guidance = row_guidance(rows, self.tracker.camera)
+            if perception is None:
+                from agritwin.robot.frame_perception import FramePerception
+                from agritwin.types import Frame
+
+                perception = FramePerception(Frame(rgb=frame_rgb, stamp_s=stamp), self.tracker.camera)
+            guidance = perception.guidance()
             self._row_offset_m = self.row_filter.update(guidance.lateral_offset_m if guidance.confidence > 0 else None)
-            self.tracker.update(detect_weeds(frame_rgb, rows=rows), frame_pose=frame_pose, t_s=stamp)
+            self.tracker.update(perception.weeds(), frame_pose=frame_pose, t_s=stamp)
         self.tracker.prune(pose_now)
         return self.sprayer.schedule(self.tracker.confirmed(), t_s=t_s, pose=pose_now, speed_mps=speed_mps,
                                      row_offset_m=self._row_offset_m)

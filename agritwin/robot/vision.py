@@ -10,36 +10,26 @@ guidance with the same line fitted through the *map's* centre-line seen from the
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 from agritwin.camera_model import CameraModel
-from agritwin.perception.guidance import GuidanceParams, row_guidance
-from agritwin.perception.rows import detect_rows
+from agritwin.perception.guidance import GuidanceParams
+from agritwin.robot.frame_perception import FramePerception
 from agritwin.robot.path import Path
 from agritwin.types import Frame, Pose2D, RowGuidance
 
 # Called as fn(frame, camera, prior=...): prior is where the loop expects its row (RowGuidance's signs), or None.
 GuidanceFn = Callable[..., RowGuidance]
-_COARSE = GuidanceParams(refine_on_ground=False)
 
 
 def camera_guidance(frame: Frame, camera: CameraModel, *, prior: RowGuidance | None = None) -> RowGuidance:
-    """The navigation unit on one frame: detect the rows, then the robot's pose relative to its own row.
-
-    Its own row is the one nearest the image centre-line; with a prior, the detected row nearest the prior's
-    lateral offset instead. After a headland turn odometry may put the robot a few decimetres off its new row, with
-    a heading error that swings the centre-line towards a neighbour; the loop's prior still lies nearer its own."""
-    detection = detect_rows(frame.rgb)
-    if prior is not None and len(detection.rows) > 1:
-        offsets = [row_guidance(replace(detection, center=row), camera, params=_COARSE) for row in detection.rows]
-        seen = [(abs(g.lateral_offset_m - prior.lateral_offset_m), i) for i, g in enumerate(offsets)
-                if g.confidence > 0]
-        if seen:
-            detection = replace(detection, center=detection.rows[min(seen)[1]])
-    return row_guidance(detection, camera)
+    """The navigation unit on one frame: detect the rows, then the robot's pose relative to its own row (the
+    detected row nearest the prior's lateral offset, or without one the row nearest the image centre-line).
+    The on-board robot shares one FramePerception per frame instead of calling this."""
+    return FramePerception(frame, camera).guidance(prior=prior)
 
 
 @dataclass(frozen=True)

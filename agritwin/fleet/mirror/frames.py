@@ -17,9 +17,10 @@ class FrameParams:
     jpeg_quality: int = 80
 
 
-def rows_jpeg(rgb: np.ndarray, *, params: FrameParams = FrameParams()) -> bytes:
-    """RGB frame → JPEG bytes of the frame with the navigation unit's row detection drawn on it."""
-    drawn = draw_overlay(rgb, detect_rows(rgb))
+def rows_jpeg(rgb: np.ndarray, *, params: FrameParams = FrameParams(), rows=None) -> bytes:
+    """RGB frame → JPEG bytes of the frame with the navigation unit's row detection drawn on it (rows: the
+    detection the robot already made of this frame; None: detected here)."""
+    drawn = draw_overlay(rgb, detect_rows(rgb) if rows is None else rows)
     ok, buf = cv2.imencode(".jpg", cv2.cvtColor(drawn, cv2.COLOR_RGB2BGR),
                            [cv2.IMWRITE_JPEG_QUALITY, params.jpeg_quality])
     if not ok:

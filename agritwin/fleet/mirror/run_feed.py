@@ -84,8 +84,10 @@ class RunFeed:
             if frame is not None and frame.stamp_s != st.frame_stamp_s and t_s >= st.next_frame_s - TICK_TOLERANCE_S:
                 st.next_frame_s = t_s + 1.0 / self.params.frame_rate_hz
                 st.frame_stamp_s = frame.stamp_s
+                seen = harness.onboard.perception
+                rows = seen.rows if seen is not None and seen.stamp_s == frame.stamp_s else None
                 self.client.send(CameraFrame(robot_id=rid, seq=0, stamp_s=frame.stamp_s,
-                                             jpeg=rows_jpeg(frame.rgb, params=self.params.frame)))
+                                             jpeg=rows_jpeg(frame.rgb, params=self.params.frame, rows=rows)))
 
     def _telemetry(self, rid, t_s, sample, rec, harness, lengths, st: _Robot) -> Telemetry:
         row_id = sample[_ROW]
