@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agritwin.runner.metrics import project_onto_polyline, wrap_angle
+from agritwin.model.angles import wrap_angle
+from agritwin.runner.metrics import project_onto_polyline
 from agritwin.sim.field import FieldModel
 from agritwin.types import Pose2D
 

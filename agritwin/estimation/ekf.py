@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agritwin.model.angles import wrap_angle
+
 X, Y, YAW, BIAS = range(4)
 STATE_SIZE = 4
 HALF = 0.5   # the midpoint heading of a step: exact for constant yaw rate to second order
@@ -58,10 +60,6 @@ def initial_state(x_m: float, y_m: float, yaw_rad: float, *, position_sigma_m: f
                   bias_sigma_radps: float, gyro_bias_radps: float = 0.0) -> EkfState:
     return EkfState(mean=np.array([x_m, y_m, yaw_rad, gyro_bias_radps], float),
                     cov=np.diag([position_sigma_m ** 2, position_sigma_m ** 2, yaw_sigma_rad ** 2, bias_sigma_radps ** 2]))
-
-
-def wrap_angle(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def ekf_predict(state: EkfState, *, distance_m: float, yaw_rate_radps: float, dt_s: float, params: EkfParams) -> EkfState:

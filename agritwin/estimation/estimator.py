@@ -7,7 +7,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from agritwin.hal.geodesy import GeoOrigin, geodetic_to_enu
+from agritwin.model.geodesy import GeoOrigin, geodetic_to_enu
 from agritwin.hal.samples import GpsFix, ImuSample
 
 from .ekf import EkfParams, EkfState, ekf_predict, ekf_update_position, ekf_update_stationary

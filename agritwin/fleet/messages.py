@@ -24,6 +24,15 @@ PROTOCOL_VERSION = 1
 MAX_MESSAGE_BYTES = 1 << 20
 ROBOT_ID_PATTERN = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
 MODES = ("row", "exit", "turn", "lost", "hold", "idle", "done")
+# The on-board loop's modes as telemetry names them (the one table: the central unit and the mirror both use it).
+# Parking, unparking and making way are moves in the headland, like a turn; waiting for a row is holding.
+LOOP_MODE_ON_WIRE = {"wait": "hold", "park": "turn", "unpark": "turn", "shift": "turn"}
+
+
+def wire_mode(loop_mode: str) -> str:
+    """The telemetry mode of an on-board loop mode ("idle" for one the wire does not know)."""
+    mode = LOOP_MODE_ON_WIRE.get(loop_mode, loop_mode)
+    return mode if mode in MODES else "idle"
 TANKS = ("broad", "narrow")
 
 

@@ -16,11 +16,11 @@ from shapely.geometry import Polygon
 from agritwin.errors import ScenarioError
 from agritwin.fleet.allocation import AllocationParams, allocate
 from agritwin.fleet.cells import CellParams, boustrophedon_cells
-from agritwin.fleet.geodesy import enu_to_wgs84
 from agritwin.fleet.headlands import HeadlandParams, WorkArea, headlands
 from agritwin.fleet.route import RobotRoute, lawnmower
 from agritwin.fleet.rowframe import RowFrame
 from agritwin.fleet.swaths import RowPiece, SwathParams, crop_rows, row_pieces
+from agritwin.model.geodesy import GeoOrigin, enu_to_geodetic
 from agritwin.robot.turns import TurnParams
 from agritwin.sim.field_spec import FieldSpec
 
@@ -98,13 +98,13 @@ def plan_dict(plan: CoveragePlan, *, params: PlanParams = PlanParams()) -> dict:
     """The plan as JSON-able data: local metres, and WGS84 [lat, lon] when the field has an origin."""
     origin = plan.spec.origin_wgs84
     dm, dd = params.decimals_m, params.decimals_deg
+    geo = GeoOrigin(origin.lat_deg, origin.lon_deg, origin.alt_m) if origin is not None else None
 
     def xy(p) -> list[float]:
         return [_r(p[0], dm), _r(p[1], dm)]
 
     def wgs(p) -> list[float]:
-        lat, lon, _ = enu_to_wgs84(p[0], p[1], origin_lat_deg=origin.lat_deg, origin_lon_deg=origin.lon_deg,
-                                   origin_alt_m=origin.alt_m)
+        lat, lon, _ = enu_to_geodetic(p[0], p[1], 0.0, origin=geo)
         return [_r(lat, dd), _r(lon, dd)]
 
     rows = []

@@ -22,7 +22,7 @@ from agritwin.strict_model import StrictModel
 from agritwin.config import describe_validation_error, read_yaml
 from agritwin.errors import DeviceError, ScenarioError
 
-from .geodesy import GeoOrigin
+from agritwin.model.geodesy import GeoOrigin
 from .protocol import BAUD
 
 KINDS = ("imu", "gps", "camera", "drive", "sprayer", "encoders")

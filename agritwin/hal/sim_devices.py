@@ -12,7 +12,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from .board import ArduinoBoard, BoardDrive, BoardGps, BoardImu, BoardSprayer, DriveParams
-from .geodesy import GeoOrigin
+from agritwin.model.geodesy import GeoOrigin
 from .gps_serial import NmeaGps
 from .port import ReconnectingPort
 from .protocol import (DRIVE_STRUCT, ENCODER_EVERY_IMU, STATUS_GPS_SEEN, STATUS_IMU_OK, STATUS_STRUCT,

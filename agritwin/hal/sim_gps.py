@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geodesy import GeoOrigin, enu_to_geodetic
+from agritwin.model.geodesy import GeoOrigin, enu_to_geodetic
 from .nmea import KMH_TO_MPS, KNOTS_TO_MPS, encode, format_lat, format_lon, format_time
 from .samples import TruthState
 

@@ -38,7 +38,8 @@ import numpy as np
 from agritwin.camera_model import CameraModel
 from agritwin.robot.control import Command, ControlParams, tracking_yaw_rate
 from agritwin.robot.mission import Mission, MissionError, RowLeg
-from agritwin.robot.path import Path, PathPoint, wrap_angle
+from agritwin.model.angles import wrap_angle
+from agritwin.robot.path import Path, PathPoint
 from agritwin.robot.turns import TurnParams, TurnPlan, plan_turn
 from agritwin.robot.vision import GuidanceFn, camera_guidance, expected_guidance, view_window_x
 from agritwin.types import Frame, Pose2D, RowGuidance

@@ -19,7 +19,7 @@ from typing import Optional
 from agritwin.camera_model import CameraModel
 from agritwin.estimation.ekf import initial_state
 from agritwin.estimation.estimator import PoseEstimator
-from agritwin.hal.geodesy import GeoOrigin
+from agritwin.model.geodesy import GeoOrigin
 from agritwin.hal.interfaces import Clock
 from agritwin.robot.control import Command, ControlParams
 from agritwin.robot.frame_perception import FramePerception

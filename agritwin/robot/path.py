@@ -11,15 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agritwin.model.angles import wrap_angle
+
 from agritwin.types import Pose2D
 
 # Segments shorter than this are dropped as duplicates: they carry no direction.
 _MIN_SEGMENT_M = 1e-9
-
-
-def wrap_angle(a: float) -> float:
-    """Angle wrapped to (-π, π]."""
-    return float(math.atan2(math.sin(a), math.cos(a)))
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from agritwin.robot.mission import MissionError
-from agritwin.robot.path import Path, wrap_angle
+from agritwin.model.angles import wrap_angle
+from agritwin.robot.path import Path
 from agritwin.types import Pose2D
 
 

@@ -22,7 +22,7 @@ from agritwin.errors import ProtocolError
 from agritwin.fleet.central import CentralParams, CentralUnit, rows_from_plan
 from agritwin.fleet.fleet_metrics import fleet_metrics
 from agritwin.fleet.link import DuplexLink, LinkParams
-from agritwin.fleet.messages import RowSpec
+from agritwin.fleet.messages import RowSpec, wire_mode
 from agritwin.fleet.plan import plan_dict, plan_field
 from agritwin.fleet.robot_link import RobotLinkAgent, RobotLinkParams
 from agritwin.fleet.transport import CentralEndpoint, RobotEndpoint
@@ -33,7 +33,6 @@ from agritwin.types import Pose2D
 
 # The loop's "wait" (parked in the headland, for the next row) is the protocol's "hold"; moving into and out of the
 # parking spot are headland manoeuvres.
-TELEMETRY_MODE = {"wait": "hold", "park": "turn", "unpark": "turn", "shift": "turn"}
 # Legs joined by a headland turn run in opposite directions: a released row pointing the same way is reversed.
 SAME_DIRECTION_COS = 0.0
 
@@ -223,7 +222,7 @@ class FleetHarness:
             if (finishing or breaking) and robot_id not in self._signed_off:
                 self._signed_off.add(robot_id)
                 agent.queue_telemetry(now, x_m=pose.x_m, y_m=pose.y_m, heading_rad=pose.yaw_rad,
-                                      mode="done" if finishing else TELEMETRY_MODE.get(loop.mode, loop.mode))
+                                      mode="done" if finishing else wire_mode(loop.mode))
             if finishing and self._confirmed(agent):
                 loop.finish()
             elif loop.waiting and not breaking and loop.legs_completed > 0:
@@ -234,7 +233,7 @@ class FleetHarness:
         # with a new report every second, a lossy link would seldom see none unacknowledged.
         if mission is not None and robot_id not in self._signed_off and now >= self._next_telemetry_s[robot_id]:
             agent.queue_telemetry(now, x_m=pose.x_m, y_m=pose.y_m, heading_rad=pose.yaw_rad,
-                                  mode=TELEMETRY_MODE.get(loop.mode, loop.mode))
+                                  mode=wire_mode(loop.mode))
             self._next_telemetry_s[robot_id] = now + 1.0 / mission.telemetry_rate_hz
         for msg in agent.outgoing(now):
             endpoint.send(msg, now)

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agritwin.model.angles import wrap_angle
+
 POINT_CHUNK = 512
 
 
@@ -40,10 +42,6 @@ def project_onto_polyline(points: np.ndarray, line: np.ndarray) -> Projection:
         out[2][lo:lo + len(q)] = np.arctan2(dk[:, 1], dk[:, 0])
         inside[lo:lo + len(q)] = ~(((k == 0) & (tk <= 0.0)) | ((k == len(a) - 1) & (tk >= 1.0)))
     return Projection(out[0], out[1], out[2], inside)
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ from agritwin.hal.interfaces import ManualClock
 from agritwin.runner.fleet_run import FleetHarness, fleet_plan
 from agritwin.runner.onboard import OnboardHarness
 from agritwin.robot.mission import Mission, RowLeg
-from agritwin.runner.metrics import follow_stats, project_onto_polyline, wrap_angle
+from agritwin.model.angles import wrap_angle
+from agritwin.runner.metrics import follow_stats, project_onto_polyline
 from agritwin.scenario import Scenario, control_params, robot_hal_config
 from agritwin.sim.crop_damage import CropDamage
 from agritwin.sim.spray_scoring import ScoringParams, Trajectory, score_spraying

@@ -9,7 +9,7 @@ import numpy as np
 
 from agritwin.estimation.ekf import initial_state
 from agritwin.estimation.estimator import PoseEstimator
-from agritwin.hal.geodesy import GeoOrigin
+from agritwin.model.geodesy import GeoOrigin
 from agritwin.hal.samples import TruthState
 from agritwin.hal.sim_devices import SimNmeaGps, make_sim_board, sim_board_views
 from agritwin.hal.sim_gps import SimGps, SimGpsParams

@@ -1,6 +1,6 @@
 import numpy as np
 
-from agritwin.hal.geodesy import GeoOrigin, geodetic_to_enu
+from agritwin.model.geodesy import GeoOrigin, geodetic_to_enu
 from agritwin.hal.nmea_stream import NmeaStream
 from agritwin.hal.samples import TruthState
 from agritwin.hal.sim_gps import SimGps, SimGpsParams

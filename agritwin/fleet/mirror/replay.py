@@ -20,11 +20,12 @@ from typing import Optional
 import numpy as np
 
 from agritwin.errors import AgritwinError
-from agritwin.fleet.messages import MODES, ROBOT_ID_PATTERN, Telemetry
+from agritwin.fleet.messages import ROBOT_ID_PATTERN, Telemetry, wire_mode
 from agritwin.fleet.mirror.field_layout import FieldLayout
 from agritwin.fleet.mirror.protocol import WorkReport
-from agritwin.fleet.mirror.run_feed import MODE_ON_WIRE, ON_ROW_MODES, SIM_BATTERY_PCT, row_progress
-from agritwin.runner.metrics import project_onto_polyline, wrap_angle
+from agritwin.fleet.mirror.run_feed import ON_ROW_MODES, SIM_BATTERY_PCT, row_progress
+from agritwin.model.angles import wrap_angle
+from agritwin.runner.metrics import project_onto_polyline
 from agritwin.runner.simrun import TRAJECTORY_COLUMNS
 
 UNKNOWN_TANK_L = 0.0  # not in the trajectory; a replay robot's tanks are not shown (state.MirrorState)
@@ -123,10 +124,10 @@ def replay_messages(samples: list[Sample], layout: FieldLayout, *, metrics: Opti
         if not np.isnan(along[i]):
             done[s.row_id] = max(done.get(s.row_id, 0.0), float(along[i]))
         progress, completed = row_progress(s.row_id, done, lengths)
-        mode = MODE_ON_WIRE.get(s.mode, s.mode)
+        mode = wire_mode(s.mode)
         out.append((s.t_s, Telemetry(robot_id=s.robot_id, seq=0, stamp_s=s.t_s, x_m=s.x_m, y_m=s.y_m,
                                      heading_rad=s.yaw_rad, row_id=s.row_id, progress_pct=progress,
-                                     mode=mode if mode in MODES else "idle", tank_broad_l=UNKNOWN_TANK_L,
+                                     mode=mode, tank_broad_l=UNKNOWN_TANK_L,
                                      tank_narrow_l=UNKNOWN_TANK_L, battery_pct=SIM_BATTERY_PCT,
                                      completed_rows=completed, spray_events=())))
     if metrics is not None:

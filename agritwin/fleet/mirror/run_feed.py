@@ -14,14 +14,13 @@ from typing import Optional
 
 import numpy as np
 
-from agritwin.fleet.messages import MODES, SprayEvent, Telemetry
+from agritwin.fleet.messages import SprayEvent, Telemetry, wire_mode
 from agritwin.fleet.mirror.frames import FrameParams, rows_jpeg
 from agritwin.fleet.mirror.protocol import CameraFrame, WorkReport
 from agritwin.robot.sprayer import SECONDS_PER_MINUTE
 from agritwin.runner.simrun import RunView, rows_done
 
 # The on-board loop's modes that the protocol names otherwise ("wait": at a row end, for the next row).
-MODE_ON_WIRE = {"wait": "hold"}
 ON_ROW_MODES = ("row", "exit")
 SIM_BATTERY_PCT = 100.0
 # Control ticks are sums of float steps: a message due at a tick must not slip to the next one by rounding.
@@ -98,10 +97,10 @@ class RunFeed:
             log = harness.spray.sprayer.log
             events = _spray_events(log[st.sprays_reported:])
             st.sprays_reported = len(log)
-        mode = MODE_ON_WIRE.get(sample[_MODE], sample[_MODE])
+        mode = wire_mode(sample[_MODE])
         return Telemetry(robot_id=rid, seq=0, stamp_s=t_s, x_m=float(sample[_X]), y_m=float(sample[_Y]),
                          heading_rad=float(sample[_YAW]), row_id=row_id, progress_pct=progress,
-                         mode=mode if mode in MODES else "idle", tank_broad_l=float(levels.get("broad", 0.0)),
+                         mode=mode, tank_broad_l=float(levels.get("broad", 0.0)),
                          tank_narrow_l=float(levels.get("narrow", 0.0)), battery_pct=SIM_BATTERY_PCT,
                          completed_rows=completed, spray_events=events)
 

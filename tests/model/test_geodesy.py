@@ -1,8 +1,9 @@
 import math
 
 import numpy as np
+import pytest
 
-from agritwin.hal.geodesy import (WGS84_A_M, WGS84_E2, GeoOrigin, ecef_to_geodetic, enu_to_geodetic,
+from agritwin.model.geodesy import (WGS84_A_M, WGS84_E2, GeoOrigin, ecef_to_geodetic, enu_to_geodetic,
                                   geodetic_to_ecef, geodetic_to_enu)
 
 ORIGIN = GeoOrigin(47.3977, 8.5456, 410.0)
@@ -34,3 +35,18 @@ def test_ecef_of_known_points():
     assert (x, y, z) == (WGS84_A_M, 0.0, 0.0)
     lat, lon, alt = ecef_to_geodetic(0.0, 0.0, 6356752.314245)  # the north pole on the ellipsoid
     assert abs(lat - 90.0) < 1e-9 and abs(alt) < 1e-6
+
+
+def test_one_metre_east_and_north_at_the_equator():
+    # WGS84: 1° of longitude on the equator is 111 319.49 m; 1° of latitude there is 110 574.28 m.
+    o = GeoOrigin(0.0, 0.0, 0.0)
+    lat, lon, _ = enu_to_geodetic(1.0, 0.0, 0.0, origin=o)
+    assert float(lon) == pytest.approx(1.0 / 111319.49, rel=1e-6) and float(lat) == pytest.approx(0.0, abs=1e-12)
+    lat, lon, _ = enu_to_geodetic(0.0, 1.0, 0.0, origin=o)
+    assert float(lat) == pytest.approx(1.0 / 110574.28, rel=1e-5) and float(lon) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_tangent_plane_rises_above_the_ellipsoid_with_distance():
+    # A point 1 km along the plane is about d²/(2R) ≈ 7.8 cm above the ellipsoid.
+    _, _, alt = enu_to_geodetic(1000.0, 0.0, 0.0, origin=GeoOrigin(47.3977, 8.5456, 410.0))
+    assert 0.07 < float(alt) - 410.0 < 0.09
