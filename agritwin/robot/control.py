@@ -135,7 +135,7 @@ class TrackingGains:
     min_speed_mps: float = 0.05
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Command:
     """What the loop asks of the drive this tick. mode: "row" (following row_id), "exit" (past the row end, wheels
     clearing the last plants), "turn" (headland U-turn), "lost" (stopped: vision lost inside a row for too long),
@@ -146,8 +146,8 @@ class Command:
     speed_mps: float
     yaw_rate_radps: float
     mode: str
-    row_id: int | None
-    guidance: RowGuidance | None
+    row_id: int | None = None
+    guidance: RowGuidance | None = None
     steer_source: str = "none"
     leg_index: int | None = None
     progress_m: float | None = None

@@ -147,9 +147,9 @@ class OnboardLoop:
         self._history.append((t_s, odom_pose))
         xy = (odom_pose.x_m, odom_pose.y_m)
         if self._mode == "done":
-            return Command(0.0, 0.0, "done", None, None)
+            return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="done")
         if self._mode == "wait":
-            return Command(0.0, 0.0, "wait", None, None, "none", self._leg)
+            return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="wait", leg_index=self._leg)
         if self._mode in ("park", "unpark", "shift"):
             return self._park_step(odom_pose)
         if self._mode == "turn":
@@ -194,10 +194,11 @@ class OnboardLoop:
             self.legs_completed = self._leg + 1
             if self.dispatched:
                 self._mode = "park" if self._park_target_m() > self._s else "wait"
-                return Command(0.0, 0.0, self._mode, None, guidance, "none", self._leg)
+                return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode=self._mode, guidance=guidance,
+                               leg_index=self._leg)
             if self._leg == len(self._paths) - 1:
                 self._mode = "done"
-                return Command(0.0, 0.0, "done", None, guidance)
+                return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="done", guidance=guidance)
             odom_pose = self._corrected(raw_odom)
             self._start_turn()
             return self._turn_step(odom_pose) or self.step(t_s, frame, raw_odom)
@@ -276,17 +277,20 @@ class OnboardLoop:
                    else abs(self._s - target) <= p.turn_end_tolerance_m)
         if arrived and self._mode == "unpark":
             self._start_turn()
-            return self._turn_step(pose) or Command(0.0, 0.0, "turn", None, None, "odometry", self._leg)
+            return self._turn_step(pose) or Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="turn",
+                                                    steer_source="odometry", leg_index=self._leg)
         if arrived:
             self._mode = "wait"
-            return Command(0.0, 0.0, "wait", None, None, "none", self._leg)
+            return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="wait", leg_index=self._leg)
         if self._s < target:
             yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=0.0, speed_mps=v, gains=p.turn_gains)
-            return Command(v, yaw_rate, self._mode, None, None, "odometry", self._leg, None, lateral, heading)
+            return Command(speed_mps=v, yaw_rate_radps=yaw_rate, mode=self._mode, steer_source="odometry",
+                           leg_index=self._leg, lateral_m=lateral, heading_rad=heading)
         # Reversing is driving forward, facing backwards, on the reversed path: the heading error is the same and
         # left and right swap.
         yaw_rate = tracking_yaw_rate(-lateral, heading, curvature_1pm=0.0, speed_mps=v, gains=p.turn_gains)
-        return Command(-v, yaw_rate, self._mode, None, None, "odometry", self._leg, None, lateral, heading)
+        return Command(speed_mps=-v, yaw_rate_radps=yaw_rate, mode=self._mode, steer_source="odometry",
+                       leg_index=self._leg, lateral_m=lateral, heading_rad=heading)
 
     def preview_turn(self, leg: RowLeg) -> TurnPlan:
         """The headland turn `release(leg)` would drive now (field frame, on the loop's corrected odometry), without
@@ -329,14 +333,17 @@ class OnboardLoop:
         heading = wrap_angle(foot.heading_rad - pose.yaw_rad) + self._bias_rad
         source = "vision" if self._bias_valid and self._lost_frames == 0 else "odometry"
         if self._mode == "lost":
-            return Command(0.0, 0.0, "lost", row_id, guidance, "none", self._leg, self._s, lateral, heading)
+            return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="lost", row_id=row_id, guidance=guidance,
+                           leg_index=self._leg, progress_m=self._s, lateral_m=lateral, heading_rad=heading)
         v = self.mission.speed_mps
         if self._mode == "exit":
             # Arrive at the turn at the speed it will be driven, so the first arc is not overshot.
             v = min(v, self._turn_entry_speed(self._leg))
         kappa = self._paths[self._leg].curvature(self._s + v * p.curvature_preview_s)
         yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=kappa, speed_mps=v, gains=p.row_gains)
-        return Command(v, yaw_rate, self._mode, row_id, guidance, source, self._leg, self._s, lateral, heading)
+        return Command(speed_mps=v, yaw_rate_radps=yaw_rate, mode=self._mode, row_id=row_id, guidance=guidance,
+                       steer_source=source, leg_index=self._leg, progress_m=self._s, lateral_m=lateral,
+                       heading_rad=heading)
 
     def _reset_vision(self) -> None:
         self._bias_m, self._bias_rad, self._bias_valid = 0.0, 0.0, False
@@ -496,7 +503,8 @@ class OnboardLoop:
         if abs(heading) > p.pivot_heading_rad:
             # Far off the path's direction: turn on the spot first (a skid-steer can), then drive on.
             yaw_rate = math.copysign(p.turn_yaw_rate_share * p.max_yaw_rate_radps, heading)
-            return Command(0.0, yaw_rate, "turn", None, None, "odometry", self._leg, None, lateral, heading)
+            return Command(speed_mps=0.0, yaw_rate_radps=yaw_rate, mode="turn", steer_source="odometry",
+                           leg_index=self._leg, lateral_m=lateral, heading_rad=heading)
         v = min(p.turn_speed_mps, self.mission.speed_mps)
         ahead = path.curvature(np.linspace(self._turn_s, self._turn_s + v * p.curvature_preview_s + p.turn_path_step_m,
                                            4))
@@ -505,4 +513,5 @@ class OnboardLoop:
             v = min(v, p.turn_yaw_rate_share * p.max_yaw_rate_radps / kappa_max)
         kappa = path.curvature(self._turn_s + v * p.curvature_preview_s)
         yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=kappa, speed_mps=v, gains=p.turn_gains)
-        return Command(v, yaw_rate, "turn", None, None, "odometry", self._leg, None, lateral, heading)
+        return Command(speed_mps=v, yaw_rate_radps=yaw_rate, mode="turn", steer_source="odometry",
+                       leg_index=self._leg, lateral_m=lateral, heading_rad=heading)
