@@ -22,6 +22,7 @@ from agritwin.runner.fleet_run import FleetHarness, fleet_plan
 from agritwin.runner.onboard import OnboardHarness
 from agritwin.robot.mission import Mission, RowLeg
 from agritwin.model.angles import wrap_angle
+from agritwin.model.trajectory import ROW_DONE_MARGIN_M, TRAJECTORY_COLUMNS, rows_done  # noqa: F401 (re-exported)
 from agritwin.runner.metrics import follow_stats, project_onto_polyline
 from agritwin.scenario import Scenario, control_params, robot_hal_config
 from agritwin.sim.crop_damage import CropDamage
@@ -34,17 +35,6 @@ from agritwin.sim.robot_urdf import agribot_urdf_path
 from agritwin.sim.world import robot_base_poses, robot_ground_transform
 from agritwin.types import Frame
 
-ROW_DONE_MARGIN_M = 0.25
-
-
-def rows_done(max_along: dict[int, float], lengths: dict[int, float]) -> set[int]:
-    """The rows driven to within ROW_DONE_MARGIN_M of their end (max_along: the furthest reached along each)."""
-    return {row for row, along in max_along.items() if along >= lengths[row] - ROW_DONE_MARGIN_M}
-
-TRAJECTORY_COLUMNS = (
-    "time_s", "robot", "x_m", "y_m", "yaw_rad", "est_offset_m", "est_heading_rad", "confidence",
-    "cmd_speed_mps", "cmd_yaw_rate_radps", "mode", "row_id", "cte_m", "heading_err_rad",
-)
 
 
 @dataclass

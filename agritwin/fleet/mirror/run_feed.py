@@ -10,7 +10,7 @@ down (fleet runs) stops talking, as a real one would. The simulated robot has no
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
@@ -18,7 +18,10 @@ from agritwin.fleet.messages import SprayEvent, Telemetry, wire_mode
 from agritwin.fleet.mirror.frames import FrameParams, rows_jpeg
 from agritwin.fleet.mirror.protocol import CameraFrame, WorkReport
 from agritwin.robot.sprayer import SECONDS_PER_MINUTE
-from agritwin.runner.simrun import RunView, rows_done
+from agritwin.model.trajectory import rows_done
+
+if TYPE_CHECKING:
+    from agritwin.runner.simrun import RunView
 
 # The on-board loop's modes that the protocol names otherwise ("wait": at a row end, for the next row).
 ON_ROW_MODES = ("row", "exit")
