@@ -12,10 +12,15 @@ import numpy as np
 from agritwin.config import SCENARIOS_DIR
 from agritwin.envs.params import OBS_MODES, ActionParams, EnvError, FeatureParams, RewardParams, StartParams
 from agritwin.envs.rowband import RowBand, RowBandParams, row_half_width_m
+from agritwin.hal.samples import TruthState
+from agritwin.hal.sim_direct import DirectEncoders
+from agritwin.hal.sim_encoders import SimEncoderParams
 from agritwin.sim.crop_damage import CropDamage
 from agritwin.perception.guidance import NO_GUIDANCE
 from agritwin.robot.mission import Mission
+from agritwin.robot.odometry import WheelOdometer
 from agritwin.robot.vision import camera_guidance
+from agritwin.runner.onboard import drive_geometry
 from agritwin.runner.simrun import build_missions
 from agritwin.scenario import Scenario, control_params, load_scenario
 from agritwin.sim.setup import build_sim
@@ -79,7 +84,7 @@ class RowFollowEnv(gym.Env):
 
     `info`: `cte_m` (true signed cross-track error, > 0 left of the row), `heading_error_rad`, `along_m`,
     `row_length_m`, `time_s`, `frame_stamp_s` (when the observed frame was taken), `odom_x_m`, `odom_y_m`,
-    `odom_yaw_rad` (wheel odometry), `plants_damaged` (so far), `row_completed`, and with `obs="features"`
+    `odom_yaw_rad` (wheel odometry from the simulated encoders, as the on-board robot integrates it), `plants_damaged` (so far), `row_completed`, and with `obs="features"`
     `guidance` (the navigation unit's full `RowGuidance`, including `crop_ahead_m`).
 
     ## Arguments
@@ -164,6 +169,9 @@ class RowFollowEnv(gym.Env):
         self._damage = CropDamage(s.field, self._robot.wheel_contact_points())
         self._t0 = s.world.time_s
         self._t = 0.0
+        # The wheel encoders as the runner's HAL has them (50 Hz counts), integrated as the on-board robot does.
+        self._encoders = DirectEncoders(SimEncoderParams(wheel_radius_m=self._robot.params.wheel_radius_m))
+        self._odometer = WheelOdometer(drive_geometry(self._robot), self.start_pose)
         self._next_cam, self._next_ctl = 0.0, 0.0
         self._frame: Frame | None = None
         self._guidance: tuple[float, RowGuidance] | None = None
@@ -195,8 +203,13 @@ class RowFollowEnv(gym.Env):
         while True:
             self._setup.world.step()
             self._t = self._setup.world.time_s - self._t0
+            wheels = self._robot.wheel_odometry()
+            # The encoders count wheel turns only: the pose fields are not read.
+            self._encoders.feed(TruthState(stamp_s=self._t, x_m=0.0, y_m=0.0, yaw_rad=0.0,
+                                           left_wheel_m=wheels.left_distance_m, right_wheel_m=wheels.right_distance_m))
             if self._tick():
                 break
+        self._odometer.update(self._encoders.read())
         pose = self._robot.pose()
         self._state = st = self.band.state(pose)
         new_damage = self._damage.update(np.array([pose.x_m, pose.y_m]), self._robot.wheel_contact_points())
@@ -246,7 +259,7 @@ class RowFollowEnv(gym.Env):
         return np.clip(feats, space.low, space.high).astype(np.float32)
 
     def _info(self, new_damage: int) -> dict[str, Any]:
-        odom = self._robot.wheel_odometry().pose
+        odom = self._odometer.pose
         st = self._state
         info = {"cte_m": st.cte_m, "heading_error_rad": st.heading_error_rad, "along_m": st.along_m,
                 "row_length_m": self.band.length_m, "time_s": self._t, "frame_stamp_s": self._cam_tick[0],
