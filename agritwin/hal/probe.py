@@ -25,12 +25,13 @@ def probe(path: Path | str, *, seconds: float, clock: Callable[[], float] = time
     hal = open_hal(config, rng=np.random.default_rng(0), clock=clock, **kwargs)
     try:
         yield f"{path}: opened {', '.join(f'{k} ({s.driver})' for k, s in config.devices.items()) or 'no devices'}"
-        imu, fixes, frames = [], [], []
+        imu, fixes, frames, counts = [], [], [], []
         start = clock()
         while clock() - start < seconds:
             hal.feed(TruthState(stamp_s=clock() - start, x_m=0.0, y_m=0.0, yaw_rad=0.0))
             imu += hal.imu.read() if hal.imu is not None else []
             fixes += hal.gps.read() if hal.gps is not None else []
+            counts += hal.encoders.read() if hal.encoders is not None else []
             frame = hal.camera.read() if hal.camera is not None else None
             if frame is not None:
                 frames.append(frame)
@@ -40,6 +41,9 @@ def probe(path: Path | str, *, seconds: float, clock: Callable[[], float] = time
             yield _imu_line(imu, elapsed)
         if hal.gps is not None:
             yield _gps_line(fixes, elapsed, hal.gps)
+        if hal.encoders is not None:
+            last = f", last left {counts[-1].left_ticks} right {counts[-1].right_ticks}" if counts else ""
+            yield f"encoders: {len(counts)} readings in {elapsed:.1f} s ({len(counts) / elapsed:.0f} Hz){last}"
         if hal.camera is not None:
             shape = f", {frames[-1].rgb.shape[1]}×{frames[-1].rgb.shape[0]} px" if frames else ""
             yield f"camera: {len(frames)} frames in {elapsed:.1f} s ({len(frames) / elapsed:.1f} fps){shape}"

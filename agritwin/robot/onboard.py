@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from agritwin.camera_model import CameraModel
+from agritwin.errors import DeviceError
 from agritwin.estimation.ekf import initial_state
 from agritwin.estimation.estimator import PoseEstimator
 from agritwin.model.geodesy import GeoOrigin
@@ -58,9 +59,9 @@ class OnboardParams:
 
 class OnboardRobot:
     def __init__(self, hal, clock: Clock, mission: Mission, *, params: OnboardParams) -> None:
-        if hal.camera is None or hal.encoders is None or hal.drive is None:
-            missing = [k for k in ("camera", "encoders", "drive") if getattr(hal, k) is None]
-            raise ValueError(f"robot {mission.robot_id}: the HAL has no {', '.join(missing)}")
+        missing = [k for k in ("camera", "encoders", "drive") if getattr(hal, k) is None]
+        if missing:
+            raise DeviceError(f"robot {mission.robot_id}: the HAL has no {', '.join(missing)}")
         self.hal = hal
         self.clock = clock
         self.mission = mission
@@ -76,11 +77,11 @@ class OnboardRobot:
                                   bias_sigma_radps=START_GYRO_BIAS_SIGMA_RADPS)
             self.estimator = PoseEstimator(state, origin=p.origin)
         if hal.gps is not None and (self.estimator is None or p.origin is None):
-            raise ValueError(f"robot {mission.robot_id}: a GPS needs an IMU and the field's WGS84 origin")
+            raise DeviceError(f"robot {mission.robot_id}: a GPS needs an IMU and the field's WGS84 origin")
         self.spray: Optional[SprayController] = None
         if p.spraying:
             if hal.sprayer is None:
-                raise ValueError(f"robot {mission.robot_id}: spraying without a sprayer in the HAL")
+                raise DeviceError(f"robot {mission.robot_id}: spraying without a sprayer in the HAL")
             sprayer = SpotSprayer(p.nozzle, ScheduleParams(), dict(p.tank_levels_l))
             self.spray = SprayController(tracker=WeedTracker(p.camera, TrackerParams()), sprayer=sprayer)
         self._pending: list[SprayCommand] = []

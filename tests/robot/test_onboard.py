@@ -95,3 +95,15 @@ def test_onboard_robot_drives_sprays_and_perceives_once_per_frame(monkeypatch):
     clock.set(0.46)
     robot.service_sprayer()
     assert sprays == [(0.46, 1 << 3, pytest.approx(0.14))] and robot._pending == []
+
+
+def test_a_hal_without_encoders_or_drive_is_one_device_error():
+    from agritwin.errors import DeviceError
+
+    clock = ManualClock(0.0)
+    hal = _hal(clock, [], [], [0, 0])
+    hal.encoders = None
+    mission = Mission("r1", (RowLeg(0, np.array([[0.0, 0.0], [5.0, 0.0]])),), speed_mps=0.5, headland_width_m=3.0)
+    params = OnboardParams(camera=CameraModel(), drive=GEOMETRY, start_pose=Pose2D(0.0, 0.0, 0.0))
+    with pytest.raises(DeviceError, match="robot r1: the HAL has no encoders"):
+        OnboardRobot(hal, clock, mission, params=params)
