@@ -17,7 +17,9 @@ import numpy as np
 
 from agritwin.types import Frame
 
-from .board import STANDARD_GRAVITY_MPS2, ArduinoBoard, BoardDrive, BoardGps, BoardImu, DriveParams
+from .board import (STANDARD_GRAVITY_MPS2, ArduinoBoard, BoardDrive, BoardEncoders, BoardGps, BoardImu, BoardSprayer,
+                    DriveParams)
+from .protocol import SPRAY_MAX_MS
 from .firmware_board import FirmwareBoard, FirmwareParams, SensorInput
 from .port import ReconnectingPort
 from .samples import TruthState
@@ -57,18 +59,21 @@ def sensed(truth: TruthState, *, params: SimImuParams, rng: np.random.Generator)
 class FirmwareSimBoard:
     def __init__(self, board: FirmwareBoard, *, imu: SimImuParams, rng: np.random.Generator,
                  gps: Optional[SimGps] = None, encoders: EncoderParams = EncoderParams(),
-                 on_drive: Optional[Callable[[int, int], None]] = None, step_s: float = FIRMWARE_STEP_S) -> None:
+                 on_drive: Optional[Callable[[int, int], None]] = None,
+                 on_spray_s: Optional[Callable[[int, float], None]] = None, step_s: float = FIRMWARE_STEP_S) -> None:
         self.board = board
         self.imu = imu
         self.rng = rng
         self.gps = gps
         self.encoders = encoders
         self.on_drive = on_drive
+        self.on_spray_s = on_spray_s
         self.step_s = step_s
         self._t_s = 0.0
         self._t_wheels_s = 0.0
         self._wheel_m = [0.0, 0.0]
         self._drive = (0, 0)
+        self._valves = 0
 
     def feed(self, truth: TruthState) -> None:
         dt_s = truth.stamp_s - self._t_wheels_s
@@ -92,6 +97,20 @@ class FirmwareSimBoard:
             self._drive = drive
             if self.on_drive is not None:
                 self.on_drive(*drive)
+        if pins.valve_mask != self._valves:
+            self._valves_changed(pins.valve_mask)
+
+    def _valves_changed(self, mask: int) -> None:
+        # The world's valves follow the board's valve pins: a pin that rises opens its valve until it falls (the
+        # longest opening a SPRAY frame can ask for, closed early by the falling pin).
+        opened, closed = mask & ~self._valves, self._valves & ~mask
+        self._valves = mask
+        if self.on_spray_s is None:
+            return
+        if opened:
+            self.on_spray_s(opened, SPRAY_MAX_MS / 1000.0)
+        if closed:
+            self.on_spray_s(closed, 0.0)
 
     def close(self) -> None:
         self.board.close()
@@ -99,14 +118,18 @@ class FirmwareSimBoard:
 
 def open_firmware_hal(*, imu: SimImuParams, gps: Optional[SimGps], rng: np.random.Generator,
                       clock: Callable[[], float], on_drive: Callable[[int, int], None],
-                      max_wheel_speed_mps: float, params: FirmwareParams = FirmwareParams()):
-    """(sim_feed, imu, gps, drive, closers) for a robot whose board runs the firmware: the world feeds sim_feed, the
-    on-board code holds the host driver's views."""
+                      on_spray_s: Callable[[int, float], None], max_wheel_speed_mps: float,
+                      encoders: EncoderParams = EncoderParams(), params: FirmwareParams = FirmwareParams()):
+    """(sim_feed, devices, closers) for a robot whose board runs the firmware: the world feeds sim_feed, the
+    on-board code holds the host driver's views (devices: imu, gps, encoders, drive, sprayer)."""
     board = FirmwareBoard(params)
-    sim = FirmwareSimBoard(board, imu=imu, rng=rng, gps=gps, on_drive=on_drive)
+    sim = FirmwareSimBoard(board, imu=imu, rng=rng, gps=gps, encoders=encoders, on_drive=on_drive,
+                           on_spray_s=on_spray_s)
     host = ArduinoBoard(ReconnectingPort(board.open_port, name=f"firmware:{board.pty_path}"), clock=clock)
-    gps_view = BoardGps(host) if gps is not None else None
-    return sim, BoardImu(host), gps_view, BoardDrive(host, DriveParams(max_wheel_speed_mps)), [host, sim]
+    devices = {"imu": BoardImu(host), "gps": BoardGps(host) if gps is not None else None,
+               "encoders": BoardEncoders(host), "drive": BoardDrive(host, DriveParams(max_wheel_speed_mps)),
+               "sprayer": BoardSprayer(host)}
+    return sim, devices, [host, sim]
 
 
 __all__ = ["EncoderParams", "FirmwareSimBoard", "open_firmware_hal", "sensed"]

@@ -17,11 +17,13 @@ import numpy as np
 from agritwin.fleet.central import CentralParams
 from agritwin.fleet.link import LinkParams
 from agritwin.fleet.robot_link import RobotLinkParams
-from agritwin.robot.loop import OnboardLoop
+from agritwin.hal.interfaces import ManualClock
 from agritwin.runner.fleet_run import FleetHarness, fleet_plan
 from agritwin.runner.onboard import OnboardHarness
 from agritwin.robot.mission import Mission, RowLeg
-from agritwin.runner.metrics import follow_stats, project_onto_polyline, wrap_angle
+from agritwin.model.angles import wrap_angle
+from agritwin.model.trajectory import ROW_DONE_MARGIN_M, TRAJECTORY_COLUMNS, rows_done  # noqa: F401 (re-exported)
+from agritwin.runner.metrics import follow_stats, project_onto_polyline
 from agritwin.scenario import Scenario, control_params, robot_hal_config
 from agritwin.sim.crop_damage import CropDamage
 from agritwin.sim.spray_scoring import ScoringParams, Trajectory, score_spraying
@@ -33,17 +35,6 @@ from agritwin.sim.robot_urdf import agribot_urdf_path
 from agritwin.sim.world import robot_base_poses, robot_ground_transform
 from agritwin.types import Frame
 
-ROW_DONE_MARGIN_M = 0.25
-
-
-def rows_done(max_along: dict[int, float], lengths: dict[int, float]) -> set[int]:
-    """The rows driven to within ROW_DONE_MARGIN_M of their end (max_along: the furthest reached along each)."""
-    return {row for row, along in max_along.items() if along >= lengths[row] - ROW_DONE_MARGIN_M}
-
-TRAJECTORY_COLUMNS = (
-    "time_s", "robot", "x_m", "y_m", "yaw_rad", "est_offset_m", "est_heading_rad", "confidence",
-    "cmd_speed_mps", "cmd_yaw_rate_radps", "mode", "row_id", "cte_m", "heading_err_rad",
-)
 
 
 @dataclass
@@ -168,10 +159,6 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                                   release_ahead_rows=(CentralParams.release_ahead_rows
                                                       if fs.offline_policy == "continue_released" else 0)),
             robot=RobotLinkParams(offline_policy=fs.offline_policy), control=params)
-    loops = {rid: OnboardLoop(missions[rid], setup.cameras[rid].model, setup.start_poses[rid], params=params,
-                              dispatched=plan is not None,
-                              turn_zone_m=fleet.layout.turn_zone_m if fleet is not None else None)
-             for rid in setup.robots}
     clearance = RobotClearance()
     records = {rid: RobotRecord(rid, CropDamage(fm, r.wheel_contact_points())) for rid, r in setup.robots.items()}
     row_lines = {r.index: r.centerline for r in fm.rows}
@@ -181,7 +168,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     next_cam, next_ctl = 0.0, 0.0
     tick_pose: dict[str, tuple[float, np.ndarray]] = {}
     rendered: dict[str, Frame] = {}
-    clock = [0.0]
+    clock = ManualClock(0.0)
     pool = _render_pool(scenario, setup) if scenario.render_workers > 0 else None
     submitted: dict[str, float] = {}
 
@@ -210,11 +197,13 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
 
     harnesses = {}
     for spec in scenario.robots:
-        hal_config = robot_hal_config(scenario, field_spec, spec)
-        harnesses[spec.id] = OnboardHarness(
-            loops[spec.id], setup.robots[spec.id], setup.start_poses[spec.id], frame_source=frame_source(spec.id),
-            clock=lambda: clock[0], hal_config=hal_config, transport=scenario.transport, rng=setup.hal_rngs[spec.id],
-            spraying=scenario.spraying, camera=setup.cameras[spec.id].model)
+        rid = spec.id
+        harnesses[rid] = OnboardHarness(
+            setup.robots[rid], missions[rid], setup.start_poses[rid], frame_source=frame_source(rid), clock=clock,
+            camera=setup.cameras[rid].model, hal_config=robot_hal_config(scenario, field_spec, spec),
+            transport=scenario.transport, rng=setup.hal_rngs[rid], spraying=scenario.spraying, control=params,
+            dispatched=plan is not None, turn_zone_m=fleet.layout.turn_zone_m if fleet is not None else None)
+    loops = {rid: h.loop for rid, h in harnesses.items()}
     last_xy = {rid: np.array([r.pose().x_m, r.pose().y_m]) for rid, r in setup.robots.items()}
     view = RunView(fm, records, harnesses, rendered, missions, fleet)
     wall0 = time.perf_counter()
@@ -253,7 +242,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                     progress(t, duration, time.perf_counter() - wall0)
             world.step()
             t = world.time_s - t0_sim
-            clock[0] = t
+            clock.set(t)
             for h in harnesses.values():
                 h.world_step(t, world.dt_s)
     except KeyboardInterrupt:

@@ -10,18 +10,20 @@ down (fleet runs) stops talking, as a real one would. The simulated robot has no
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
-from agritwin.fleet.messages import MODES, SprayEvent, Telemetry
+from agritwin.fleet.messages import SprayEvent, Telemetry, wire_mode
 from agritwin.fleet.mirror.frames import FrameParams, rows_jpeg
 from agritwin.fleet.mirror.protocol import CameraFrame, WorkReport
 from agritwin.robot.sprayer import SECONDS_PER_MINUTE
-from agritwin.runner.simrun import RunView, rows_done
+from agritwin.model.trajectory import rows_done
+
+if TYPE_CHECKING:
+    from agritwin.runner.simrun import RunView
 
 # The on-board loop's modes that the protocol names otherwise ("wait": at a row end, for the next row).
-MODE_ON_WIRE = {"wait": "hold"}
 ON_ROW_MODES = ("row", "exit")
 SIM_BATTERY_PCT = 100.0
 # Control ticks are sums of float steps: a message due at a tick must not slip to the next one by rounding.
@@ -84,8 +86,10 @@ class RunFeed:
             if frame is not None and frame.stamp_s != st.frame_stamp_s and t_s >= st.next_frame_s - TICK_TOLERANCE_S:
                 st.next_frame_s = t_s + 1.0 / self.params.frame_rate_hz
                 st.frame_stamp_s = frame.stamp_s
+                seen = harness.onboard.perception
+                rows = seen.rows if seen is not None and seen.stamp_s == frame.stamp_s else None
                 self.client.send(CameraFrame(robot_id=rid, seq=0, stamp_s=frame.stamp_s,
-                                             jpeg=rows_jpeg(frame.rgb, params=self.params.frame)))
+                                             jpeg=rows_jpeg(frame.rgb, params=self.params.frame, rows=rows)))
 
     def _telemetry(self, rid, t_s, sample, rec, harness, lengths, st: _Robot) -> Telemetry:
         row_id = sample[_ROW]
@@ -96,10 +100,10 @@ class RunFeed:
             log = harness.spray.sprayer.log
             events = _spray_events(log[st.sprays_reported:])
             st.sprays_reported = len(log)
-        mode = MODE_ON_WIRE.get(sample[_MODE], sample[_MODE])
+        mode = wire_mode(sample[_MODE])
         return Telemetry(robot_id=rid, seq=0, stamp_s=t_s, x_m=float(sample[_X]), y_m=float(sample[_Y]),
                          heading_rad=float(sample[_YAW]), row_id=row_id, progress_pct=progress,
-                         mode=mode if mode in MODES else "idle", tank_broad_l=float(levels.get("broad", 0.0)),
+                         mode=mode, tank_broad_l=float(levels.get("broad", 0.0)),
                          tank_narrow_l=float(levels.get("narrow", 0.0)), battery_pct=SIM_BATTERY_PCT,
                          completed_rows=completed, spray_events=events)
 
