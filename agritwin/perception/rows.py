@@ -6,13 +6,17 @@ Pixel coordinates: x is the image column, y the image row (down), pixel centres 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Literal
 
+import cv2
 import numpy as np
 from numba import njit
 
+from agritwin.perception.confidence import ConfidenceParams, calibrated, confidence_features, row_contrast
 from agritwin.perception.greenness import GreennessParams, binarize, excess_green
 from agritwin.perception.hough import HoughParams, hough_lines
+from agritwin.perception.pencil import PencilParams, RowPrior, detect_pencil, row_polynomial
 from agritwin.perception.row_grid import GridParams, RowGrid, _own_fits_kernel, _unit_steps, fit_row_grid
 from agritwin.perception.row_seeds import SeedParams, straight_rows
 from agritwin.perception.rowfit import FitParams, eval_curve, fit_rows
@@ -22,7 +26,16 @@ from agritwin.perception.strips import LocalizationPoints, StripParams, localiza
 @dataclass(frozen=True)
 class RowParams:
     """All parameters of the row detector, one dataclass per stage (the paper's k, G_T, D_T, strip count and Hough
-    angle range live in `greenness`, `strips` and `hough`)."""
+    angle range live in `greenness`, `strips` and `hough`).
+
+    method: "pencil" the perspective detector (`pencil.py`); "grid" the strips → Hough → row grid pipeline;
+    "paper" the paper's pipeline alone (strips → Hough, one straight row per line). confidence: the calibrated
+    model that turns a detection's features into its confidence (all weights 0: the share of strips / height
+    bands where the centre row was seen, uncalibrated)."""
+
+    method: Literal["pencil", "grid", "paper"] = "grid"
+    pencil: PencilParams = field(default_factory=PencilParams)
+    confidence: ConfidenceParams = field(default_factory=ConfidenceParams)
 
     greenness: GreennessParams = field(default_factory=GreennessParams)
     strips: StripParams = field(default_factory=StripParams)
@@ -57,8 +70,10 @@ class CropRow:
 
 @dataclass(frozen=True)
 class RowDetection:
-    """Rows left to right; `center` is the robot's own row (nearest the image centre-line at the bottom) or None.
-    confidence in [0, 1]: the share of strips in which the centre row was actually seen."""
+    """Rows left to right; `center` is the robot's own row (nearest the image centre-line at the bottom, or the
+    prior's own row) or None. confidence in [0, 1]: the calibrated probability that the centre row is right (see
+    `confidence.py`). support: the share of strips (height bands) in which the centre row was seen; contrast: the
+    mask's green share along the rows minus between them; cover: the mask's vegetation share."""
 
     rows: list[CropRow]
     center: CropRow | None
@@ -68,6 +83,9 @@ class RowDetection:
     strip_bounds_px: np.ndarray
     points: LocalizationPoints
     excess_green: np.ndarray | None = None  # the eq. 1 greyscale the rows were found in (for guidance refinement)
+    support: float = 0.0
+    contrast: float = 0.0
+    cover: float = 0.0
 
     @property
     def center_index(self) -> int | None:
@@ -112,24 +130,77 @@ def _check_rgb(rgb) -> np.ndarray:
     return np.ascontiguousarray(rgb)
 
 
-def detect_rows(rgb: np.ndarray, params: RowParams | None = None) -> RowDetection:
-    """Crop rows of an H×W×3 uint8 RGB frame of any size."""
+def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowPrior | None = None) -> RowDetection:
+    """Crop rows of an H×W×3 uint8 RGB frame of any size. prior: what the robot knows of its camera and row
+    spacing (`pencil.prior_from_camera`), so its own row is looked for where rows must be (pencil method only)."""
     p = params or _DEFAULT_PARAMS
     rgb = _check_rgb(rgb)
+    if p.method == "pencil":
+        det = _pencil_rows(rgb, p, prior)
+    elif p.method in ("grid", "paper"):
+        det = _strip_rows(rgb, p)
+    else:
+        raise ValueError(f"RowParams.method must be 'pencil', 'grid' or 'paper', got {p.method!r}")
+    if any(p.confidence.weights):
+        det = replace(det, confidence=calibrated(confidence_features(det), p.confidence))
+    return det
+
+
+def _pencil_rows(rgb: np.ndarray, p: RowParams, prior: RowPrior | None) -> RowDetection:
+    height, width = rgb.shape[:2]
+    exg = excess_green(rgb)
+    bounds = np.array([0, height], np.int64)
+    empty = LocalizationPoints(np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.zeros(0))
+    pencil = detect_pencil(rgb, params=p.pencil, prior=prior)
+    if pencil is None:
+        return RowDetection([], None, 0.0, width, height, bounds, empty, exg)
+    rows = []
+    no_points = np.zeros((0, 2))
+    for i in range(len(pencil.ks)):
+        coeffs, y_range = row_polynomial(pencil, i)
+        x_top, x_bot = eval_curve(coeffs, y_range[0], y_range), eval_curve(coeffs, y_range[1], y_range)
+        # The chord as a Hough-style line: theta the direction from the x axis, rho = x·sin θ − y·cos θ.
+        theta = float(np.arctan2(y_range[1] - y_range[0], x_bot - x_top)) % np.pi
+        rho = float(x_bot * np.sin(theta) - y_range[1] * np.cos(theta))
+        rows.append(CropRow(coeffs, y_range, rho, theta, no_points, no_points))
+    bottom = np.array([r.x_at(height - 1) for r in rows])
+    # A row of the lattice that crosses the frame nowhere is not reported.
+    inside = [i for i, r in enumerate(rows)
+              if np.any((r.x_at(np.linspace(r.y_range_px[0], height - 1, 8)) >= 0)
+                        & (r.x_at(np.linspace(r.y_range_px[0], height - 1, 8)) <= width - 1))]
+    own = (width - 1) / 2 if prior is None else prior.own_row_px
+    c_all = int(np.argmin(np.abs(bottom - own)))
+    rows_in = [rows[i] for i in inside] if c_all in inside else rows
+    center = rows[c_all]
+    return RowDetection(rows_in, center, pencil.support, width, height, bounds, empty, exg,
+                        support=pencil.support, contrast=pencil.contrast, cover=pencil.cover)
+
+
+def _strip_rows(rgb: np.ndarray, p: RowParams) -> RowDetection:
     height, width = rgb.shape[:2]
     exg = excess_green(rgb)
     mask = binarize(exg, params=p.greenness)
     bounds = strip_bounds(height, n_strips=p.strips.n_strips)
     n_strips = len(bounds) - 1
+    grid_on = p.grid.enabled and p.method == "grid"
     # The grid is fitted through denser localization points than the paper's strips: more strips give each
     # row more support, and the grid's row assignment keeps the extra noise out. Both sets come from one pass.
-    counts = (p.strips.n_strips, p.grid.n_strips) if p.grid.enabled else (p.strips.n_strips,)
+    counts = (p.strips.n_strips, p.grid.n_strips) if grid_on else (p.strips.n_strips,)
     point_sets = localization_point_sets(mask, counts, params=p.strips)
     points = point_sets[0]
     lines = hough_lines(points.x_px, points.y_px, points.strip, n_strips=n_strips, width_px=width, params=p.hough)
     rows: list[CropRow] = []
     bottom = None
-    if p.grid.enabled and lines:
+    if p.method == "paper":
+        # The paper's result: each Hough line is a straight row.
+        y_range = (0.0, float(height - 1))
+        for ln in lines:
+            s, c = np.sin(ln.theta_rad), np.cos(ln.theta_rad)
+            rows.append(CropRow(np.array([c / s, ln.rho_px / s]), y_range, ln.rho_px, ln.theta_rad,
+                                np.stack([points.x_px[ln.inliers], points.y_px[ln.inliers]], axis=1),
+                                np.zeros((0, 2))))
+        rows.sort(key=lambda r: r.x_at(height - 1))
+    if grid_on and lines:
         seeds = straight_rows(points, lines, params=p.seeds)
         grid = fit_row_grid(point_sets[1], seeds, height_px=height, mask=mask, params=p.grid)
         if grid is not None:
@@ -141,13 +212,15 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None) -> RowDetectio
                         np.stack([points.x_px[c.point_index], points.y_px[c.point_index]], axis=1),
                         np.stack([c.fill_x_px, c.fill_y_px], axis=1))
                 for c in fit_rows(points, lines, n_strips=n_strips, width_px=width, params=p.fit)]
-    center, confidence = None, 0.0
+    center, support = None, 0.0
     if rows:
         if bottom is None:
             bottom = np.array([r.x_at(height - 1) for r in rows])
         center = rows[int(np.argmin(np.abs(bottom - (width - 1) / 2)))]
-        confidence = min(1.0, len(np.unique(center.points_xy[:, 1])) / n_strips)
-    return RowDetection(rows, center, confidence, width, height, bounds, points, exg)
+        support = min(1.0, len(np.unique(center.points_xy[:, 1])) / n_strips)
+    contrast = row_contrast(mask, rows)
+    return RowDetection(rows, center, support, width, height, bounds, points, exg, support=support,
+                        contrast=contrast, cover=float(cv2.mean(mask)[0]))
 
 
 def _grid_rows(grid: RowGrid, points: LocalizationPoints, *, width_px: int,

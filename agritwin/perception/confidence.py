@@ -1,0 +1,86 @@
+"""A calibrated confidence for a row detection: a logistic model on a few features of the detection.
+
+The weights are chosen by cross-validation over crbd-train ∪ crdld-shared (`benchmarks/nav_cv.py`, folds by photo)
+and stored in `ConfidenceParams`; the fit itself (`fit_logistic`) is here so the benchmark and the constants agree.
+Features (all scale-free, so any image size works): the detector's own support measure (share of heights where
+the centre row was seen), the lattice contrast of the mask along the rows against between them, the vegetation
+cover of the mask, the number of rows found (capped), and how far the centre row's bottom is from the image
+centre-line as a fraction of the row spacing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off")
+MAX_ROWS_FEATURE = 6.0
+L2_PENALTY = 1e-2
+NEWTON_STEPS = 50
+
+
+@dataclass(frozen=True)
+class ConfidenceParams:
+    """bias and weights (order of FEATURE_NAMES) of the logistic model; chosen by `benchmarks/nav_cv.py`."""
+
+    bias: float = 0.0
+    weights: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def confidence_features(det) -> np.ndarray:
+    """The features of a RowDetection (a fixed-length float vector, FEATURE_NAMES order)."""
+    if det.center is None:
+        return np.array([0.0, 0.0, det.cover, 0.0, 1.0])
+    x_bottom = np.array([r.x_at(det.height_px - 1) for r in det.rows])
+    c = det.center_index
+    spacing = float(np.median(np.diff(x_bottom))) if len(x_bottom) > 1 else float(det.width_px)
+    off = abs(x_bottom[c] - (det.width_px - 1) / 2) / max(spacing, 1.0)
+    return np.array([det.support, det.contrast, det.cover, min(len(det.rows), MAX_ROWS_FEATURE) / MAX_ROWS_FEATURE,
+                     min(off, 1.0)])
+
+
+def calibrated(features: np.ndarray, params: ConfidenceParams) -> float:
+    z = params.bias + float(np.dot(np.asarray(params.weights), features))
+    return float(1.0 / (1.0 + np.exp(-z)))
+
+
+def fit_logistic(features: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Bias and weights of an L2-regularised logistic regression (Newton's method): P(hit | features)."""
+    x = np.column_stack([np.ones(len(features)), np.asarray(features, float)])
+    y = np.asarray(labels, float)
+    w = np.zeros(x.shape[1])
+    reg = L2_PENALTY * len(y) * np.eye(x.shape[1])
+    reg[0, 0] = 0.0
+    for _ in range(NEWTON_STEPS):
+        p = 1.0 / (1.0 + np.exp(-(x @ w)))
+        grad = x.T @ (p - y) + reg @ w
+        hess = (x * (p * (1 - p))[:, None]).T @ x + reg + 1e-9 * np.eye(x.shape[1])
+        step = np.linalg.solve(hess, grad)
+        w -= step
+        if np.max(np.abs(step)) < 1e-8:
+            break
+    return w
+
+
+CONTRAST_SAMPLES = 24
+CONTRAST_REGION_FRAC = 0.7
+
+
+def row_contrast(mask: np.ndarray, rows) -> float:
+    """Vegetation share of a 0/1 mask along the rows minus halfway between neighbouring rows, in the lower part of
+    the frame (rows far away merge). 0 with fewer than two rows."""
+    if len(rows) < 2:
+        return 0.0
+    h, w = mask.shape
+    y = np.linspace(h - 1, (1 - CONTRAST_REGION_FRAC) * (h - 1), CONTRAST_SAMPLES)
+    xs = np.stack([np.asarray(r.x_at(y), float) for r in rows], axis=1)
+    mids = (xs[:, 1:] + xs[:, :-1]) / 2
+    yi = np.repeat(np.round(y).astype(np.int64)[:, None], xs.shape[1], axis=1)
+
+    def share(x, yy):
+        xi = np.round(x).astype(np.int64)
+        ok = (xi >= 0) & (xi < w)
+        return float(mask[yy[ok], xi[ok]].mean()) if ok.any() else 0.0
+
+    return share(xs, yi) - share(mids, yi[:, 1:])

@@ -1,0 +1,453 @@
+"""The perspective row detector: crop rows as a pencil of lines through one vanishing point, evenly spaced where
+they meet the image bottom, then each row bent to follow its own plants.
+
+Why a pencil: on flat ground a camera sees parallel, evenly spaced rows as lines that meet at one point and cross
+the bottom image row at equal steps. Two numbers fix the pencil (its slant `a`, the bottom column drift per pixel
+up, and its convergence `g`, 1 / height of the vanishing point above the bottom), so every vegetation pixel of the
+frame votes at once, and gaps, weeds between rows and one bad strip cannot pull a row away. With `u` the height
+above the bottom row and `cx` the centre column, a line of the pencil with bottom column `b` is
+`x(u) = b·(1 − g·u) + g·u·cx + a·u`; a pixel (x, u) lies on the line with `b = (x − g·u·cx − a·u) / (1 − g·u)`.
+1. vegetation index (normalised chromaticity is shadow-proof: it divides by brightness), per-image threshold;
+2. the pencil (a, g) whose bottom-column histogram of the mask is most concentrated (Σ P², coarse then fine);
+3. the row lattice: along every pencil line the green share F(b); the spacing and phase whose comb of lines holds
+   the most green against the lines ⅓, ½ and ⅔ of the way to the next row (a spacing 2× or 3× the true one sees
+   rows at those places, so it loses);
+4. each lattice row's own plants (the mask pixels within a band of its line) bend it: a robust polynomial fit of
+   their offset from the line against height.
+Everything runs at a fixed working width (the frame is shrunk first), so the cost does not grow with the frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import cv2
+import numpy as np
+from numba import njit
+
+from agritwin.perception.small_kernels import solve_in_place
+
+INDEX_SCALE = 255.0
+
+
+@dataclass(frozen=True)
+class PencilParams:
+    """index: vegetation index. "exg" 2G − R − B; "nexg" the same on chromaticities (÷ R+G+B, shadow-proof);
+    "exgr" chromatic excess green minus excess red (ExG − 1.4r + g), which also rejects reddish soil and straw.
+    threshold: "otsu" per image (floored at min_index), or "fixed" at min_index. min_index: the lowest index
+    value that can be a plant (chromaticity units; exg in grey levels / 255). chroma_floor_grey: added to R+G+B
+    so near-black pixels do not get a random chromaticity.
+    work_width_px: frames are shrunk to this width first. region_frac: the lower part of the frame that fixes the
+    pencil (rows there are the robot's; the far field merges). n_slant / slant_max: the pencil slant grid (bottom
+    column drift per pixel up). n_converge / converge_max: the convergence grid, g·H (0: parallel rows; 1: the
+    vanishing point at the top row). max_vp_frac: pixels with g·u beyond this are too near the vanishing point.
+    fine_steps: the fine search around the best coarse cell (±1 cell, this many steps each way).
+    spacing_min_frac / spacing_max_frac: the lattice spacing at the bottom (fraction of the width).
+    min_coverage_frac: a pencil line counts where it crosses at least this share of the region's height.
+    band_frac: a pixel belongs to a row within this fraction of the spacing of its line.
+    max_degree: highest power of the height in a row's bend; min_bend_pixels: fewest own pixels to bend a row.
+    support_bands: height bands for the support feature (share of bands where the centre row has plants).
+    """
+
+    index: Literal["exg", "nexg", "exgr"] = "nexg"
+    threshold: Literal["otsu", "fixed"] = "otsu"
+    min_index: float = 0.05
+    chroma_floor_grey: float = 30.0
+    work_width_px: int = 128
+    region_frac: float = 0.7
+    n_slant: int = 13
+    slant_max: float = 1.2
+    n_converge: int = 9
+    converge_max: float = 1.3
+    max_vp_frac: float = 0.92
+    fine_steps: int = 2
+    spacing_min_frac: float = 0.08
+    spacing_max_frac: float = 0.7
+    min_coverage_frac: float = 0.25
+    band_frac: float = 0.3
+    max_degree: int = 2
+    min_bend_pixels: int = 30
+    support_bands: int = 10
+
+
+@dataclass(frozen=True)
+class RowPrior:
+    """What the robot knows of its camera and field, in pixels of the full frame: the pencil's convergence g·H
+    and the row spacing at the bottom row, each with a relative tolerance; own_row_px: where the robot's own row
+    crosses the bottom row (its centre-line when it straddles the row). Build it with `prior_from_camera`."""
+
+    converge: float
+    spacing_px: float
+    own_row_px: float
+    tolerance_frac: float = 0.25
+
+
+@dataclass(frozen=True)
+class Pencil:
+    """The detected pencil and lattice (working-frame pixels) and each row's bend coefficients.
+
+    slant, converge_px: a and g (per working pixel); spacing_b, phase_b: the lattice at the bottom row;
+    ks: the lattice indices of the rows reported; bends: per row, offset polynomial in u (highest power first,
+    max_degree + 1 values); contrast: the lattice's comb contrast (green share on rows minus off rows);
+    support: share of height bands where the centre row has plants; cover: the mask's vegetation share;
+    scale: full-frame pixels per working pixel; u_top: the highest u where rows are reported."""
+
+    slant: float
+    converge_px: float
+    spacing_b: float
+    phase_b: float
+    ks: np.ndarray
+    bends: np.ndarray
+    contrast: float
+    support: float
+    cover: float
+    scale: float
+    u_top: float
+    width_px: int
+    height_px: int
+    mask: np.ndarray
+
+
+def vegetation_mask(rgb: np.ndarray, *, params: PencilParams) -> np.ndarray:
+    """0/1 uint8 mask of the (already shrunk) frame: index above the per-image threshold."""
+    f = rgb.astype(np.float32)
+    r, g, b = f[..., 0], f[..., 1], f[..., 2]
+    if params.index == "exg":
+        v = (2 * g - r - b) / INDEX_SCALE
+    else:
+        s = r + g + b + params.chroma_floor_grey
+        v = (2 * g - r - b) / s
+        if params.index == "exgr":
+            v = v - (1.4 * r - g) / s
+        elif params.index != "nexg":
+            raise ValueError(f"pencil index must be 'exg', 'nexg' or 'exgr', got {params.index!r}")
+    # Index values to grey levels over [−1, 1] (outside it: surely soil / surely plant), for Otsu's histogram.
+    grey = np.clip((v + 1.0) * 127.5, 0, 255).astype(np.uint8)
+    floor = (params.min_index + 1.0) * 127.5
+    if params.threshold == "otsu":
+        k, _ = cv2.threshold(grey, 0, 1, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+        k = max(float(k), floor)
+    elif params.threshold == "fixed":
+        k = floor
+    else:
+        raise ValueError(f"pencil threshold must be 'otsu' or 'fixed', got {params.threshold!r}")
+    _, mask = cv2.threshold(grey, k, 1, cv2.THRESH_BINARY)
+    return mask
+
+
+def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | None = None) -> Pencil | None:
+    """The row pencil of an H×W×3 uint8 frame, or None when there is no lattice (no plants, no rows)."""
+    height, width = rgb.shape[:2]
+    ws = max(8, min(width, params.work_width_px))
+    scale = width / ws
+    hs = max(8, int(round(height / scale)))
+    small = cv2.resize(rgb, (ws, hs), interpolation=cv2.INTER_AREA) if (ws, hs) != (width, height) else rgb
+    mask = vegetation_mask(small, params=params)
+    ys, xs = np.nonzero(mask)
+    cover = float(len(xs)) / (ws * hs)
+    if len(xs) < params.min_bend_pixels:
+        return None
+    u = (hs - 1 - ys).astype(np.float64)
+    x = xs.astype(np.float64)
+    cx = (ws - 1) / 2.0
+    u_region = params.region_frac * (hs - 1)
+    slants = np.linspace(-params.slant_max, params.slant_max, params.n_slant)
+    converges = np.linspace(0.0, params.converge_max, params.n_converge) / (hs - 1)
+    spacing_lo, spacing_hi = params.spacing_min_frac * ws, params.spacing_max_frac * ws
+    own_b = np.nan
+    if prior is not None:
+        tol = prior.tolerance_frac
+        g0 = prior.converge / (hs - 1)
+        converges = np.linspace(g0 * (1 - tol), g0 * (1 + tol), params.n_converge)
+        spacing_lo = max(spacing_lo, prior.spacing_px / scale * (1 - tol))
+        spacing_hi = min(spacing_hi, prior.spacing_px / scale * (1 + tol))
+        own_b = (prior.own_row_px + 0.5) / scale - 0.5
+    if spacing_hi <= spacing_lo:
+        return None
+    a, g = _search_pencil(x, u, cx, u_region, slants, converges, params.max_vp_frac, int(params.fine_steps), ws,
+                          params.min_coverage_frac)
+    n_bins = 3 * ws
+    green, seen = _line_profiles(x, u, float(ws), float(hs), cx, a, g, u_region, params.max_vp_frac, n_bins)
+    coverage = seen / max(1.0, np.max(seen))
+    share = np.where(coverage >= params.min_coverage_frac, green / np.maximum(seen, 1.0), np.nan)
+    lattice = _best_lattice(share, float(ws), spacing_lo, spacing_hi, own_b)
+    if lattice is None:
+        return None
+    spacing, phase, contrast = lattice
+    valid_b = np.nonzero(np.isfinite(share))[0] - ws  # bins are b + ws
+    k_lo = int(np.ceil((valid_b.min() - phase) / spacing))
+    k_hi = int(np.floor((valid_b.max() - phase) / spacing))
+    if k_hi < k_lo:
+        return None
+    ks = np.arange(k_lo, k_hi + 1)
+    u_top = min(float(hs - 1), params.max_vp_frac / g if g > 0 else float(hs - 1))
+    bends, support = _bend_rows(x, u, cx, a, g, spacing, phase, ks, u_top, params.band_frac, params.max_degree,
+                                params.min_bend_pixels, params.support_bands, u_region)
+    c = int(np.argmin(np.abs(phase + ks * spacing - (cx if not np.isfinite(own_b) else own_b))))
+    return Pencil(a, g, spacing, phase, ks, bends, contrast, float(support[c]), cover, scale, u_top, width, height,
+                  mask)
+
+
+def row_polynomial(pencil: Pencil, i: int, *, n_samples: int = 16) -> tuple[np.ndarray, tuple[float, float]]:
+    """Row i of the pencil as x(y) in full-frame pixels: cubic coefficients (np.polyval order) and its y range."""
+    hs = pencil.mask.shape[0]
+    ws = pencil.mask.shape[1]
+    cx = (ws - 1) / 2.0
+    u = np.linspace(0.0, pencil.u_top, n_samples)
+    b = pencil.phase_b + pencil.ks[i] * pencil.spacing_b + np.polyval(pencil.bends[i], u)
+    x_small = b * (1 - pencil.converge_px * u) + pencil.converge_px * u * cx + pencil.slant * u
+    y_small = hs - 1 - u
+    s = pencil.scale
+    x_full, y_full = (x_small + 0.5) * s - 0.5, (y_small + 0.5) * (pencil.height_px / hs) - 0.5
+    coeffs = np.polyfit(y_full, x_full, 3)
+    return coeffs, (float(y_full.min()), float(pencil.height_px - 1))
+
+
+def prior_from_camera(camera, *, row_spacing_m: float, lateral_offset_m: float = 0.0) -> RowPrior:
+    """The pencil a camera on a robot parallel to its rows must see: rows of a flat field, row_spacing_m apart,
+    the robot's own row lateral_offset_m to its left (0: straddling it)."""
+    h = camera.height_px
+    # Two ground points far along and near the own row give the vanishing point; the bottom row's ground depth
+    # gives the spacing in pixels.
+    bottom = camera.pixels_to_ground(np.array([[camera.cx, h - 1.0]]))[0]
+    near = bottom[0]
+    far = near + 1000.0
+    pts, _ = camera.ground_to_pixels(np.array([[near, lateral_offset_m], [far, lateral_offset_m],
+                                               [near, lateral_offset_m + row_spacing_m]]))
+    v_vp = pts[1, 1]
+    converge = (h - 1) / max(1e-6, (h - 1) - v_vp)
+    return RowPrior(converge=float(converge), spacing_px=float(abs(pts[2, 0] - pts[0, 0])),
+                    own_row_px=float(pts[0, 0]))
+
+
+@njit(cache=True, nogil=True)
+def _concentration(x, u, cx, u_region, a, g, max_vp, n_bins, offset, ws, min_cov):
+    """How unevenly the green is shared among the pencil's lines: the coverage-weighted variance of the green
+    share along lines of 2-pixel bottom bins. Each pixel weighs 1 / (1 − g·u), its width in bottom columns, so a
+    uniform mask has the same share at every height and every convergence."""
+    hist = np.zeros(n_bins)
+    for i in range(len(x)):
+        ui = u[i]
+        if ui > u_region or g * ui > max_vp:
+            continue
+        b = (x[i] - g * ui * cx - a * ui) / (1.0 - g * ui)
+        j = int(np.floor(b * 0.5)) + offset
+        if 0 <= j < n_bins:
+            hist[j] += 1.0 / (1.0 - g * ui)
+    u_max = u_region
+    if g > 0:
+        u_max = min(u_max, max_vp / g)
+    s_w, s_f, s_ff = 0.0, 0.0, 0.0
+    for j in range(n_bins):
+        b = 2.0 * (j - offset) + 1.0
+        # The line x(u) = b + u·(a + g·(cx − b)) is inside the frame for u in [lo, hi].
+        slope = a + g * (cx - b)
+        lo, hi = 0.0, u_max
+        if abs(slope) < 1e-12:
+            if b < -0.5 or b > ws - 0.5:
+                continue
+        else:
+            u1 = (-0.5 - b) / slope
+            u2 = (ws - 0.5 - b) / slope
+            lo = max(lo, min(u1, u2))
+            hi = min(hi, max(u1, u2))
+        cov = hi - lo
+        if cov < min_cov * u_max:
+            continue
+        f = hist[j] / (2.0 * cov)
+        s_w += cov
+        s_f += cov * f
+        s_ff += cov * f * f
+    if s_w <= 0:
+        return 0.0
+    mean = s_f / s_w
+    return s_ff / s_w - mean * mean
+
+
+@njit(cache=True, nogil=True)
+def _search_pencil(x, u, cx, u_region, slants, converges, max_vp, fine_steps, ws, min_cov):
+    """(a, g) of the most concentrated bottom-column histogram (2-pixel bins): the coarse grid, then ±1 cell."""
+    n_bins = 3 * ws // 2 + 2
+    offset = ws // 2
+    best, best_a, best_g = -1.0, 0.0, 0.0
+    for ia in range(len(slants)):
+        for ig in range(len(converges)):
+            s = _concentration(x, u, cx, u_region, slants[ia], converges[ig], max_vp, n_bins, offset, ws, min_cov)
+            if s > best:
+                best, best_a, best_g = s, slants[ia], converges[ig]
+    da = (slants[1] - slants[0]) if len(slants) > 1 else 0.0
+    dg = (converges[1] - converges[0]) if len(converges) > 1 else 0.0
+    a0, g0 = best_a, best_g
+    for i in range(-fine_steps, fine_steps + 1):
+        for j in range(-fine_steps, fine_steps + 1):
+            a = a0 + i * da / (fine_steps + 1)
+            g = g0 + j * dg / (fine_steps + 1)
+            if g < 0:
+                continue
+            s = _concentration(x, u, cx, u_region, a, g, max_vp, n_bins, offset, ws, min_cov)
+            if s > best:
+                best, best_a, best_g = s, a, g
+    return best_a, best_g
+
+
+@njit(cache=True, nogil=True)
+def _line_profiles(x, u, ws, hs, cx, a, g, u_region, max_vp, n_bins):
+    """Per bottom column b (bins of one pixel, b = bin − ws): green pixels on the pencil line, and the pixels of
+    the region the line crosses inside the frame (its coverage)."""
+    green = np.zeros(n_bins)
+    seen = np.zeros(n_bins)
+    off = int(ws)
+    for i in range(len(x)):
+        ui = u[i]
+        if ui > u_region or g * ui > max_vp:
+            continue
+        b = (x[i] - g * ui * cx - a * ui) / (1.0 - g * ui)
+        j = int(np.floor(b + 0.5)) + off
+        if 0 <= j < n_bins:
+            green[j] += 1.0
+    n_u = int(min(u_region, hs - 1)) + 1
+    for j in range(n_bins):
+        b = j - off
+        for ui in range(n_u):
+            if g * ui > max_vp:
+                break
+            xx = b * (1.0 - g * ui) + g * ui * cx + a * ui
+            if -0.5 <= xx < ws - 0.5:
+                # One working pixel wide at this height covers 1 / (1 − g·u) bottom columns.
+                seen[j] += 1.0 - g * ui
+    return green, seen
+
+
+def _best_lattice(share: np.ndarray, ws: float, spacing_lo: float, spacing_hi: float, own_b: float):
+    """Spacing, phase (bottom columns) and comb contrast of the best row lattice of the green-share profile."""
+    prof = np.where(np.isfinite(share), share, -1.0)
+    out = _lattice_kernel(prof, int(ws), spacing_lo, spacing_hi, own_b)
+    return None if out[2] <= 0 else out
+
+
+@njit(cache=True, nogil=True)
+def _sample(prof, pos, off):
+    """Linear interpolation of prof at bottom column pos (NaN-coded as −1 outside coverage)."""
+    t = pos + off
+    j = int(np.floor(t))
+    if j < 0 or j + 1 >= len(prof):
+        return -1.0
+    p0, p1 = prof[j], prof[j + 1]
+    if p0 < 0 or p1 < 0:
+        return -1.0
+    f = t - j
+    return p0 * (1 - f) + p1 * f
+
+
+@njit(cache=True, nogil=True)
+def _lattice_kernel(prof, ws, spacing_lo, spacing_hi, own_b):
+    best, best_d, best_phase = 0.0, 0.0, 0.0
+    n_d = int(np.ceil((spacing_hi - spacing_lo) / 1.0)) + 1
+    offs = np.array([1.0 / 3.0, 0.5, 2.0 / 3.0])
+    for i_d in range(n_d):
+        d = spacing_lo + i_d * (spacing_hi - spacing_lo) / max(1, n_d - 1)
+        n_ph = int(np.ceil(d))
+        for i_ph in range(n_ph):
+            phase = i_ph * d / n_ph
+            if np.isfinite(own_b):
+                # With a prior the robot's own row is a lattice row: phases only within a quarter spacing of it.
+                r = (own_b - phase) / d
+                if abs(r - np.round(r)) > 0.25:
+                    continue
+            k_lo = int(np.floor((-ws - phase) / d))
+            k_hi = int(np.ceil((2 * ws - phase) / d))
+            on_sum, on_n = 0.0, 0
+            off_sum = np.zeros(3)
+            off_n = np.zeros(3)
+            for k in range(k_lo, k_hi + 1):
+                v = _sample(prof, phase + k * d, ws)
+                if v >= 0:
+                    on_sum += v
+                    on_n += 1
+                for m in range(3):
+                    w = _sample(prof, phase + (k + offs[m]) * d, ws)
+                    if w >= 0:
+                        off_sum[m] += w
+                        off_n[m] += 1
+            if on_n < 2:
+                continue
+            worst = 0.0
+            for m in range(3):
+                if off_n[m] > 0:
+                    worst = max(worst, off_sum[m] / off_n[m])
+            c = on_sum / on_n - worst
+            if c > best:
+                best, best_d, best_phase = c, d, phase
+    return best_d, best_phase, best
+
+
+@njit(cache=True, nogil=True)
+def _bend_rows(x, u, cx, a, g, spacing, phase, ks, u_top, band_frac, max_degree, min_pixels, n_bands, u_region):
+    """Each row's offset from its pencil line as a polynomial in u (robust: a second pass in a band of 2.5 RMS),
+    and the share of the region's height bands where the row has pixels."""
+    n_rows = len(ks)
+    deg = max_degree
+    bends = np.zeros((n_rows, deg + 1))
+    support = np.zeros(n_rows)
+    k0 = ks[0]
+    n = len(x)
+    r = np.empty(n)
+    kk = np.empty(n, np.int64)
+    for i in range(n):
+        ui = u[i]
+        if ui > u_top or g * ui >= 1.0:
+            kk[i] = -(1 << 30)
+            continue
+        b = (x[i] - g * ui * cx - a * ui) / (1.0 - g * ui)
+        k = int(np.round((b - phase) / spacing))
+        kk[i] = k
+        r[i] = b - (phase + k * spacing)
+    for row in range(n_rows):
+        k = ks[row]
+        band = band_frac * spacing
+        coef = np.zeros(deg + 1)  # lowest power first while fitting
+        bands_hit = np.zeros(n_bands)
+        for it in range(2):
+            ata = np.zeros((deg + 1, deg + 1))
+            atb = np.zeros(deg + 1)
+            cnt = 0
+            sq = 0.0
+            for i in range(n):
+                if kk[i] != k:
+                    continue
+                pred = 0.0
+                p = 1.0
+                for j in range(deg + 1):
+                    pred += coef[j] * p
+                    p *= u[i] / max(1.0, u_top)
+                res = r[i] - pred
+                if abs(res) > band:
+                    continue
+                if it == 0 and u[i] <= u_region:
+                    bands_hit[min(n_bands - 1, int(u[i] / max(1.0, u_region) * n_bands))] = 1.0
+                cnt += 1
+                sq += res * res
+                p = 1.0
+                pw = np.empty(deg + 1)
+                for j in range(deg + 1):
+                    pw[j] = p
+                    p *= u[i] / max(1.0, u_top)
+                for j in range(deg + 1):
+                    atb[j] += pw[j] * r[i]
+                    for m in range(deg + 1):
+                        ata[j, m] += pw[j] * pw[m]
+            if it == 0:
+                support[row] = bands_hit.sum() / n_bands
+            if cnt < min_pixels:
+                break
+            for j in range(deg + 1):
+                ata[j, j] += 1e-3 * cnt  # keeps a row with plants at one height from bending wildly
+            solve_in_place(ata, atb)
+            coef = atb.copy()
+            band = min(band, max(2.5 * np.sqrt(sq / cnt), 1.0))
+        # Highest power first, in u (not u / u_top).
+        sc = 1.0 / max(1.0, u_top)
+        for j in range(deg + 1):
+            bends[row, deg - j] = coef[j] * sc**j
+    return bends, support

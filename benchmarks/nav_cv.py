@@ -1,0 +1,234 @@
+"""Cross-validated (held-out fold) scores of `detect_rows` on crbd-train (56) ∪ crdld-shared (250).
+
+Usage: .venv/bin/python benchmarks/nav_cv.py [--datasets DIR] [--folds 5] [--fold-seed 14] [--candidates NAME,...]
+       [--per-fold]
+Every candidate setting (`CANDIDATES`: a name → RowParams) is run once over all 306 photos; then for each of K
+folds (split by photo, a fixed seed) the candidate with the best training-fold objective (mean CRBD CRDA + CRDLD
+scorer hit share, equal weights) is chosen and scored on the held-out fold, and a logistic confidence model is fitted
+on the training fold only and judged on the held-out fold. The figures printed under "held-out" are pooled over the
+K held-out folds, so every photo is scored by a setting chosen without it.
+
+Scores reuse the data sets' own scorers, imported by path from ../shared/tools: `crda.crda` (CRBD: three rows
+around the centre, σ = 0.1, best of ±3 shifts) and `crdld.truth` (CRDLD: the true centre row in the lower 60 %).
+A CRDLD photo is a hit, as in `crdld.py`, when the detected row nearest the true centre row is within 2° and within
+a tenth of the row spacing; "own-row hit" asks the same of `det.center` (the row the robot would follow).
+The confidence rule: of the photos whose confidence is ≥ 0.5, the share that are own-row hits.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from agritwin.perception.confidence import FEATURE_NAMES, confidence_features, fit_logistic  # noqa: E402
+from agritwin.perception.rows import RowParams, detect_rows  # noqa: E402
+
+CRBD_ROWS = 3
+CONFIDENT = 0.5
+CRDLD_MAX_ANGLE_DEG = 2.0
+CRDLD_MAX_OFFSET_FRAC = 0.1
+CONDITION_GOOD_FRAC = 0.8
+
+
+def datasets_root() -> Path:
+    return Path(os.environ.get("AGRITWIN_DATASETS", REPO.parent / "shared" / "datasets"))
+
+
+def _tool(root: Path, name: str):
+    """A scorer from ../shared/tools (next to the data sets), imported by path."""
+    path = root.parent / "tools" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"shared_tools_{name}", path)
+    if spec is None or not path.is_file():
+        raise SystemExit(f"nav_cv: no scorer at {path}")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@dataclass
+class Photo:
+    name: str
+    dataset: str  # "crbd" or "crdld"
+    rgb: np.ndarray
+    truth: object  # CRBD: the .crp array; CRDLD: crdld.truth's (points, a, b, spacing)
+    group: int  # CRDLD condition (photo // 10); −1 for CRBD
+
+
+def _read_rgb(path: Path) -> np.ndarray:
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise SystemExit(f"nav_cv: cannot read {path}")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def load_photos(root: Path) -> list[Photo]:
+    crdld_tool = _tool(root, "crdld")
+    photos = []
+    crbd = root / "crbd-train"
+    for line in (crbd / "split.txt").read_text().splitlines():
+        if not line.strip():
+            continue
+        name = line.split()[0]
+        gt = np.loadtxt(crbd / "gt" / (Path(name).stem + ".crp"), ndmin=2)
+        photos.append(Photo(name, "crbd", _read_rgb(crbd / "images" / name), gt, -1))
+    crdld = root / "crdld-shared"
+    for i in sorted(int(f.stem) for f in (crdld / "label").glob("*.jpg")):
+        label = cv2.imread(str(crdld / "label" / f"{i}.jpg"), cv2.IMREAD_GRAYSCALE)
+        gt = crdld_tool.truth(label)
+        if gt is None:
+            continue  # the scorer skips photos whose label it cannot trace
+        photos.append(Photo(str(i), "crdld", _read_rgb(crdld / "image" / f"{i}.jpg"), gt, i // 10))
+    return photos
+
+
+def _crdld_hit(row, gt) -> bool:
+    pts, ga, _, spacing = gt
+    y = pts[:, 0].astype(float)
+    xd = np.asarray(row.x_at(y), float)
+    da, _ = np.polyfit(y, xd, 1)
+    ang = abs(np.degrees(np.arctan(da) - np.arctan(ga)))
+    return bool(ang <= CRDLD_MAX_ANGLE_DEG and float(np.mean(np.abs(xd - pts[:, 1]))) <= CRDLD_MAX_OFFSET_FRAC * spacing)
+
+
+def score_photo(photo: Photo, det, crda_fn) -> dict:
+    """{'score': CRDA or scorer hit (0/1), 'own': own-row hit (CRDLD) / CRDA ≥ 0.5 (CRBD), 'conf', features}."""
+    if photo.dataset == "crbd":
+        cols = det.columns_around_center(np.arange(det.height_px), count=CRBD_ROWS)
+        s = float(crda_fn(cols, photo.truth, width=det.width_px, height=det.height_px))
+        own = s >= CONFIDENT
+    else:
+        pts = photo.truth[0]
+        rows = list(det.rows)
+        s, own = 0.0, False
+        if rows:
+            best = min(rows, key=lambda r: float(np.mean(np.abs(np.asarray(r.x_at(pts[:, 0].astype(float)))
+                                                                 - pts[:, 1]))))
+            s = float(_crdld_hit(best, photo.truth))
+            own = _crdld_hit(det.center, photo.truth)
+    return {"score": s, "own": bool(own), "conf": float(det.confidence), "features": confidence_features(det)}
+
+
+def candidates() -> dict[str, RowParams]:
+    """The settings the cross-validation chooses among (each run once on every photo)."""
+    base = RowParams()
+    out = {"grid": replace(base, method="grid"), "paper": replace(base, method="paper")}
+    for index in ("exg", "nexg", "exgr"):
+        for thr in ("otsu", "fixed"):
+            out[f"pencil-{index}-{thr}"] = replace(
+                base, method="pencil", pencil=replace(base.pencil, index=index, threshold=thr))
+    return out
+
+
+def run_candidates(photos: list[Photo], names: list[str], crda_fn) -> dict[str, list[dict]]:
+    cands = candidates()
+    results = {}
+    for name in names:
+        if name not in cands:
+            raise SystemExit(f"nav_cv: no candidate {name!r} (have: {', '.join(cands)})")
+        results[name] = [score_photo(ph, detect_rows(ph.rgb, cands[name]), crda_fn) for ph in photos]
+    return results
+
+
+def folds(n: int, *, k: int, seed: int) -> np.ndarray:
+    """Fold index of each of n photos: a seeded permutation dealt round-robin."""
+    out = np.empty(n, np.int64)
+    out[np.random.default_rng(seed).permutation(n)] = np.arange(n) % k
+    return out
+
+
+def objective(res: list[dict], photos: list[Photo], idx: np.ndarray) -> float:
+    crbd = [res[i]["score"] for i in idx if photos[i].dataset == "crbd"]
+    crdld = [res[i]["score"] for i in idx if photos[i].dataset == "crdld"]
+    return float(np.mean(crbd) if crbd else 0.0) + float(np.mean(crdld) if crdld else 0.0)
+
+
+def summary(rows: list[tuple[Photo, dict, float]]) -> dict[str, float]:
+    """Figures over (photo, result, calibrated confidence) triples."""
+    crbd = [r["score"] for p, r, _ in rows if p.dataset == "crbd"]
+    dl = [(p, r, c) for p, r, c in rows if p.dataset == "crdld"]
+    by_cond: dict[int, list[float]] = {}
+    for p, r, _ in dl:
+        by_cond.setdefault(p.group, []).append(r["score"])
+    confident = [r["own"] for _, r, c in dl if c >= CONFIDENT]
+    confident_raw = [r["own"] for _, r, _ in dl if r["conf"] >= CONFIDENT]
+    return {
+        "crbd_crda": float(np.mean(crbd)) if crbd else float("nan"),
+        "crdld_hit": float(np.mean([r["score"] for _, r, _ in dl])) if dl else float("nan"),
+        "crdld_own_hit": float(np.mean([r["own"] for _, r, _ in dl])) if dl else float("nan"),
+        "crdld_conditions": float(np.mean([np.mean(v) >= CONDITION_GOOD_FRAC for v in by_cond.values()]))
+        if by_cond else float("nan"),
+        "conf_rule": float(np.mean(confident)) if confident else float("nan"),
+        "conf_share": len(confident) / max(1, len(dl)),
+        "conf_rule_raw": float(np.mean(confident_raw)) if confident_raw else float("nan"),
+        "conf_share_raw": len(confident_raw) / max(1, len(dl)),
+    }
+
+
+def cross_validate(photos: list[Photo], results: dict[str, list[dict]], *, k: int, seed: int):
+    """Held-out rows (photo, result of the fold's chosen setting, fold-calibrated confidence) and per-fold picks."""
+    fold = folds(len(photos), k=k, seed=seed)
+    held, picks = [], []
+    for f in range(k):
+        train, test = np.nonzero(fold != f)[0], np.nonzero(fold == f)[0]
+        name = max(results, key=lambda n: objective(results[n], photos, train))
+        res = results[name]
+        feats = np.array([res[i]["features"] for i in train])
+        labels = np.array([res[i]["own"] for i in train], float)
+        weights = fit_logistic(feats, labels)
+        for i in test:
+            z = float(weights[0] + np.dot(weights[1:], res[i]["features"]))
+            held.append((photos[i], res[i], 1.0 / (1.0 + np.exp(-z))))
+        picks.append((name, weights))
+    return held, picks
+
+
+def _fmt(s: dict[str, float]) -> str:
+    return (f"CRBD CRDA {s['crbd_crda']:.3f} | CRDLD hit {s['crdld_hit']:.3f} (own row {s['crdld_own_hit']:.3f}), "
+            f"conditions ≥4/5 {s['crdld_conditions']:.2f} | conf≥0.5: detector {s['conf_rule_raw']:.3f} of "
+            f"{s['conf_share_raw']:.2f}, calibrated {s['conf_rule']:.3f} of {s['conf_share']:.2f}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--datasets", type=Path, default=None, help="data sets root (default: AGRITWIN_DATASETS)")
+    parser.add_argument("--folds", type=int, default=5)
+    parser.add_argument("--fold-seed", type=int, default=14)
+    parser.add_argument("--candidates", default=None, help="comma-separated candidate names (default: all)")
+    parser.add_argument("--per-fold", action="store_true", help="print each fold's choice and weights")
+    args = parser.parse_args()
+    root = args.datasets or datasets_root()
+    if not (root / "crbd-train" / "split.txt").is_file() or not (root / "crdld-shared" / "label").is_dir():
+        print(f"nav_cv: no crbd-train / crdld-shared under {root}", file=sys.stderr)
+        return 2
+    cv2.setNumThreads(1)
+    crda_fn = _tool(root, "crda").crda
+    photos = load_photos(root)
+    names = args.candidates.split(",") if args.candidates else list(candidates())
+    results = run_candidates(photos, names, crda_fn)
+    print(f"{len(photos)} photos ({sum(p.dataset == 'crbd' for p in photos)} CRBD, "
+          f"{sum(p.dataset == 'crdld' for p in photos)} CRDLD); {args.folds} folds by photo, seed {args.fold_seed}")
+    print("each candidate on all photos (not held out; the detector's own confidence):")
+    for name, res in results.items():
+        print(f"  {name:22s} {_fmt(summary([(p, r, r['conf']) for p, r in zip(photos, res)]))}")
+    held, picks = cross_validate(photos, results, k=args.folds, seed=args.fold_seed)
+    if args.per_fold:
+        for f, (name, w) in enumerate(picks):
+            print(f"  fold {f}: {name}; logistic weights (bias, {', '.join(FEATURE_NAMES)}) "
+                  f"{np.array2string(w, precision=3)}")
+    print(f"held-out ({args.folds} folds): chosen {', '.join(n for n, _ in picks)}")
+    print(f"  {_fmt(summary(held))}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
