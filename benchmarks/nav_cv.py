@@ -30,11 +30,12 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from agritwin.perception.confidence import FEATURE_NAMES, confidence_features, fit_logistic  # noqa: E402
+from agritwin.perception.confidence import FEATURE_NAMES, confidence_features, fit_for_precision  # noqa: E402
 from agritwin.perception.rows import RowParams, detect_rows  # noqa: E402
 
 CRBD_ROWS = 3
 CONFIDENT = 0.5
+CONFIDENT_PRECISION = 0.95
 CRDLD_MAX_ANGLE_DEG = 2.0
 CRDLD_MAX_OFFSET_FRAC = 0.1
 CONDITION_GOOD_FRAC = 0.8
@@ -122,10 +123,36 @@ def candidates() -> dict[str, RowParams]:
     """The settings the cross-validation chooses among (each run once on every photo)."""
     base = RowParams()
     out = {"grid": replace(base, method="grid"), "paper": replace(base, method="paper")}
-    for index in ("exg", "nexg", "exgr"):
-        for thr in ("otsu", "fixed"):
-            out[f"pencil-{index}-{thr}"] = replace(
-                base, method="pencil", pencil=replace(base.pencil, index=index, threshold=thr))
+    pen = replace(base.pencil, index="nexg", threshold="otsu")
+    variants = {
+        "pencil-nexg": pen,
+        "pencil-exg": replace(pen, index="exg"),
+        "pencil-exgr": replace(pen, index="exgr"),
+        "pencil-nexg-norefine": replace(pen, refine_rounds=0),
+        "pencil-nexg-bend": replace(pen, shared_bend=True),
+        "pencil-nexg-band0.2": replace(pen, band_frac=0.2),
+        "pencil-nexg-band0.4": replace(pen, band_frac=0.4),
+        "pencil-exg-band0.2": replace(pen, index="exg", band_frac=0.2),
+        "pencil-exg-own0": replace(pen, index="exg", band_frac=0.2, own_degree=0),
+        "pencil-exg-own2": replace(pen, index="exg", band_frac=0.2, own_degree=2),
+        "pencil-exg-own1-w0.5": replace(pen, index="exg", band_frac=0.2, own_prior_weight=0.5),
+        "pencil-exg-own1-w0.02": replace(pen, index="exg", band_frac=0.2, own_prior_weight=0.02),
+        "pencil-nexg-own1": replace(pen, band_frac=0.2),
+        "pencil-exg-conv1.1": replace(pen, index="exg", band_frac=0.2, converge_max=1.1),
+        "pencil-exg-conv1.1-fit0.7": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, fit_region_frac=0.7),
+        "pencil-nexg-conv1.1": replace(pen, band_frac=0.2, converge_max=1.1),
+        "pencil-exg-fit0.6": replace(pen, index="exg", band_frac=0.2, fit_region_frac=0.6),
+        "pencil-exg-region0.5": replace(pen, index="exg", band_frac=0.2, region_frac=0.5),
+        "pencil-exg-region0.85": replace(pen, index="exg", band_frac=0.2, region_frac=0.85),
+        "pencil-exg-w96": replace(pen, index="exg", band_frac=0.2, work_width_px=96),
+        "pencil-exg-w160": replace(pen, index="exg", band_frac=0.2, work_width_px=160),
+        "pencil-exg-band0.15": replace(pen, index="exg", band_frac=0.15),
+    }
+    for name, pp in variants.items():
+        out[name] = replace(base, method="pencil", pencil=pp)
+    for margin in (-0.2, -0.1, 0.0, 0.1):
+        out[f"auto{margin:+.1f}"] = replace(base, method="auto", auto_margin=margin,
+                                            pencil=replace(pen, index="exg", band_frac=0.2, converge_max=1.1))
     return out
 
 
@@ -182,9 +209,11 @@ def cross_validate(photos: list[Photo], results: dict[str, list[dict]], *, k: in
         train, test = np.nonzero(fold != f)[0], np.nonzero(fold == f)[0]
         name = max(results, key=lambda n: objective(results[n], photos, train))
         res = results[name]
-        feats = np.array([res[i]["features"] for i in train])
-        labels = np.array([res[i]["own"] for i in train], float)
-        weights = fit_logistic(feats, labels)
+        # The confidence is calibrated on the training fold's CRDLD photos (the robot's kind of camera).
+        cal = [i for i in train if photos[i].dataset == "crdld"]
+        feats = np.array([res[i]["features"] for i in cal])
+        labels = np.array([res[i]["own"] for i in cal], float)
+        weights = fit_for_precision(feats, labels, precision=CONFIDENT_PRECISION)
         for i in test:
             z = float(weights[0] + np.dot(weights[1:], res[i]["features"]))
             held.append((photos[i], res[i], 1.0 / (1.0 + np.exp(-z))))

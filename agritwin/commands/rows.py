@@ -19,6 +19,8 @@ def register(sub) -> None:
     parser.add_argument("images", nargs="+", metavar="IMAGE", help="photos to analyse (any format OpenCV reads)")
     parser.add_argument("--json", action="store_true", help="print the rows of every image as JSON")
     parser.add_argument("--overlay", type=Path, metavar="DIR", help="write IMAGE-rows.png overlays into DIR")
+    parser.add_argument("--method", choices=("grid", "pencil", "auto", "paper"), default=None,
+                        help="row detector (default: RowParams' default; see docs/navigation.md)")
     parser.set_defaults(func=run)
 
 
@@ -47,18 +49,27 @@ def _describe(path: Path, detection) -> dict:
 
 
 def run(args) -> int:
+    import sys
+    from dataclasses import replace
+
     import cv2
 
     from agritwin.perception.overlay import draw_overlay
-    from agritwin.perception.rows import detect_rows
+    from agritwin.perception.rows import RowParams, detect_rows
 
-    paths = [Path(p) for p in args.images]
-    images = [_read_rgb(p) for p in paths]  # every path is checked before any output
+    params = RowParams() if args.method is None else replace(RowParams(), method=args.method)
     if args.overlay is not None:
         args.overlay.mkdir(parents=True, exist_ok=True)
-    results = []
-    for path, rgb in zip(paths, images):
-        detection = detect_rows(rgb)
+    results, failed = [], 0
+    for path in (Path(p) for p in args.images):
+        # An unreadable file is reported and skipped; the others are still analysed, and the exit status says so.
+        try:
+            rgb = _read_rgb(path)
+        except ImageError as exc:
+            print(f"agritwin rows: {exc}", file=sys.stderr)
+            failed += 1
+            continue
+        detection = detect_rows(rgb, params)
         results.append(_describe(path, detection))
         if args.overlay is not None:
             out = args.overlay / f"{path.stem}-rows.png"
@@ -66,6 +77,6 @@ def run(args) -> int:
         if not args.json:
             d = results[-1]
             print(f"{path}: {len(d['rows'])} rows, centre row {d['center_index']}, confidence {d['confidence']:.2f}")
-    if args.json:
+    if args.json and results:
         print(json.dumps(results if len(results) > 1 else results[0], indent=1))
-    return 0
+    return 2 if failed else 0

@@ -45,6 +45,31 @@ def calibrated(features: np.ndarray, params: ConfidenceParams) -> float:
     return float(1.0 / (1.0 + np.exp(-z)))
 
 
+def fit_for_precision(features: np.ndarray, labels: np.ndarray, *, precision: float) -> np.ndarray:
+    """Logistic weights whose bias is lowered until, on these photos, the detections scored ≥ 0.5 are hits at
+    least `precision` of the time (the loop must be able to trust a confident row); the most confident ones kept.
+    With no such cut the bias is set so that nothing reaches 0.5."""
+    w = fit_logistic(features, labels)
+    z = w[0] + np.asarray(features, float) @ w[1:]
+    y = np.asarray(labels, bool)
+    order = np.argsort(-z, kind="stable")
+    hits = np.cumsum(y[order])
+    prec = hits / np.arange(1, len(z) + 1)
+    ok = np.nonzero(prec >= precision)[0]
+    # The longest prefix (most detections) that still meets the precision; ties in z must not split.
+    cut = None
+    for i in ok[::-1]:
+        if i + 1 == len(z) or z[order[i + 1]] < z[order[i]]:
+            cut = i
+            break
+    if cut is None:
+        w[0] -= float(np.max(z)) + 1.0
+        return w
+    lo = z[order[cut + 1]] if cut + 1 < len(z) else z[order[cut]] - 1.0
+    w[0] -= (z[order[cut]] + lo) / 2
+    return w
+
+
 def fit_logistic(features: np.ndarray, labels: np.ndarray) -> np.ndarray:
     """Bias and weights of an L2-regularised logistic regression (Newton's method): P(hit | features)."""
     x = np.column_stack([np.ones(len(features)), np.asarray(features, float)])

@@ -46,7 +46,11 @@ class PencilParams:
     spacing_min_frac / spacing_max_frac: the lattice spacing at the bottom (fraction of the width).
     min_coverage_frac: a pencil line counts where it crosses at least this share of the region's height.
     band_frac: a pixel belongs to a row within this fraction of the spacing of its line.
-    max_degree: highest power of the height in a row's bend; min_bend_pixels: fewest own pixels to bend a row.
+    fit_region_frac / refine_rounds: the lattice's least squares uses the pixels below this share of the height,
+    in this many rounds of row assignment; shared_bend: it fits a bend shared by every row (curved fields).
+    own_degree / own_prior_weight: each row is then refitted through its own pixels as a polynomial of this
+    degree in u (0: the lattice line as it is), pulled to its lattice line with this weight (share of its pixels).
+    min_bend_pixels: fewest pixels for a frame to have rows at all, and for the least squares.
     support_bands: height bands for the support feature (share of bands where the centre row has plants).
     """
 
@@ -66,7 +70,11 @@ class PencilParams:
     spacing_max_frac: float = 0.7
     min_coverage_frac: float = 0.25
     band_frac: float = 0.3
-    max_degree: int = 2
+    fit_region_frac: float = 0.85
+    refine_rounds: int = 4
+    shared_bend: bool = False
+    own_degree: int = 1
+    own_prior_weight: float = 0.1
     min_bend_pixels: int = 30
     support_bands: int = 10
 
@@ -85,20 +93,19 @@ class RowPrior:
 
 @dataclass(frozen=True)
 class Pencil:
-    """The detected pencil and lattice (working-frame pixels) and each row's bend coefficients.
+    """The detected row lattice in working-frame pixels: row k at height u above the bottom row is
+    x_k(u) = A + k·B + u·(C + k·D) + E·u² (model = A…E; B the spacing at the bottom, D its change per pixel up).
 
-    slant, converge_px: a and g (per working pixel); spacing_b, phase_b: the lattice at the bottom row;
-    ks: the lattice indices of the rows reported; bends: per row, offset polynomial in u (highest power first,
-    max_degree + 1 values); contrast: the lattice's comb contrast (green share on rows minus off rows);
-    support: share of height bands where the centre row has plants; cover: the mask's vegetation share;
-    scale: full-frame pixels per working pixel; u_top: the highest u where rows are reported."""
+    ks: the lattice indices of the rows that cross the frame; rows_u: each row's own x(u) = r0 + r1·u + r2·u²
+    (refitted through its own pixels, n × 3, lowest power first); center: the position in ks of the robot's own row;
+    contrast: the lattice's comb contrast (green share on rows minus off rows); support: share of height bands
+    where the centre row has plants; cover: the mask's vegetation share; scale: full-frame pixels per working
+    pixel; u_top: the highest u where rows are reported (below the vanishing point)."""
 
-    slant: float
-    converge_px: float
-    spacing_b: float
-    phase_b: float
+    model: np.ndarray
     ks: np.ndarray
-    bends: np.ndarray
+    rows_u: np.ndarray
+    center: int
     contrast: float
     support: float
     cover: float
@@ -175,33 +182,69 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
     if lattice is None:
         return None
     spacing, phase, contrast = lattice
-    valid_b = np.nonzero(np.isfinite(share))[0] - ws  # bins are b + ws
-    k_lo = int(np.ceil((valid_b.min() - phase) / spacing))
-    k_hi = int(np.floor((valid_b.max() - phase) / spacing))
-    if k_hi < k_lo:
-        return None
-    ks = np.arange(k_lo, k_hi + 1)
+    # The lattice as the linear model x_k(u) = A + k·B + u·(C + k·D) + E·u², refined through the pixels.
+    model0 = np.array([phase, spacing, a + g * cx - g * phase, -g * spacing, 0.0])
     u_top = min(float(hs - 1), params.max_vp_frac / g if g > 0 else float(hs - 1))
-    bends, support = _bend_rows(x, u, cx, a, g, spacing, phase, ks, u_top, params.band_frac, params.max_degree,
-                                params.min_bend_pixels, params.support_bands, u_region)
-    c = int(np.argmin(np.abs(phase + ks * spacing - (cx if not np.isfinite(own_b) else own_b))))
-    return Pencil(a, g, spacing, phase, ks, bends, contrast, float(support[c]), cover, scale, u_top, width, height,
-                  mask)
+    u_fit = min(u_top, params.fit_region_frac * (hs - 1))
+    model, used = _refine_lattice(x, u, model0, u_fit, params.band_frac, params.refine_rounds,
+                                  params.min_bend_pixels, params.shared_bend)
+    if used == 0 or not _model_ok(model, u_region):
+        model = model0
+    if model[3] < 0:
+        # Below the refined vanishing point (u = −B / D) only.
+        u_top = min(float(hs - 1), params.max_vp_frac * model[1] / -model[3])
+    ks = _rows_in_frame(model, float(ws), u_region)
+    if len(ks) == 0:
+        return None
+    if params.own_degree > 0:
+        rows_u = _own_rows(x, u, model, ks.astype(np.float64), u_fit, params.band_frac, int(params.own_degree),
+                           params.refine_rounds, params.min_bend_pixels, params.own_prior_weight)
+    else:
+        rows_u = np.stack([model[0] + ks * model[1], model[2] + ks * model[3], np.full(len(ks), model[4])], axis=1)
+    own = cx if not np.isfinite(own_b) else own_b
+    c = int(np.argmin(np.abs(rows_u[:, 0] - own)))
+    support = _row_support(x, u, model, float(ks[c]), params.band_frac, u_region, params.support_bands)
+    return Pencil(model, ks, rows_u, c, contrast, support, cover, scale, u_top, width, height, mask)
 
 
-def row_polynomial(pencil: Pencil, i: int, *, n_samples: int = 16) -> tuple[np.ndarray, tuple[float, float]]:
-    """Row i of the pencil as x(y) in full-frame pixels: cubic coefficients (np.polyval order) and its y range."""
+def _model_ok(model: np.ndarray, u_region: float) -> bool:
+    """A lattice whose rows meet above the region that fixed the pencil (rows crossing inside it are no field's)."""
+    return bool(np.all(np.isfinite(model)) and model[1] > 1.0 and model[1] + u_region * model[3] > 0.0)
+
+
+def _rows_in_frame(model: np.ndarray, ws: float, u_region: float) -> np.ndarray:
+    """Lattice indices of the rows that cross the frame in the lower region."""
+    u = np.linspace(0.0, u_region, 8)
+    spacing = model[1] + u * model[3]
+    base = model[0] + u * model[2] + model[4] * u * u
+    k_lo = int(np.floor(np.min(-base / spacing))) - 1
+    k_hi = int(np.ceil(np.max((ws - 1 - base) / spacing))) + 1
+    ks = np.arange(k_lo, k_hi + 1)
+    xs = base[None, :] + ks[:, None] * spacing[None, :]
+    inside = np.any((xs >= 0) & (xs <= ws - 1), axis=1)
+    return ks[inside]
+
+
+def row_x(model: np.ndarray, k, u):
+    """Column (working pixels) of lattice row k at height u above the bottom row."""
+    return model[0] + k * model[1] + u * (model[2] + k * model[3]) + model[4] * u * u
+
+
+def row_polynomial(pencil: Pencil, i: int) -> tuple[np.ndarray, tuple[float, float]]:
+    """Row i of the pencil as x(y) in full-frame pixels: quadratic coefficients (np.polyval order), its y range.
+    Exact: the working frame's u = α + β·y and x = s·x_small + (s − 1)/2 are affine maps of the full frame's."""
     hs = pencil.mask.shape[0]
-    ws = pencil.mask.shape[1]
-    cx = (ws - 1) / 2.0
-    u = np.linspace(0.0, pencil.u_top, n_samples)
-    b = pencil.phase_b + pencil.ks[i] * pencil.spacing_b + np.polyval(pencil.bends[i], u)
-    x_small = b * (1 - pencil.converge_px * u) + pencil.converge_px * u * cx + pencil.slant * u
-    y_small = hs - 1 - u
+    p0, p1, e = pencil.rows_u[i]
+    sy = pencil.height_px / hs
+    beta = -1.0 / sy
+    alpha = hs - 0.5 - 0.5 / sy
     s = pencil.scale
-    x_full, y_full = (x_small + 0.5) * s - 0.5, (y_small + 0.5) * (pencil.height_px / hs) - 0.5
-    coeffs = np.polyfit(y_full, x_full, 3)
-    return coeffs, (float(y_full.min()), float(pencil.height_px - 1))
+    c0 = p0 + p1 * alpha + e * alpha * alpha
+    c1 = p1 * beta + 2 * e * alpha * beta
+    c2 = e * beta * beta
+    coeffs = np.array([s * c2, s * c1, s * c0 + 0.5 * s - 0.5])
+    y_top = (hs - 1 - pencil.u_top + 0.5) * sy - 0.5
+    return coeffs, (float(y_top), float(pencil.height_px - 1))
 
 
 def prior_from_camera(camera, *, row_spacing_m: float, lateral_offset_m: float = 0.0) -> RowPrior:
@@ -341,13 +384,42 @@ def _sample(prof, pos, off):
 
 
 @njit(cache=True, nogil=True)
+def _comb(prof, ws, d, phase, offs):
+    """Mean green share on the comb's lines minus the highest mean on its ⅓, ½, ⅔ lines (−1: too few lines)."""
+    k_lo = int(np.floor((-ws - phase) / d))
+    k_hi = int(np.ceil((2 * ws - phase) / d))
+    on_sum, on_n = 0.0, 0
+    off_sum = np.zeros(3)
+    off_n = np.zeros(3)
+    for k in range(k_lo, k_hi + 1):
+        v = _sample(prof, phase + k * d, ws)
+        if v >= 0:
+            on_sum += v
+            on_n += 1
+        for m in range(3):
+            w = _sample(prof, phase + (k + offs[m]) * d, ws)
+            if w >= 0:
+                off_sum[m] += w
+                off_n[m] += 1
+    if on_n < 2:
+        return -1.0
+    worst = 0.0
+    for m in range(3):
+        if off_n[m] > 0:
+            worst = max(worst, off_sum[m] / off_n[m])
+    return on_sum / on_n - worst
+
+
+@njit(cache=True, nogil=True)
 def _lattice_kernel(prof, ws, spacing_lo, spacing_hi, own_b):
+    """The comb search: spacing and phase in 2-pixel steps, then ±2 pixels around the best in ½-pixel steps."""
     best, best_d, best_phase = 0.0, 0.0, 0.0
-    n_d = int(np.ceil((spacing_hi - spacing_lo) / 1.0)) + 1
     offs = np.array([1.0 / 3.0, 0.5, 2.0 / 3.0])
+    coarse = 2.0
+    n_d = int(np.ceil((spacing_hi - spacing_lo) / coarse)) + 1
     for i_d in range(n_d):
-        d = spacing_lo + i_d * (spacing_hi - spacing_lo) / max(1, n_d - 1)
-        n_ph = int(np.ceil(d))
+        d = min(spacing_hi, spacing_lo + i_d * coarse)
+        n_ph = int(np.ceil(d / coarse))
         for i_ph in range(n_ph):
             phase = i_ph * d / n_ph
             if np.isfinite(own_b):
@@ -355,99 +427,148 @@ def _lattice_kernel(prof, ws, spacing_lo, spacing_hi, own_b):
                 r = (own_b - phase) / d
                 if abs(r - np.round(r)) > 0.25:
                     continue
-            k_lo = int(np.floor((-ws - phase) / d))
-            k_hi = int(np.ceil((2 * ws - phase) / d))
-            on_sum, on_n = 0.0, 0
-            off_sum = np.zeros(3)
-            off_n = np.zeros(3)
-            for k in range(k_lo, k_hi + 1):
-                v = _sample(prof, phase + k * d, ws)
-                if v >= 0:
-                    on_sum += v
-                    on_n += 1
-                for m in range(3):
-                    w = _sample(prof, phase + (k + offs[m]) * d, ws)
-                    if w >= 0:
-                        off_sum[m] += w
-                        off_n[m] += 1
-            if on_n < 2:
-                continue
-            worst = 0.0
-            for m in range(3):
-                if off_n[m] > 0:
-                    worst = max(worst, off_sum[m] / off_n[m])
-            c = on_sum / on_n - worst
+            c = _comb(prof, ws, d, phase, offs)
+            if c > best:
+                best, best_d, best_phase = c, d, phase
+    if best <= 0:
+        return best_d, best_phase, best
+    d0, ph0 = best_d, best_phase
+    for i in range(-4, 5):
+        d = d0 + 0.5 * i
+        if d < spacing_lo or d > spacing_hi:
+            continue
+        for j in range(-4, 5):
+            phase = ph0 + 0.5 * j
+            c = _comb(prof, ws, d, phase, offs)
             if c > best:
                 best, best_d, best_phase = c, d, phase
     return best_d, best_phase, best
 
 
 @njit(cache=True, nogil=True)
-def _bend_rows(x, u, cx, a, g, spacing, phase, ks, u_top, band_frac, max_degree, min_pixels, n_bands, u_region):
-    """Each row's offset from its pencil line as a polynomial in u (robust: a second pass in a band of 2.5 RMS),
-    and the share of the region's height bands where the row has pixels."""
+def _refine_lattice(x, u, model, u_top, band_frac, n_iter, min_pixels, bend):
+    """Least squares of the whole lattice through the pixels near its rows: row k is
+    x_k(u) = A + k·B + u·(C + k·D) + E·u², linear in (A, B, C, D, E), so every row's pixels pull one pencil
+    (E: a bend shared by all rows, 0 unless bend). Each round hands every pixel to its nearest row and keeps it
+    within band_frac of the local spacing; the band shrinks to 2.5 RMS. Returns the model and its pixel count."""
+    n_p = 5 if bend else 4
+    m = model.copy()
+    band = band_frac
+    used = 0
+    for it in range(n_iter):
+        ata = np.zeros((n_p, n_p))
+        atb = np.zeros(n_p)
+        cnt = 0
+        sq = 0.0
+        row = np.empty(n_p)
+        for i in range(len(x)):
+            ui = u[i]
+            if ui > u_top:
+                continue
+            sp = m[1] + ui * m[3]
+            if sp <= 1.0:
+                continue
+            base = m[0] + ui * m[2] + m[4] * ui * ui
+            k = np.round((x[i] - base) / sp)
+            res = (x[i] - base - k * sp) / sp
+            if abs(res) > band:
+                continue
+            cnt += 1
+            sq += res * res
+            row[0], row[1], row[2], row[3] = 1.0, k, ui, ui * k
+            if bend:
+                row[4] = ui * ui
+            for j in range(n_p):
+                atb[j] += row[j] * x[i]
+                for q in range(n_p):
+                    ata[j, q] += row[j] * row[q]
+        if cnt < min_pixels:
+            break
+        for j in range(n_p):
+            ata[j, j] += 1e-9 * (1.0 + ata[j, j])
+        solve_in_place(ata, atb)
+        for j in range(n_p):
+            m[j] = atb[j]
+        used = cnt
+        band = min(band, max(2.5 * np.sqrt(sq / cnt), 0.05))
+    return m, used
+
+
+@njit(cache=True, nogil=True)
+def _own_rows(x, u, model, ks, u_fit, band_frac, degree, n_iter, min_pixels, prior_weight):
+    """Each lattice row refitted through its own pixels (within band_frac of the spacing of its lattice line):
+    x(u) = r0 + r1·u (+ r2·u²), pulled towards the lattice line by prior_weight × its pixel count at a few
+    heights (so a row seen at one height keeps the lattice's direction), the band shrinking to 2.5 RMS.
+    Returns n_rows × 3 coefficients (lowest power first); rows with too few pixels keep the lattice line."""
     n_rows = len(ks)
-    deg = max_degree
-    bends = np.zeros((n_rows, deg + 1))
-    support = np.zeros(n_rows)
-    k0 = ks[0]
-    n = len(x)
-    r = np.empty(n)
-    kk = np.empty(n, np.int64)
-    for i in range(n):
-        ui = u[i]
-        if ui > u_top or g * ui >= 1.0:
-            kk[i] = -(1 << 30)
-            continue
-        b = (x[i] - g * ui * cx - a * ui) / (1.0 - g * ui)
-        k = int(np.round((b - phase) / spacing))
-        kk[i] = k
-        r[i] = b - (phase + k * spacing)
+    out = np.zeros((n_rows, 3))
+    n_c = degree + 1
     for row in range(n_rows):
-        k = ks[row]
-        band = band_frac * spacing
-        coef = np.zeros(deg + 1)  # lowest power first while fitting
-        bands_hit = np.zeros(n_bands)
-        for it in range(2):
-            ata = np.zeros((deg + 1, deg + 1))
-            atb = np.zeros(deg + 1)
+        k = float(ks[row])
+        lat = np.array([model[0] + k * model[1], model[2] + k * model[3], model[4]])
+        coef = lat.copy()
+        band = band_frac
+        for it in range(n_iter):
+            ata = np.zeros((n_c, n_c))
+            atb = np.zeros(n_c)
             cnt = 0
             sq = 0.0
-            for i in range(n):
-                if kk[i] != k:
+            for i in range(len(x)):
+                ui = u[i]
+                if ui > u_fit:
                     continue
-                pred = 0.0
-                p = 1.0
-                for j in range(deg + 1):
-                    pred += coef[j] * p
-                    p *= u[i] / max(1.0, u_top)
-                res = r[i] - pred
+                sp = model[1] + ui * model[3]
+                if sp <= 1.0:
+                    continue
+                pred = coef[0] + coef[1] * ui + coef[2] * ui * ui
+                res = (x[i] - pred) / sp
                 if abs(res) > band:
                     continue
-                if it == 0 and u[i] <= u_region:
-                    bands_hit[min(n_bands - 1, int(u[i] / max(1.0, u_region) * n_bands))] = 1.0
                 cnt += 1
                 sq += res * res
                 p = 1.0
-                pw = np.empty(deg + 1)
-                for j in range(deg + 1):
-                    pw[j] = p
-                    p *= u[i] / max(1.0, u_top)
-                for j in range(deg + 1):
-                    atb[j] += pw[j] * r[i]
-                    for m in range(deg + 1):
-                        ata[j, m] += pw[j] * pw[m]
-            if it == 0:
-                support[row] = bands_hit.sum() / n_bands
+                for j in range(n_c):
+                    q = 1.0
+                    for m in range(n_c):
+                        ata[j, m] += p * q
+                        q *= ui
+                    atb[j] += p * x[i]
+                    p *= ui
             if cnt < min_pixels:
                 break
-            for j in range(deg + 1):
-                ata[j, j] += 1e-3 * cnt  # keeps a row with plants at one height from bending wildly
+            # The lattice line as pseudo-observations at three heights, weight prior_weight·cnt in all.
+            w = prior_weight * cnt / 3.0
+            for t in range(3):
+                ut = u_fit * t / 2.0
+                xt = lat[0] + lat[1] * ut + lat[2] * ut * ut
+                p = 1.0
+                for j in range(n_c):
+                    q = 1.0
+                    for m in range(n_c):
+                        ata[j, m] += w * p * q
+                        q *= ut
+                    atb[j] += w * p * xt
+                    p *= ut
             solve_in_place(ata, atb)
-            coef = atb.copy()
-            band = min(band, max(2.5 * np.sqrt(sq / cnt), 1.0))
-        # Highest power first, in u (not u / u_top).
-        sc = 1.0 / max(1.0, u_top)
-        for j in range(deg + 1):
-            bends[row, deg - j] = coef[j] * sc**j
-    return bends, support
+            for j in range(3):
+                coef[j] = atb[j] if j < n_c else 0.0
+            band = min(band, max(2.5 * np.sqrt(sq / cnt), 0.05))
+        out[row] = coef
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _row_support(x, u, model, k, band_frac, u_region, n_bands):
+    """Share of the region's height bands in which row k has mask pixels within band_frac of the spacing."""
+    hit = np.zeros(n_bands)
+    for i in range(len(x)):
+        ui = u[i]
+        if ui > u_region:
+            continue
+        sp = model[1] + ui * model[3]
+        if sp <= 0:
+            continue
+        xk = model[0] + k * model[1] + ui * (model[2] + k * model[3]) + model[4] * ui * ui
+        if abs(x[i] - xk) <= band_frac * sp:
+            hit[min(n_bands - 1, int(ui / max(1.0, u_region) * n_bands))] = 1.0
+    return hit.sum() / n_bands

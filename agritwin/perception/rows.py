@@ -28,12 +28,14 @@ class RowParams:
     """All parameters of the row detector, one dataclass per stage (the paper's k, G_T, D_T, strip count and Hough
     angle range live in `greenness`, `strips` and `hough`).
 
-    method: "pencil" the perspective detector (`pencil.py`); "grid" the strips → Hough → row grid pipeline;
+    method: "auto" runs "grid" and "pencil" and keeps the pencil's rows when their contrast beats the grid's by
+    auto_margin; "pencil" the perspective detector (`pencil.py`); "grid" the strips → Hough → row grid pipeline;
     "paper" the paper's pipeline alone (strips → Hough, one straight row per line). confidence: the calibrated
     model that turns a detection's features into its confidence (all weights 0: the share of strips / height
     bands where the centre row was seen, uncalibrated)."""
 
-    method: Literal["pencil", "grid", "paper"] = "grid"
+    method: Literal["auto", "pencil", "grid", "paper"] = "grid"
+    auto_margin: float = 0.0
     pencil: PencilParams = field(default_factory=PencilParams)
     confidence: ConfidenceParams = field(default_factory=ConfidenceParams)
 
@@ -139,8 +141,12 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
         det = _pencil_rows(rgb, p, prior)
     elif p.method in ("grid", "paper"):
         det = _strip_rows(rgb, p)
+    elif p.method == "auto":
+        # Both detectors; the pencil's answer when its lattice holds clearly more contrast on its own mask.
+        grid, pencil = _strip_rows(rgb, p), _pencil_rows(rgb, p, prior)
+        det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
     else:
-        raise ValueError(f"RowParams.method must be 'pencil', 'grid' or 'paper', got {p.method!r}")
+        raise ValueError(f"RowParams.method must be 'auto', 'pencil', 'grid' or 'paper', got {p.method!r}")
     if any(p.confidence.weights):
         det = replace(det, confidence=calibrated(confidence_features(det), p.confidence))
     return det
@@ -163,16 +169,8 @@ def _pencil_rows(rgb: np.ndarray, p: RowParams, prior: RowPrior | None) -> RowDe
         theta = float(np.arctan2(y_range[1] - y_range[0], x_bot - x_top)) % np.pi
         rho = float(x_bot * np.sin(theta) - y_range[1] * np.cos(theta))
         rows.append(CropRow(coeffs, y_range, rho, theta, no_points, no_points))
-    bottom = np.array([r.x_at(height - 1) for r in rows])
-    # A row of the lattice that crosses the frame nowhere is not reported.
-    inside = [i for i, r in enumerate(rows)
-              if np.any((r.x_at(np.linspace(r.y_range_px[0], height - 1, 8)) >= 0)
-                        & (r.x_at(np.linspace(r.y_range_px[0], height - 1, 8)) <= width - 1))]
-    own = (width - 1) / 2 if prior is None else prior.own_row_px
-    c_all = int(np.argmin(np.abs(bottom - own)))
-    rows_in = [rows[i] for i in inside] if c_all in inside else rows
-    center = rows[c_all]
-    return RowDetection(rows_in, center, pencil.support, width, height, bounds, empty, exg,
+    center = rows[pencil.center]
+    return RowDetection(rows, center, pencil.support, width, height, bounds, empty, exg,
                         support=pencil.support, contrast=pencil.contrast, cover=pencil.cover)
 
 

@@ -1,0 +1,119 @@
+"""The perspective (pencil) detector on synthetic frames with what real fields have: hard shadows, straw residue,
+tyre tracks, dense weeds between rows; and the camera prior."""
+
+import cv2
+import numpy as np
+import pytest
+
+from agritwin.camera_model import CameraModel
+from agritwin.perception.pencil import PencilParams, prior_from_camera
+from agritwin.perception.rows import RowParams, detect_rows
+
+from .synth import SynthRows, render
+
+PENCIL = RowParams(method="pencil")
+ROWS = SynthRows(horizon_px=-150.0)
+Y_CHECK = np.linspace(ROWS.height_px - 1, 0.4 * ROWS.height_px, 6)
+STRAW_RGB = (205, 190, 140)
+TRACK_RGB = (70, 55, 40)
+
+
+def _shadow(img, rng):
+    out = img.astype(np.float32)
+    # A hard-edged shadow over the left 45 % and the robot's own shadow across the bottom, as in CRDLD.
+    out[:, : int(0.45 * img.shape[1])] *= 0.35
+    out[int(0.8 * img.shape[0]):, :] *= 0.5
+    return np.clip(out, 0, 255).astype(np.uint8)
+
+
+def _residue(img, rng):
+    out = img.copy()
+    h, w = img.shape[:2]
+    for _ in range(250):
+        y, x = rng.integers(0, h), rng.integers(0, w)
+        length, angle = rng.uniform(5, 20), rng.uniform(0, np.pi)
+        ys = np.clip(np.round(y + np.arange(int(length)) * np.sin(angle)).astype(int), 0, h - 1)
+        xs = np.clip(np.round(x + np.arange(int(length)) * np.cos(angle)).astype(int), 0, w - 1)
+        out[ys, xs] = STRAW_RGB
+    return out
+
+
+def _tracks(img, rng):
+    out = img.copy()
+    h = img.shape[0]
+    for k in (0.5, 2.5):  # dark wheel ruts halfway between rows
+        for y in range(h):
+            xm = (ROWS.x_true(int(k), y) + ROWS.x_true(int(k) + 1, y)) / 2
+            half = 0.15 * ROWS.spacing_px * ROWS.scale(y)
+            out[y, max(0, int(xm - half)):max(0, int(xm + half))] = TRACK_RGB
+    return out
+
+
+def _none(img, rng):
+    return img
+
+
+def _centre_error_px(det) -> float:
+    true = ROWS.x_true((ROWS.n_rows - 1) // 2, Y_CHECK)
+    return float(np.max(np.abs(det.center.x_at(Y_CHECK) - true)))
+
+
+@pytest.mark.parametrize("effect", [_none, _shadow, _residue, _tracks])
+def test_centre_row_through_field_effects(effect):
+    rng = np.random.default_rng(3)
+    img = effect(render(ROWS, rng=rng), rng)
+    det = detect_rows(img, PENCIL)
+    assert det.center is not None
+    assert _centre_error_px(det) < 0.1 * ROWS.spacing_px
+
+
+def test_dense_weeds_between_rows():
+    """Weeds everywhere (small plants scattered uniformly, about as much green again as a sparse crop)."""
+    rng = np.random.default_rng(4)
+    img = render(ROWS, rng=rng)
+    for _ in range(300):
+        x, y = rng.uniform(0, ROWS.width_px), rng.uniform(0, ROWS.height_px)
+        cv2.circle(img, (int(x), int(y)), int(rng.integers(2, 5)), (60, 140, 50), -1)
+    det = detect_rows(img, PENCIL)
+    assert _centre_error_px(det) < 0.1 * ROWS.spacing_px
+
+
+def test_neighbours_evenly_spaced():
+    det = detect_rows(render(ROWS, rng=np.random.default_rng(5)), PENCIL)
+    cols = det.columns_around_center(np.array([ROWS.height_px - 1.0]), count=3)[0]
+    truth = [ROWS.x_true(k, ROWS.height_px - 1) for k in (1, 2, 3)]
+    assert np.max(np.abs(cols - truth)) < 0.1 * ROWS.spacing_px
+
+
+def test_bare_soil_gives_no_rows_or_low_support():
+    soil = render(SynthRows(n_rows=0), rng=np.random.default_rng(6))
+    det = detect_rows(soil, PENCIL)
+    assert det.center is None or det.support < 0.5
+
+
+def test_prior_finds_own_row_off_centre():
+    """The robot 0.2 m to the right of its row: the centre-line is nearer a neighbour's inter-row than the row the
+    prior says it follows, and the prior's own row is the one reported."""
+    camera = CameraModel()
+    spacing_m = 0.5
+    prior = prior_from_camera(camera, row_spacing_m=spacing_m, lateral_offset_m=0.2)
+    # Plant the rows on the ground through the camera model so the prior and the frame agree.
+    img = np.empty((camera.height_px, camera.width_px, 3), np.uint8)
+    img[:] = (125, 95, 65)
+    near = camera.pixels_to_ground(np.array([[camera.cx, camera.height_px - 1.0]]))[0][0]
+    xg = np.arange(near - 0.2, 8.0, 0.04)
+    for j in range(-3, 4):
+        ground = np.stack([xg, np.full_like(xg, 0.2 + j * spacing_m)], axis=1)
+        pix, ok = camera.ground_to_pixels(ground)
+        for (u, v), front in zip(pix, ok):
+            if front and 0 <= u < camera.width_px and 0 <= v < camera.height_px:
+                cv2.circle(img, (int(u), int(v)), 4, (55, 150, 45), -1)
+    det = detect_rows(img, PENCIL, prior=prior)
+    assert det.center is not None
+    assert abs(det.center.x_at(camera.height_px - 1.0) - prior.own_row_px) < 0.1 * prior.spacing_px
+
+
+def test_pencil_params_reject_unknown_index():
+    with pytest.raises(ValueError, match="index"):
+        detect_rows(render(ROWS, rng=np.random.default_rng(0)), RowParams(method="pencil",
+                                                                          pencil=PencilParams(index="ndvi")))
