@@ -141,6 +141,22 @@ def candidates() -> dict[str, RowParams]:
         "pencil-exg-conv1.1": replace(pen, index="exg", band_frac=0.2, converge_max=1.1),
         "pencil-exg-conv1.1-fit0.7": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, fit_region_frac=0.7),
         "pencil-nexg-conv1.1": replace(pen, band_frac=0.2, converge_max=1.1),
+        "pencil-exg-ownreg0.6": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_region_frac=0.6),
+        "pencil-exg-ownreg0.45": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_region_frac=0.45),
+        "pencil-exg-ownreg0.95": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_region_frac=1.0),
+        "pencil-exg-fit0.95": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_region_frac=1.0,
+                                      fit_region_frac=1.0),
+        "pencil-exg-depth1": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=1.0),
+        "pencil-exg-depth2": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=2.0),
+        "pencil-exg-depth3": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=3.0),
+        "pencil-exg-depth2-lat1": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=2.0,
+                                          lattice_depth_power=1.0),
+        "pencil-exg-depth2-lat2": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=2.0,
+                                          lattice_depth_power=2.0),
+        "pencil-exg-depth3-lat1": replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=3.0,
+                                          lattice_depth_power=1.0),
+        "pencil-nexg-depth2-lat1": replace(pen, band_frac=0.2, converge_max=1.1, own_depth_power=2.0,
+                                           lattice_depth_power=1.0),
         "pencil-exg-fit0.6": replace(pen, index="exg", band_frac=0.2, fit_region_frac=0.6),
         "pencil-exg-region0.5": replace(pen, index="exg", band_frac=0.2, region_frac=0.5),
         "pencil-exg-region0.85": replace(pen, index="exg", band_frac=0.2, region_frac=0.85),
@@ -150,9 +166,12 @@ def candidates() -> dict[str, RowParams]:
     }
     for name, pp in variants.items():
         out[name] = replace(base, method="pencil", pencil=pp)
+    out["grid-norepair"] = replace(base, grid=replace(base.grid, profile_below_contrast=-1.0))
+    field_pencil = replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=2.0,
+                           lattice_depth_power=1.0)
     for margin in (-0.2, -0.1, 0.0, 0.1):
-        out[f"auto{margin:+.1f}"] = replace(base, method="auto", auto_margin=margin,
-                                            pencil=replace(pen, index="exg", band_frac=0.2, converge_max=1.1))
+        out[f"auto{margin:+.1f}"] = replace(base, method="auto", auto_margin=margin, pencil=field_pencil)
+    out["auto-0.1-norepair"] = replace(out["auto-0.1"], grid=out["grid-norepair"].grid)
     return out
 
 

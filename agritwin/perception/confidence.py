@@ -5,7 +5,8 @@ and stored in `ConfidenceParams`; the fit itself (`fit_logistic`) is here so the
 Features (all scale-free, so any image size works): the detector's own support measure (share of heights where
 the centre row was seen), the lattice contrast of the mask along the rows against between them, the vegetation
 cover of the mask, the number of rows found (capped), and how far the centre row's bottom is from the image
-centre-line as a fraction of the row spacing.
+centre-line as a fraction of the row spacing, and (method "auto") how closely two unlike detectors agree on the
+centre row: the strips pipeline and the pencil fail in different ways, so agreement is strong evidence.
 """
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off")
+FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off", "agreement")
 MAX_ROWS_FEATURE = 6.0
-L2_PENALTY = 1e-2
+L2_PENALTY = 1e-3
 NEWTON_STEPS = 50
 
 
@@ -25,19 +26,19 @@ class ConfidenceParams:
     """bias and weights (order of FEATURE_NAMES) of the logistic model; chosen by `benchmarks/nav_cv.py`."""
 
     bias: float = 0.0
-    weights: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    weights: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def confidence_features(det) -> np.ndarray:
     """The features of a RowDetection (a fixed-length float vector, FEATURE_NAMES order)."""
     if det.center is None:
-        return np.array([0.0, 0.0, det.cover, 0.0, 1.0])
+        return np.array([0.0, 0.0, det.cover, 0.0, 1.0, 0.0])
     x_bottom = np.array([r.x_at(det.height_px - 1) for r in det.rows])
     c = det.center_index
     spacing = float(np.median(np.diff(x_bottom))) if len(x_bottom) > 1 else float(det.width_px)
     off = abs(x_bottom[c] - (det.width_px - 1) / 2) / max(spacing, 1.0)
     return np.array([det.support, det.contrast, det.cover, min(len(det.rows), MAX_ROWS_FEATURE) / MAX_ROWS_FEATURE,
-                     min(off, 1.0)])
+                     min(off, 1.0), det.agreement])
 
 
 def calibrated(features: np.ndarray, params: ConfidenceParams) -> float:
@@ -109,3 +110,20 @@ def row_contrast(mask: np.ndarray, rows) -> float:
         return float(mask[yy[ok], xi[ok]].mean()) if ok.any() else 0.0
 
     return share(xs, yi) - share(mids, yi[:, 1:])
+
+
+AGREEMENT_REGION_FRAC = 0.6
+AGREEMENT_SPACING_FRAC = 0.1
+
+
+def center_agreement(a, b) -> float:
+    """1 − mean |x_a − x_b| / (a tenth of the row spacing) of two detections' centre rows over the lower part of
+    the frame, clipped to [0, 1]; 0 when either has no centre row."""
+    if a.center is None or b.center is None:
+        return 0.0
+    h = a.height_px
+    y = np.linspace(h - 1, (1 - AGREEMENT_REGION_FRAC) * (h - 1), 12)
+    dev = float(np.mean(np.abs(np.asarray(a.center.x_at(y)) - np.asarray(b.center.x_at(y)))))
+    spacings = [np.median(np.diff([r.x_at(h - 1) for r in d.rows])) for d in (a, b) if len(d.rows) > 1]
+    spacing = float(np.median(spacings)) if spacings else float(a.width_px)
+    return float(np.clip(1.0 - dev / (AGREEMENT_SPACING_FRAC * max(spacing, 1.0)), 0.0, 1.0))

@@ -49,7 +49,10 @@ class PencilParams:
     fit_region_frac / refine_rounds: the lattice's least squares uses the pixels below this share of the height,
     in this many rounds of row assignment; shared_bend: it fits a bend shared by every row (curved fields).
     own_degree / own_prior_weight: each row is then refitted through its own pixels as a polynomial of this
-    degree in u (0: the lattice line as it is), pulled to its lattice line with this weight (share of its pixels).
+    degree in u (0: the lattice line as it is), pulled to its lattice line with this weight (share of its pixels),
+    through the pixels below own_region_frac of the height (and below the vanishing point), each weighted by
+    (bottom spacing / local spacing)^own_depth_power (1: every ground distance counts alike; more: the far
+    pixels, which fix the direction, count more); lattice_depth_power: the same weight in the lattice fit.
     min_bend_pixels: fewest pixels for a frame to have rows at all, and for the least squares.
     support_bands: height bands for the support feature (share of bands where the centre row has plants).
     """
@@ -75,6 +78,9 @@ class PencilParams:
     shared_bend: bool = False
     own_degree: int = 1
     own_prior_weight: float = 0.1
+    own_region_frac: float = 1.0
+    own_depth_power: float = 2.0
+    lattice_depth_power: float = 0.0
     min_bend_pixels: int = 30
     support_bands: int = 10
 
@@ -187,7 +193,7 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
     u_top = min(float(hs - 1), params.max_vp_frac / g if g > 0 else float(hs - 1))
     u_fit = min(u_top, params.fit_region_frac * (hs - 1))
     model, used = _refine_lattice(x, u, model0, u_fit, params.band_frac, params.refine_rounds,
-                                  params.min_bend_pixels, params.shared_bend)
+                                  params.min_bend_pixels, params.shared_bend, params.lattice_depth_power)
     if used == 0 or not _model_ok(model, u_region):
         model = model0
     if model[3] < 0:
@@ -197,8 +203,10 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
     if len(ks) == 0:
         return None
     if params.own_degree > 0:
-        rows_u = _own_rows(x, u, model, ks.astype(np.float64), u_fit, params.band_frac, int(params.own_degree),
-                           params.refine_rounds, params.min_bend_pixels, params.own_prior_weight)
+        u_own = min(u_top, params.own_region_frac * (hs - 1))
+        rows_u = _own_rows(x, u, model, ks.astype(np.float64), u_own, params.band_frac, int(params.own_degree),
+                           params.refine_rounds, params.min_bend_pixels, params.own_prior_weight,
+                           params.own_depth_power)
     else:
         rows_u = np.stack([model[0] + ks * model[1], model[2] + ks * model[3], np.full(len(ks), model[4])], axis=1)
     own = cx if not np.isfinite(own_b) else own_b
@@ -446,7 +454,7 @@ def _lattice_kernel(prof, ws, spacing_lo, spacing_hi, own_b):
 
 
 @njit(cache=True, nogil=True)
-def _refine_lattice(x, u, model, u_top, band_frac, n_iter, min_pixels, bend):
+def _refine_lattice(x, u, model, u_top, band_frac, n_iter, min_pixels, bend, depth_power):
     """Least squares of the whole lattice through the pixels near its rows: row k is
     x_k(u) = A + k·B + u·(C + k·D) + E·u², linear in (A, B, C, D, E), so every row's pixels pull one pencil
     (E: a bend shared by all rows, 0 unless bend). Each round hands every pixel to its nearest row and keeps it
@@ -478,10 +486,11 @@ def _refine_lattice(x, u, model, u_top, band_frac, n_iter, min_pixels, bend):
             row[0], row[1], row[2], row[3] = 1.0, k, ui, ui * k
             if bend:
                 row[4] = ui * ui
+            wi = (m[1] / sp) ** depth_power
             for j in range(n_p):
-                atb[j] += row[j] * x[i]
+                atb[j] += wi * row[j] * x[i]
                 for q in range(n_p):
-                    ata[j, q] += row[j] * row[q]
+                    ata[j, q] += wi * row[j] * row[q]
         if cnt < min_pixels:
             break
         for j in range(n_p):
@@ -495,7 +504,7 @@ def _refine_lattice(x, u, model, u_top, band_frac, n_iter, min_pixels, bend):
 
 
 @njit(cache=True, nogil=True)
-def _own_rows(x, u, model, ks, u_fit, band_frac, degree, n_iter, min_pixels, prior_weight):
+def _own_rows(x, u, model, ks, u_fit, band_frac, degree, n_iter, min_pixels, prior_weight, depth_power):
     """Each lattice row refitted through its own pixels (within band_frac of the spacing of its lattice line):
     x(u) = r0 + r1·u (+ r2·u²), pulled towards the lattice line by prior_weight × its pixel count at a few
     heights (so a row seen at one height keeps the lattice's direction), the band shrinking to 2.5 RMS.
@@ -526,7 +535,10 @@ def _own_rows(x, u, model, ks, u_fit, band_frac, degree, n_iter, min_pixels, pri
                     continue
                 cnt += 1
                 sq += res * res
-                p = 1.0
+                # Far pixels are fewer (a plant shrinks with distance) and steer the direction more: weight
+                # (bottom spacing / spacing here)^depth_power gives every ground distance its share.
+                wi = (model[1] / sp) ** depth_power
+                p = wi
                 for j in range(n_c):
                     q = 1.0
                     for m in range(n_c):

@@ -13,7 +13,8 @@ import cv2
 import numpy as np
 from numba import njit
 
-from agritwin.perception.confidence import ConfidenceParams, calibrated, confidence_features, row_contrast
+from agritwin.perception.confidence import (ConfidenceParams, calibrated, center_agreement, confidence_features,
+                                            row_contrast)
 from agritwin.perception.greenness import GreennessParams, binarize, excess_green
 from agritwin.perception.hough import HoughParams, hough_lines
 from agritwin.perception.pencil import PencilParams, RowPrior, detect_pencil, row_polynomial
@@ -75,7 +76,8 @@ class RowDetection:
     """Rows left to right; `center` is the robot's own row (nearest the image centre-line at the bottom, or the
     prior's own row) or None. confidence in [0, 1]: the calibrated probability that the centre row is right (see
     `confidence.py`). support: the share of strips (height bands) in which the centre row was seen; contrast: the
-    mask's green share along the rows minus between them; cover: the mask's vegetation share."""
+    mask's green share along the rows minus between them; cover: the mask's vegetation share; agreement (method
+    "auto"): how closely the two detectors' centre rows agree, 1 identical, 0 a tenth of a spacing apart or more."""
 
     rows: list[CropRow]
     center: CropRow | None
@@ -88,6 +90,7 @@ class RowDetection:
     support: float = 0.0
     contrast: float = 0.0
     cover: float = 0.0
+    agreement: float = 0.0
 
     @property
     def center_index(self) -> int | None:
@@ -119,6 +122,14 @@ class RowDetection:
 
 _DEFAULT_PARAMS = RowParams()
 
+# The setting chosen by cross-validation over crbd-train ∪ crdld-shared (benchmarks/nav_cv.py, 5 folds by photo,
+# fold seed 14: every fold chose it), for photos of fields and cameras never seen; its confidence weights are the
+# same procedure's fit on all 250 CRDLD photos (docs/navigation.md). RowParams() stays the strips/grid pipeline
+# the robot's loop and the rendered-frame figures were measured with.
+FIELD_PARAMS = RowParams(
+    method="auto", auto_margin=-0.1,
+    pencil=PencilParams(index="exg", threshold="otsu", band_frac=0.2, converge_max=1.1))
+
 
 def _check_rgb(rgb) -> np.ndarray:
     if not isinstance(rgb, np.ndarray):
@@ -145,6 +156,7 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
         # Both detectors; the pencil's answer when its lattice holds clearly more contrast on its own mask.
         grid, pencil = _strip_rows(rgb, p), _pencil_rows(rgb, p, prior)
         det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
+        det = replace(det, agreement=center_agreement(grid, pencil))
     else:
         raise ValueError(f"RowParams.method must be 'auto', 'pencil', 'grid' or 'paper', got {p.method!r}")
     if any(p.confidence.weights):
