@@ -30,7 +30,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from agritwin.perception.confidence import FEATURE_NAMES, confidence_features, fit_for_precision  # noqa: E402
+from agritwin.perception.confidence import FEATURE_NAMES, confidence_features, fit_for_precision, fit_logistic  # noqa: E402
 from agritwin.perception.rows import RowParams, detect_rows  # noqa: E402
 
 CRBD_ROWS = 3
@@ -220,7 +220,8 @@ def summary(rows: list[tuple[Photo, dict, float]]) -> dict[str, float]:
     }
 
 
-def cross_validate(photos: list[Photo], results: dict[str, list[dict]], *, k: int, seed: int):
+def cross_validate(photos: list[Photo], results: dict[str, list[dict]], *, k: int, seed: int,
+                   confidence_fit: str = "probability"):
     """Held-out rows (photo, result of the fold's chosen setting, fold-calibrated confidence) and per-fold picks."""
     fold = folds(len(photos), k=k, seed=seed)
     held, picks = [], []
@@ -232,7 +233,8 @@ def cross_validate(photos: list[Photo], results: dict[str, list[dict]], *, k: in
         cal = [i for i in train if photos[i].dataset == "crdld"]
         feats = np.array([res[i]["features"] for i in cal])
         labels = np.array([res[i]["own"] for i in cal], float)
-        weights = fit_for_precision(feats, labels, precision=CONFIDENT_PRECISION)
+        weights = (fit_logistic(feats, labels) if confidence_fit == "probability"
+                   else fit_for_precision(feats, labels, precision=CONFIDENT_PRECISION))
         for i in test:
             z = float(weights[0] + np.dot(weights[1:], res[i]["features"]))
             held.append((photos[i], res[i], 1.0 / (1.0 + np.exp(-z))))
@@ -253,6 +255,12 @@ def main() -> int:
     parser.add_argument("--fold-seed", type=int, default=14)
     parser.add_argument("--candidates", default=None, help="comma-separated candidate names (default: all)")
     parser.add_argument("--per-fold", action="store_true", help="print each fold's choice and weights")
+    parser.add_argument("--confidence-fit", choices=("probability", "precision"), default="probability",
+                        help="the fold's confidence: a logistic probability of an own-row hit, or its bias lowered "
+                             "until 95 %% of the training detections at ≥ 0.5 are hits")
+    parser.add_argument("--fit-confidence", action="store_true",
+                        help="also fit the confidence weights of each candidate on all CRDLD photos (the constants "
+                             "stored with FIELD_PARAMS come from this)")
     args = parser.parse_args()
     root = args.datasets or datasets_root()
     if not (root / "crbd-train" / "split.txt").is_file() or not (root / "crdld-shared" / "label").is_dir():
@@ -268,13 +276,24 @@ def main() -> int:
     print("each candidate on all photos (not held out; the detector's own confidence):")
     for name, res in results.items():
         print(f"  {name:22s} {_fmt(summary([(p, r, r['conf']) for p, r in zip(photos, res)]))}")
-    held, picks = cross_validate(photos, results, k=args.folds, seed=args.fold_seed)
+    held, picks = cross_validate(photos, results, k=args.folds, seed=args.fold_seed,
+                                 confidence_fit=args.confidence_fit)
     if args.per_fold:
         for f, (name, w) in enumerate(picks):
             print(f"  fold {f}: {name}; logistic weights (bias, {', '.join(FEATURE_NAMES)}) "
                   f"{np.array2string(w, precision=3)}")
     print(f"held-out ({args.folds} folds): chosen {', '.join(n for n, _ in picks)}")
     print(f"  {_fmt(summary(held))}")
+    if args.fit_confidence:
+        cal = [i for i, p in enumerate(photos) if p.dataset == "crdld"]
+        for name, res in results.items():
+            feats = np.array([res[i]["features"] for i in cal])
+            labels = np.array([res[i]["own"] for i in cal], float)
+            for kind, w in (("probability", fit_logistic(feats, labels)),
+                            (f"{CONFIDENT_PRECISION:.0%} precision at 0.5",
+                             fit_for_precision(feats, labels, precision=CONFIDENT_PRECISION))):
+                print(f"  {name} ({kind}): ConfidenceParams(bias={w[0]:.4f}, "
+                      f"weights=({', '.join(f'{v:.4f}' for v in w[1:])}))")
     return 0
 
 

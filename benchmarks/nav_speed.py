@@ -39,7 +39,7 @@ def main() -> int:
         frames += [cv2.resize(cv2.cvtColor(cv2.imread(str(p)), cv2.COLOR_BGR2RGB), (WIDTH_PX, HEIGHT_PX),
                               interpolation=cv2.INTER_AREA) for p in paths]
     methods = {"grid (default)": RowParams(), "paper": replace(RowParams(), method="paper"),
-               "pencil": replace(FIELD_PARAMS, method="pencil"), "auto (FIELD_PARAMS)": FIELD_PARAMS}
+               "pencil (FIELD_PARAMS)": FIELD_PARAMS, "auto": replace(FIELD_PARAMS, method="auto")}
     times = {name: [] for name in methods}
     for f in frames:  # warm-up (compiles or loads the kernels)
         for p in methods.values():

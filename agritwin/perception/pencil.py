@@ -12,8 +12,9 @@ above the bottom row and `cx` the centre column, a line of the pencil with botto
 3. the row lattice: along every pencil line the green share F(b); the spacing and phase whose comb of lines holds
    the most green against the lines ⅓, ½ and ⅔ of the way to the next row (a spacing 2× or 3× the true one sees
    rows at those places, so it loses);
-4. each lattice row's own plants (the mask pixels within a band of its line) bend it: a robust polynomial fit of
-   their offset from the line against height.
+4. the lattice as one linear model (row k: x = A + k·B + u·(C + k·D)) refitted by least squares through the
+   pixels near its rows, then each row refitted through its own pixels (a robust line, pulled to the lattice),
+   far pixels weighing more: they are fewer and fix the direction.
 Everything runs at a fixed working width (the frame is shrunk first), so the cost does not grow with the frame.
 """
 

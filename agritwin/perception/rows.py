@@ -123,12 +123,14 @@ class RowDetection:
 _DEFAULT_PARAMS = RowParams()
 
 # The setting chosen by cross-validation over crbd-train ∪ crdld-shared (benchmarks/nav_cv.py, 5 folds by photo,
-# fold seed 14: every fold chose it), for photos of fields and cameras never seen; its confidence weights are the
-# same procedure's fit on all 250 CRDLD photos (docs/navigation.md). RowParams() stays the strips/grid pipeline
-# the robot's loop and the rendered-frame figures were measured with.
+# fold seed 14: four of five folds chose it), for photos of fields and cameras never seen. Its confidence weights
+# are the same procedure's fit on all CRDLD photos (`nav_cv.py --fit-confidence`; docs/navigation.md). RowParams()
+# stays the strips/grid pipeline that the robot's loop and the rendered-frame figures were measured with.
 FIELD_PARAMS = RowParams(
-    method="auto", auto_margin=-0.1,
-    pencil=PencilParams(index="exg", threshold="otsu", band_frac=0.2, converge_max=1.1))
+    method="pencil",
+    pencil=PencilParams(index="exg", threshold="otsu", band_frac=0.2, converge_max=1.1, own_depth_power=3.0,
+                        lattice_depth_power=1.0),
+    confidence=ConfidenceParams(bias=-1.0993, weights=(1.5904, 1.0824, -3.9829, 1.0391, -2.7224, 0.0)))
 
 
 def _check_rgb(rgb) -> np.ndarray:
@@ -154,7 +156,8 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
         det = _strip_rows(rgb, p)
     elif p.method == "auto":
         # Both detectors; the pencil's answer when its lattice holds clearly more contrast on its own mask.
-        grid, pencil = _strip_rows(rgb, p), _pencil_rows(rgb, p, prior)
+        exg = excess_green(rgb)
+        grid, pencil = _strip_rows(rgb, p, exg=exg), _pencil_rows(rgb, p, prior, exg=exg)
         det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
         det = replace(det, agreement=center_agreement(grid, pencil))
     else:
@@ -164,9 +167,10 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
     return det
 
 
-def _pencil_rows(rgb: np.ndarray, p: RowParams, prior: RowPrior | None) -> RowDetection:
+def _pencil_rows(rgb: np.ndarray, p: RowParams, prior: RowPrior | None, *,
+                 exg: np.ndarray | None = None) -> RowDetection:
     height, width = rgb.shape[:2]
-    exg = excess_green(rgb)
+    exg = excess_green(rgb) if exg is None else exg
     bounds = np.array([0, height], np.int64)
     empty = LocalizationPoints(np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.zeros(0))
     pencil = detect_pencil(rgb, params=p.pencil, prior=prior)
@@ -186,9 +190,9 @@ def _pencil_rows(rgb: np.ndarray, p: RowParams, prior: RowPrior | None) -> RowDe
                         support=pencil.support, contrast=pencil.contrast, cover=pencil.cover)
 
 
-def _strip_rows(rgb: np.ndarray, p: RowParams) -> RowDetection:
+def _strip_rows(rgb: np.ndarray, p: RowParams, *, exg: np.ndarray | None = None) -> RowDetection:
     height, width = rgb.shape[:2]
-    exg = excess_green(rgb)
+    exg = excess_green(rgb) if exg is None else exg
     mask = binarize(exg, params=p.greenness)
     bounds = strip_bounds(height, n_strips=p.strips.n_strips)
     n_strips = len(bounds) - 1
