@@ -455,6 +455,19 @@ def _lattice_kernel(prof, ws, spacing_lo, spacing_hi, own_b):
 
 
 @njit(cache=True, nogil=True)
+def _power(r, p):
+    """r**p, by multiplication for whole p (the settings used: a float power costs more than the rest of a pixel's
+    arithmetic)."""
+    n = int(p)
+    if n == p and 0 <= n <= 8:
+        out = 1.0
+        for _ in range(n):
+            out *= r
+        return out
+    return r**p
+
+
+@njit(cache=True, nogil=True)
 def _refine_lattice(x, u, model, u_top, band_frac, n_iter, min_pixels, bend, depth_power):
     """Least squares of the whole lattice through the pixels near its rows: row k is
     x_k(u) = A + k·B + u·(C + k·D) + E·u², linear in (A, B, C, D, E), so every row's pixels pull one pencil
@@ -487,7 +500,7 @@ def _refine_lattice(x, u, model, u_top, band_frac, n_iter, min_pixels, bend, dep
             row[0], row[1], row[2], row[3] = 1.0, k, ui, ui * k
             if bend:
                 row[4] = ui * ui
-            wi = (m[1] / sp) ** depth_power
+            wi = _power(m[1] / sp, depth_power)
             for j in range(n_p):
                 atb[j] += wi * row[j] * x[i]
                 for q in range(n_p):
@@ -538,7 +551,7 @@ def _own_rows(x, u, model, ks, u_fit, band_frac, degree, n_iter, min_pixels, pri
                 sq += res * res
                 # Far pixels are fewer (a plant shrinks with distance) and steer the direction more: weight
                 # (bottom spacing / spacing here)^depth_power gives every ground distance its share.
-                wi = (model[1] / sp) ** depth_power
+                wi = _power(model[1] / sp, depth_power)
                 p = wi
                 for j in range(n_c):
                     q = 1.0
