@@ -117,3 +117,18 @@ def test_pencil_params_reject_unknown_index():
     with pytest.raises(ValueError, match="index"):
         detect_rows(render(ROWS, rng=np.random.default_rng(0)), RowParams(method="pencil",
                                                                           pencil=PencilParams(index="ndvi")))
+
+
+def test_paper_mode_gives_straight_hough_rows():
+    rows = SynthRows()
+    det = detect_rows(render(rows, rng=np.random.default_rng(7)), RowParams(method="paper"))
+    assert len(det.rows) >= 3
+    assert all(len(r.coeffs) == 2 for r in det.rows)  # one straight line per Hough peak, no curve fitting
+    y = np.array([rows.height_px - 1.0, rows.height_px / 2])
+    true = rows.x_true((rows.n_rows - 1) // 2, y)
+    assert np.max(np.abs(det.center.x_at(y) - true)) < 0.1 * rows.spacing_px
+
+
+def test_unknown_method_is_a_value_error():
+    with pytest.raises(ValueError, match="method"):
+        detect_rows(render(ROWS, rng=np.random.default_rng(0)), RowParams(method="magic"))
