@@ -1,0 +1,129 @@
+"""A calibrated confidence for a row detection: a logistic model on a few features of the detection.
+
+The weights are chosen by cross-validation over crbd-train ∪ crdld-shared (`benchmarks/nav_cv.py`, folds by photo)
+and stored in `ConfidenceParams`; the fit itself (`fit_logistic`) is here so the benchmark and the constants agree.
+Features (all scale-free, so any image size works): the detector's own support measure (share of heights where
+the centre row was seen), the lattice contrast of the mask along the rows against between them, the vegetation
+cover of the mask, the number of rows found (capped), and how far the centre row's bottom is from the image
+centre-line as a fraction of the row spacing, and (method "auto") how closely two unlike detectors agree on the
+centre row: the strips pipeline and the pencil fail in different ways, so agreement is strong evidence.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off", "agreement")
+MAX_ROWS_FEATURE = 6.0
+L2_PENALTY = 1e-3
+NEWTON_STEPS = 50
+
+
+@dataclass(frozen=True)
+class ConfidenceParams:
+    """bias and weights (order of FEATURE_NAMES) of the logistic model; chosen by `benchmarks/nav_cv.py`."""
+
+    bias: float = 0.0
+    weights: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def confidence_features(det) -> np.ndarray:
+    """The features of a RowDetection (a fixed-length float vector, FEATURE_NAMES order)."""
+    if det.center is None:
+        return np.array([0.0, 0.0, det.cover, 0.0, 1.0, 0.0])
+    x_bottom = np.array([r.x_at(det.height_px - 1) for r in det.rows])
+    c = det.center_index
+    spacing = float(np.median(np.diff(x_bottom))) if len(x_bottom) > 1 else float(det.width_px)
+    off = abs(x_bottom[c] - (det.width_px - 1) / 2) / max(spacing, 1.0)
+    return np.array([det.support, det.contrast, det.cover, min(len(det.rows), MAX_ROWS_FEATURE) / MAX_ROWS_FEATURE,
+                     min(off, 1.0), det.agreement])
+
+
+def calibrated(features: np.ndarray, params: ConfidenceParams) -> float:
+    z = params.bias + float(np.dot(np.asarray(params.weights), features))
+    return float(1.0 / (1.0 + np.exp(-z)))
+
+
+def fit_for_precision(features: np.ndarray, labels: np.ndarray, *, precision: float) -> np.ndarray:
+    """Logistic weights whose bias is lowered until, on these photos, the detections scored ≥ 0.5 are hits at
+    least `precision` of the time (the loop must be able to trust a confident row); the most confident ones kept.
+    With no such cut the bias is set so that nothing reaches 0.5."""
+    w = fit_logistic(features, labels)
+    z = w[0] + np.asarray(features, float) @ w[1:]
+    y = np.asarray(labels, bool)
+    order = np.argsort(-z, kind="stable")
+    hits = np.cumsum(y[order])
+    prec = hits / np.arange(1, len(z) + 1)
+    ok = np.nonzero(prec >= precision)[0]
+    # The longest prefix (most detections) that still meets the precision; ties in z must not split.
+    cut = None
+    for i in ok[::-1]:
+        if i + 1 == len(z) or z[order[i + 1]] < z[order[i]]:
+            cut = i
+            break
+    if cut is None:
+        w[0] -= float(np.max(z)) + 1.0
+        return w
+    lo = z[order[cut + 1]] if cut + 1 < len(z) else z[order[cut]] - 1.0
+    w[0] -= (z[order[cut]] + lo) / 2
+    return w
+
+
+def fit_logistic(features: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Bias and weights of an L2-regularised logistic regression (Newton's method): P(hit | features)."""
+    x = np.column_stack([np.ones(len(features)), np.asarray(features, float)])
+    y = np.asarray(labels, float)
+    w = np.zeros(x.shape[1])
+    reg = L2_PENALTY * len(y) * np.eye(x.shape[1])
+    reg[0, 0] = 0.0
+    for _ in range(NEWTON_STEPS):
+        p = 1.0 / (1.0 + np.exp(-(x @ w)))
+        grad = x.T @ (p - y) + reg @ w
+        hess = (x * (p * (1 - p))[:, None]).T @ x + reg + 1e-9 * np.eye(x.shape[1])
+        step = np.linalg.solve(hess, grad)
+        w -= step
+        if np.max(np.abs(step)) < 1e-8:
+            break
+    return w
+
+
+CONTRAST_SAMPLES = 24
+CONTRAST_REGION_FRAC = 0.7
+
+
+def row_contrast(mask: np.ndarray, rows) -> float:
+    """Vegetation share of a 0/1 mask along the rows minus halfway between neighbouring rows, in the lower part of
+    the frame (rows far away merge). 0 with fewer than two rows."""
+    if len(rows) < 2:
+        return 0.0
+    h, w = mask.shape
+    y = np.linspace(h - 1, (1 - CONTRAST_REGION_FRAC) * (h - 1), CONTRAST_SAMPLES)
+    xs = np.stack([np.asarray(r.x_at(y), float) for r in rows], axis=1)
+    mids = (xs[:, 1:] + xs[:, :-1]) / 2
+    yi = np.repeat(np.round(y).astype(np.int64)[:, None], xs.shape[1], axis=1)
+
+    def share(x, yy):
+        xi = np.round(x).astype(np.int64)
+        ok = (xi >= 0) & (xi < w)
+        return float(mask[yy[ok], xi[ok]].mean()) if ok.any() else 0.0
+
+    return share(xs, yi) - share(mids, yi[:, 1:])
+
+
+AGREEMENT_REGION_FRAC = 0.6
+AGREEMENT_SPACING_FRAC = 0.1
+
+
+def center_agreement(a, b) -> float:
+    """1 − mean |x_a − x_b| / (a tenth of the row spacing) of two detections' centre rows over the lower part of
+    the frame, clipped to [0, 1]; 0 when either has no centre row."""
+    if a.center is None or b.center is None:
+        return 0.0
+    h = a.height_px
+    y = np.linspace(h - 1, (1 - AGREEMENT_REGION_FRAC) * (h - 1), 12)
+    dev = float(np.mean(np.abs(np.asarray(a.center.x_at(y)) - np.asarray(b.center.x_at(y)))))
+    spacings = [np.median(np.diff([r.x_at(h - 1) for r in d.rows])) for d in (a, b) if len(d.rows) > 1]
+    spacing = float(np.median(spacings)) if spacings else float(a.width_px)
+    return float(np.clip(1.0 - dev / (AGREEMENT_SPACING_FRAC * max(spacing, 1.0)), 0.0, 1.0))
