@@ -62,6 +62,48 @@ def fit_lda(x: np.ndarray, y: np.ndarray, *, feature_names: tuple[str, ...], par
     return LinearClassifier(tuple(feature_names), mean, scale, w, bias)
 
 
+@dataclass(frozen=True)
+class LogisticParams:
+    """l2_penalty: ridge weight on the standardised weights (not the bias); iterations / tolerance of Newton's
+    method."""
+
+    l2_penalty: float = 1.0
+    max_iterations: int = 50
+    tolerance: float = 1e-7
+
+
+def fit_logistic(x: np.ndarray, y: np.ndarray, *, feature_names: tuple[str, ...], params: LogisticParams,
+                 sample_weight: np.ndarray | None = None) -> LinearClassifier:
+    """L2-regularised logistic regression by Newton's method on standardised features. sample_weight (default:
+    equal class totals) lets the caller give every species the same say, so a rare hard species (maize among the
+    grasses) is not outvoted by the easy ones."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=int)
+    if x.ndim != 2 or len(x) != len(y) or x.shape[1] != len(feature_names):
+        raise ValueError(f"fit_logistic needs N×{len(feature_names)} features and N labels, got {x.shape} and {y.shape}")
+    if not (np.any(y == 0) and np.any(y == 1)):
+        raise ValueError("fit_logistic needs examples of both classes")
+    if sample_weight is None:
+        sample_weight = np.where(y == 1, 0.5 / np.mean(y == 1), 0.5 / np.mean(y == 0))
+    w_s = np.asarray(sample_weight, dtype=float)
+    mean = x.mean(axis=0)
+    scale = x.std(axis=0)
+    scale = np.where(scale > 0, scale, 1.0)
+    z = np.c_[(x - mean) / scale, np.ones(len(x))]
+    reg = params.l2_penalty * np.eye(z.shape[1])
+    reg[-1, -1] = 0.0
+    w = np.zeros(z.shape[1])
+    for _ in range(params.max_iterations):
+        p = 1.0 / (1.0 + np.exp(-np.clip(z @ w, -50, 50)))
+        grad = z.T @ (w_s * (p - y)) + reg @ w
+        hess = (z * (w_s * p * (1 - p))[:, None]).T @ z + reg + 1e-9 * np.eye(z.shape[1])
+        step = np.linalg.solve(hess, grad)
+        w -= step
+        if float(np.abs(step).max()) < params.tolerance:
+            break
+    return LinearClassifier(tuple(feature_names), mean, scale, w[:-1], float(w[-1]))
+
+
 def save_classifier(clf: LinearClassifier, path: Path, *, meta: dict) -> None:
     data = {"classes": list(CLASSES), "feature_names": list(clf.feature_names), "mean": clf.mean.tolist(),
             "scale": clf.scale.tolist(), "weights": clf.weights.tolist(), "bias": clf.bias, "meta": meta}

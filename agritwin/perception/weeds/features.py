@@ -14,6 +14,7 @@ import numpy as np
 
 from agritwin.perception.weeds.continuity import ANGLES_DEG, ContinuityParams, continuity_features
 from agritwin.perception.weeds.filters import SCALES, FilterParams, edge_image
+from agritwin.perception.weeds.plant_features import PlantFeatureParams, plant_feature_names, plant_features
 
 SHAPE_FEATURES = ("solidity", "fill", "thickness", "elongation")
 
@@ -23,7 +24,9 @@ class FeatureParams:
     """source: "grey" is the paper's greyscale input; "masked_grey" sets everything but vegetation to black first
     (soil, stones and straw then make no edges; the leaf outlines make the strongest ones).
     scales: the filter scales whose CE values enter the vector; shape: add the mask's shape features.
-    target_size_px: the plant's longer side after resizing (0 keeps the patch as it is)."""
+    target_size_px: the plant's longer side after resizing (0 keeps the patch as it is).
+    plant: colour, Hu moments, convexity defects, skeleton width, texture and leaf-edge features
+    (plant_features.py; None leaves them out)."""
 
     source: Literal["grey", "masked_grey"] = "masked_grey"
     scales: tuple[str, ...] = SCALES
@@ -33,13 +36,16 @@ class FeatureParams:
     # The high-pass drops the slow shading across a leaf, so the kernels respond to its outline and veins.
     filters: FilterParams = field(default_factory=lambda: FilterParams(frequency="highpass"))
     continuity: ContinuityParams = field(default_factory=ContinuityParams)
+    plant: PlantFeatureParams | None = field(default_factory=PlantFeatureParams)
 
 
 def feature_names(params: FeatureParams) -> tuple[str, ...]:
     names = tuple(f"ce_{s}_{a}" for s in params.scales for a in ANGLES_DEG)
-    if not params.shape:
-        return names
-    return names + SHAPE_FEATURES + tuple(f"open_{r:g}" for r in params.opening_radii_fraction)
+    if params.shape:
+        names += SHAPE_FEATURES + tuple(f"open_{r:g}" for r in params.opening_radii_fraction)
+    if params.plant is not None:
+        names += plant_feature_names()
+    return names
 
 
 def granulometry(mask: np.ndarray, *, radii_fraction: tuple[float, ...]) -> np.ndarray:
@@ -97,6 +103,7 @@ def normalise_patch(rgb: np.ndarray, mask: np.ndarray, *, target_size_px: int) -
 
 def region_features(rgb: np.ndarray, mask: np.ndarray, *, params: FeatureParams) -> np.ndarray:
     """Feature vector (in feature_names order) of one plant: an RGB uint8 patch and its uint8 vegetation mask."""
+    extra = [] if params.plant is None else [plant_features(rgb, mask, params=params.plant)]
     rgb, mask = normalise_patch(rgb, mask, target_size_px=params.target_size_px)
     grey = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2GRAY)
     if params.source == "masked_grey":
@@ -110,4 +117,5 @@ def region_features(rgb: np.ndarray, mask: np.ndarray, *, params: FeatureParams)
     if params.shape:
         parts.append(shape_features(mask))
         parts.append(granulometry(mask, radii_fraction=params.opening_radii_fraction))
+    parts += extra
     return np.concatenate(parts) if parts else np.zeros(0)

@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from agritwin.perception.weeds.classifier import LdaParams, LinearClassifier, balanced_accuracy, fit_lda
+from agritwin.perception.weeds.model import WeedModel, save_model
 from agritwin.perception.weeds.dataset import DatasetParams, _boxes
 from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
 from agritwin.perception.weeds.regions import RegionParams, vegetation_mask
@@ -98,11 +99,11 @@ def train_frame_classifier(train: FrameTrainParams, *, regions: RegionParams,
 
 def train_and_save(path: Path = FRAME_PARAMS_FILE, *, train: FrameTrainParams | None = None) -> dict:
     """Rebuild the shipped whole-frame classifier file (about a minute); returns the training report."""
-    from agritwin.perception.weeds.classifier import save_classifier
     from agritwin.perception.weeds.unit import WeedParams
 
     p = WeedParams()
     clf, report = train_frame_classifier(train or FrameTrainParams(), regions=p.regions, features=p.frame)
-    save_classifier(clf, path, meta={"trained_on": "rendered frame blobs (agritwin.perception.weeds.frame_training)",
-                                     **report})
+    save_model(WeedModel("frame", clf, {"source": "rendered",
+                                        "trained_on": "rendered frame blobs (agritwin.perception.weeds.frame_training)",
+                                        **report}), path)
     return report

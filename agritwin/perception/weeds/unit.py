@@ -11,9 +11,10 @@ import cv2
 import numpy as np
 
 from agritwin.perception.rows import RowDetection
-from agritwin.perception.weeds.classifier import CLASSES, LinearClassifier, load_classifier
+from agritwin.perception.weeds.classifier import CLASSES, LinearClassifier
 from agritwin.perception.weeds.features import FeatureParams, feature_names, region_features
 from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
+from agritwin.perception.weeds.model import WeedModel, load_model, resolve
 from agritwin.perception.weeds.regions import Blob, RegionParams, off_row, vegetation_mask
 
 PARAMS_FILE = Path(__file__).with_name("weed_classifier.json")
@@ -45,15 +46,23 @@ class WeedDetection:
 
 
 @functools.lru_cache(maxsize=1)
-def default_classifier() -> LinearClassifier:
-    """The classifier shipped with the package (trained by `agritwin weeds train` on rendered weeds)."""
-    return load_classifier(PARAMS_FILE)[0]
+def default_model() -> WeedModel:
+    """The shipped patch model (`agritwin weeds train --source both --install`)."""
+    return load_model(PARAMS_FILE)
 
 
 @functools.lru_cache(maxsize=1)
+def default_frame_model() -> WeedModel:
+    """The shipped whole-frame model of detect_weeds (trained on blobs of rendered frames)."""
+    return load_model(FRAME_PARAMS_FILE)
+
+
+def default_classifier() -> LinearClassifier:
+    return default_model().classifier
+
+
 def default_frame_classifier() -> LinearClassifier:
-    """The whole-frame classifier shipped with the package (trained on blobs of rendered frames)."""
-    return load_classifier(FRAME_PARAMS_FILE)[0]
+    return default_frame_model().classifier
 
 
 def check_rgb(rgb, *, who: str) -> np.ndarray:
@@ -64,14 +73,6 @@ def check_rgb(rgb, *, who: str) -> np.ndarray:
     if rgb.dtype != np.uint8:
         raise ValueError(f"{who} needs a uint8 image, got dtype {rgb.dtype}")
     return np.ascontiguousarray(rgb)
-
-
-def _classifier_for(params: WeedParams, classifier: LinearClassifier | None) -> LinearClassifier:
-    clf = classifier if classifier is not None else default_classifier()
-    if clf.feature_names != feature_names(params.features):
-        raise ValueError("the classifier was trained on other features than these WeedParams compute "
-                         f"({len(clf.feature_names)} vs {len(feature_names(params.features))} features)")
-    return clf
 
 
 def _score(margin: float) -> float:
@@ -85,12 +86,23 @@ def classify_region(rgb: np.ndarray, mask: np.ndarray, *, params: WeedParams,
     return CLASSES[int(margin > 0)], _score(margin)
 
 
-def classify_patch(rgb: np.ndarray, *, params: WeedParams | None = None,
-                   classifier: LinearClassifier | None = None) -> str | None:
-    """"broad" or "narrow" for an RGB uint8 image of one plant (any size); None when it shows no vegetation."""
+ModelLike = WeedModel | LinearClassifier | str | Path | None
+
+
+def patch_classifier(model: ModelLike, params: WeedParams) -> LinearClassifier:
+    return resolve(model, kind="patch", default=default_model, feature_names=feature_names(params.features))
+
+
+def frame_classifier(model: ModelLike, params: WeedParams) -> LinearClassifier:
+    return resolve(model, kind="frame", default=default_frame_model, feature_names=frame_feature_names(params.frame))
+
+
+def classify_patch(rgb: np.ndarray, model: ModelLike = None, *, params: WeedParams | None = None) -> str | None:
+    """"broad" or "narrow" for an RGB uint8 image of one plant (any size); None when it shows no vegetation.
+    model: a "patch" model file path, a loaded WeedModel or LinearClassifier (None: the shipped model)."""
     p = params or WeedParams()
     rgb = check_rgb(rgb, who="classify_patch")
-    clf = _classifier_for(p, classifier)
+    clf = patch_classifier(model, p)
     mask = vegetation_mask(rgb, params=p.regions)
     if int(mask.sum()) < p.regions.min_area_px:
         return None
@@ -98,15 +110,13 @@ def classify_patch(rgb: np.ndarray, *, params: WeedParams | None = None,
 
 
 def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: WeedParams | None = None,
-                 classifier: LinearClassifier | None = None) -> list[WeedDetection]:
+                 model: ModelLike = None) -> list[WeedDetection]:
     """Weeds of a camera frame: vegetation blobs of at least params.frame.min_area_px off the crop-row lines of
-    `rows` (every blob without rows), classified from whole-frame features at the frame's resolution."""
+    `rows` (every blob without rows), classified from whole-frame features at the frame's resolution.
+    model: a "frame" model file path, a loaded WeedModel or LinearClassifier (None: the shipped model)."""
     p = params or WeedParams()
     rgb = check_rgb(rgb, who="detect_weeds")
-    clf = classifier if classifier is not None else default_frame_classifier()
-    if clf.feature_names != frame_feature_names(p.frame):
-        raise ValueError("the classifier was trained on other features than these WeedParams compute "
-                         f"({len(clf.feature_names)} vs {len(frame_feature_names(p.frame))} features)")
+    clf = frame_classifier(model, p)
     mask = vegetation_mask(rgb, params=p.regions)
     if mask.size == 0:
         return []
