@@ -17,10 +17,18 @@ def register(sub) -> None:
     p = sub.add_parser("weeds", help="weed unit: train the classifier, the scale × angle table, classify photos")
     wsub = p.add_subparsers(dest="weeds_command", metavar="SUBCOMMAND")
     wsub.required = True
-    t = wsub.add_parser("train", help="rebuild the shipped classifier from rendered, labelled weeds")
-    t.add_argument("--out", type=Path, default=None, help="parameter file to write (default: the shipped one)")
-    t.add_argument("--train-seeds", type=int, default=40, help="number of training fields (seeds 0..N-1)")
-    t.add_argument("--test-seeds", type=int, default=20, help="number of held-out fields (seeds 1000..)")
+    t = wsub.add_parser("train", help="train a weed model on rendered weeds, real photos or both")
+    t.add_argument("--source", choices=("rendered", "real", "both"), default="both",
+                   help="training data (default both); real photos come from AGRITWIN_DATASETS/seedlings-train")
+    t.add_argument("--kind", choices=("patch", "frame"), default="patch",
+                   help="patch: classify_patch's model; frame: detect_weeds' (rendered frame blobs only)")
+    t.add_argument("--out", type=Path, default=None, help="model file to write")
+    t.add_argument("--install", action="store_true", help="also replace the shipped model of this kind")
+    t.add_argument("--datasets", type=Path, default=None, help="data-set folder (default: AGRITWIN_DATASETS)")
+    t.add_argument("--train-seeds", type=int, default=40, help="number of rendered training fields (seeds 0..N-1)")
+    t.add_argument("--test-seeds", type=int, default=20, help="number of rendered held-out fields (seeds 1000..)")
+    t.add_argument("--folds", type=int, default=5, help="outer cross-validation folds on the photos")
+    t.add_argument("--cv-seed", type=int, default=0, help="seed of the cross-validation folds")
     t.set_defaults(func=_train)
     tb = wsub.add_parser("table", help="classification rate per filter scale a–e × line angle (paper Tables 1–2)")
     tb.add_argument("--out", type=Path, default=None, help="also write the table as Markdown")
@@ -29,6 +37,7 @@ def register(sub) -> None:
     tb.set_defaults(func=_table)
     c = wsub.add_parser("classify", help="classify photos of single plants as broad or narrow")
     c.add_argument("images", type=Path, nargs="+", metavar="IMAGE")
+    c.add_argument("--model", type=Path, default=None, help="patch model file (default: the shipped one)")
     c.add_argument("--json", action="store_true", help="print JSON instead of text")
     c.set_defaults(func=_classify)
 
@@ -42,26 +51,71 @@ def _train_params(args):
                        test_seeds=tuple(range(1000, 1000 + args.test_seeds)))
 
 
+def _check_out(path: Path) -> None:
+    if path.is_dir():
+        raise WeedsError(f"{path}: is a folder, give a model file name")
+    if not path.parent.is_dir():
+        raise WeedsError(f"{path.parent}: no such folder for the model file")
+
+
 def _train(args) -> int:
-    from agritwin.perception.weeds.classifier import save_classifier
-    from agritwin.perception.weeds.training import train
-    from agritwin.perception.weeds.unit import PARAMS_FILE, WeedParams
+    from agritwin.perception.weeds.model import load_model, save_model
+    from agritwin.perception.weeds.unit import FRAME_PARAMS_FILE, PARAMS_FILE
 
-    clf, report = train(WeedParams(), _train_params(args))
-    out = args.out or PARAMS_FILE
-    try:
-        save_classifier(clf, out, meta=report)
-    except OSError as exc:
-        raise WeedsError(f"{out}: cannot write ({exc.strerror})") from exc
-    print(f"trained on {report['train_patches']} rendered weeds ({report['train_narrow']} narrow); held-out "
-          f"{report['test_patches']}: balanced accuracy {report['test_balanced_accuracy']:.3f} -> {out}")
-    if args.out is None:
-        # The camera-frame classifier of detect_weeds is trained on whole rendered frames' blobs.
-        from agritwin.perception.weeds.frame_training import FRAME_PARAMS_FILE, train_and_save
-
-        frame_report = train_and_save()
-        print(f"camera-frame classifier: {frame_report} -> {FRAME_PARAMS_FILE}")
+    shipped = PARAMS_FILE if args.kind == "patch" else FRAME_PARAMS_FILE
+    if args.out is None and not args.install:
+        raise WeedsError("give --out MODEL (and --install to also replace the shipped model)")
+    if args.out is not None:
+        _check_out(args.out)
+        if args.out.resolve() == shipped.resolve() and not args.install:
+            raise WeedsError(f"{args.out} is the shipped model: add --install to replace it")
+    if args.folds < 2:
+        raise WeedsError("--folds must be at least 2")
+    if args.kind == "frame":
+        if args.source != "rendered":
+            raise WeedsError("the frame model is trained on rendered frames only: use --source rendered")
+        model = _train_frame(args)
+    else:
+        model = _train_patch(args)
+    targets = [p for p in (args.out, shipped if args.install else None) if p is not None]
+    for out in dict.fromkeys(targets):
+        try:
+            save_model(model, out)
+        except OSError as exc:
+            raise WeedsError(f"{out}: cannot write ({exc.strerror})") from exc
+        load_model(out)  # what was written reads back
+    held = model.meta.get("held_out", {})
+    print(f"{args.kind} model from {args.source}: " + json.dumps(held) + " -> " + ", ".join(map(str, targets)))
     return 0
+
+
+def _train_patch(args):
+    from agritwin.perception.weeds.photo_training import PhotoTrainParams, datasets_dir, train_model
+    from agritwin.perception.weeds.unit import WeedParams
+
+    root = (args.datasets or datasets_dir()) / "seedlings-train"
+    params = PhotoTrainParams(folds=args.folds, seed=args.cv_seed, **_seed_ranges(args))
+    try:
+        return train_model(args.source, weed_params=WeedParams(), params=params, photos_root=root)
+    except FileNotFoundError as exc:
+        raise WeedsError(str(exc)) from exc
+
+
+def _train_frame(args):
+    from agritwin.perception.weeds.frame_training import FrameTrainParams, train_frame_classifier
+    from agritwin.perception.weeds.model import WeedModel
+    from agritwin.perception.weeds.unit import WeedParams
+
+    p = WeedParams()
+    clf, report = train_frame_classifier(FrameTrainParams(**_seed_ranges(args)), regions=p.regions,
+                                         features=p.frame)
+    return WeedModel("frame", clf, {"source": "rendered", "trained_on": "rendered frame blobs", **report})
+
+
+def _seed_ranges(args) -> dict:
+    if args.train_seeds < 1 or args.test_seeds < 1:
+        raise WeedsError("--train-seeds and --test-seeds must be at least 1")
+    return {"train_seeds": tuple(range(args.train_seeds)), "test_seeds": tuple(range(1000, 1000 + args.test_seeds))}
 
 
 def _table(args) -> int:
@@ -85,13 +139,16 @@ def _classify(args) -> int:
     import cv2
 
     from agritwin.perception.weeds import classify_patch
+    from agritwin.perception.weeds.model import load_model
+    from agritwin.perception.weeds.unit import default_model
 
+    model = load_model(args.model) if args.model is not None else default_model()
     results = []
     for path in args.images:
         bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
         if bgr is None:
             raise WeedsError(f"{path}: cannot read the image")
-        results.append({"image": str(path), "class": classify_patch(bgr[..., ::-1].copy())})
+        results.append({"image": str(path), "class": classify_patch(bgr[..., ::-1].copy(), model)})
     if args.json:
         print(json.dumps(results))
     else:

@@ -70,9 +70,10 @@ def _continuity_sums(edges: np.ndarray, lab: np.ndarray, n: int, *, max_steps: i
 
 
 def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats: np.ndarray,
-                   *, params: FrameFeatureParams) -> np.ndarray:
+                   *, params: FrameFeatureParams, changed: np.ndarray | None = None) -> np.ndarray:
     """Feature matrix (n_labels × F, row 0 = background, unused) of the blobs of a frame: rgb H×W×3 uint8,
-    mask H×W uint8 (1 = vegetation), labels/stats as from cv2.connectedComponentsWithStats on the mask."""
+    mask H×W uint8 (1 = vegetation), labels/stats as from cv2.connectedComponentsWithStats on the mask, or as
+    regions.split_thin_parts leaves them (`changed`: the labels that are no longer whole connected blobs)."""
     n = len(stats)
     grey = cv2.multiply(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), mask)
     # Edges may sit one pixel off the vegetation (the kernels straddle the outline): give them the blob's label.
@@ -105,6 +106,9 @@ def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats:
     major, minor = half_trace + det_root, np.maximum(half_trace - det_root, 0.0)
     elongation = np.where(major > 0, np.sqrt(minor / np.where(major > 0, major, 1.0)), 1.0)
     solidity = _solidity(mask, labels, area)
+    if changed is not None:
+        for lab in changed.tolist():
+            solidity[lab] = _label_solidity(labels, stats[lab], lab, area[lab])
     parts.append(np.stack([area / box, thickness, elongation, solidity, np.log(safe_area)], axis=1))
     opened = []
     for r in params.opening_radii_px:
@@ -125,3 +129,12 @@ def _solidity(mask: np.ndarray, labels: np.ndarray, area: np.ndarray) -> np.ndar
         hull = cv2.contourArea(cv2.convexHull(c))
         out[lab] = min(area[lab] / max(hull, 1.0), 1.0)
     return out
+
+
+def _label_solidity(labels: np.ndarray, stat: np.ndarray, lab: int, area: float) -> float:
+    """Area over convex-hull area of one label's pixels, inside its box (a split piece has no outer contour)."""
+    x, y, w, h = (int(v) for v in stat[:4])
+    pts = cv2.findNonZero((labels[y:y + h, x:x + w] == lab).astype(np.uint8))
+    if pts is None:
+        return 1.0
+    return min(area / max(cv2.contourArea(cv2.convexHull(pts)), 1.0), 1.0)

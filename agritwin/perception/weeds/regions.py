@@ -25,6 +25,22 @@ class RegionParams:
 
 
 @dataclass(frozen=True)
+class SplitParams:
+    """Splitting touching plants of different kinds (a grass tuft inside or against a rosette) before they are
+    classified. The thick part of a blob is what survives an opening with a disc of thick_radius_px; what the
+    opening removes is thin (grass blades, one to three pixels wide in the camera). A blob with at least
+    min_thick_px of thick part gives each thin piece of at least min_thin_px (8-connected) its own label, when the
+    piece's mean excess green differs from the thick part's by at least min_exg_contrast_grey (a leaf's own tip or
+    serrated edge has the leaf's colour; another plant rarely has). enabled=False keeps blobs whole."""
+
+    enabled: bool = True
+    thick_radius_px: int = 2
+    min_thick_px: int = 40
+    min_thin_px: int = 25
+    min_exg_contrast_grey: float = 0.0
+
+
+@dataclass(frozen=True)
 class Blob:
     """One connected vegetation region: its bounding box (x, y, width, height in pixels), area, centroid, label."""
 
@@ -78,3 +94,53 @@ def off_row(blobs: list[Blob], rows: RowDetection | None, *, params: RegionParam
         if dist[nearest] > band:
             keep.append(b)
     return keep
+
+
+def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stats: np.ndarray,
+                     centroids: np.ndarray, *, params: SplitParams):
+    """Labels, stats and centroids (as cv2.connectedComponentsWithStats gives them) with the thin pieces of thick
+    blobs relabelled n, n+1, …; and the labels whose pixels changed (the pieces and the blobs they left). One
+    opening and one labelling over the frame, then per changed blob its own box only."""
+    n = len(stats)
+    none = np.zeros(0, dtype=np.int64)
+    if not params.enabled or n < 2:
+        return labels, stats, centroids, none
+    r = params.thick_radius_px
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    thick = cv2.morphologyEx(mask, cv2.MORPH_OPEN, disc) > 0
+    thick_area = np.bincount(labels[thick], minlength=n)
+    thin = (mask > 0) & ~thick & (thick_area[labels] >= params.min_thick_px)
+    if not thin.any():
+        return labels, stats, centroids, none
+    m, thin_lab, pstats, _ = cv2.connectedComponentsWithStats(thin.astype(np.uint8), connectivity=8)
+    sel = thin_lab > 0
+    parent = np.zeros(m, dtype=np.int64)
+    parent[thin_lab[sel]] = labels[sel]  # a piece lies inside one blob
+    big = np.flatnonzero(pstats[:, cv2.CC_STAT_AREA] >= params.min_thin_px)
+    big = big[big > 0]
+    if len(big) and params.min_exg_contrast_grey > 0:
+        e = exg.astype(float)
+        thick_mean = np.bincount(labels[thick], weights=e[thick], minlength=n) / np.maximum(thick_area, 1)
+        piece_mean = np.bincount(thin_lab[sel], weights=e[sel], minlength=m) / np.maximum(pstats[:, 4], 1)
+        big = big[np.abs(piece_mean[big] - thick_mean[parent[big]]) >= params.min_exg_contrast_grey]
+    if len(big) == 0:
+        return labels, stats, centroids, none
+    remap = np.zeros(m, dtype=np.int32)
+    remap[big] = np.arange(n, n + len(big), dtype=np.int32)
+    out = labels.copy()
+    moved = remap[thin_lab]
+    out[moved > 0] = moved[moved > 0]
+    parents = np.unique(parent[big])
+    stats = np.concatenate([stats, np.zeros((len(big), stats.shape[1]), stats.dtype)])
+    centroids = np.concatenate([centroids, np.zeros((len(big), 2))])
+    changed = np.concatenate([parents, np.arange(n, n + len(big))])
+    boxes = {int(q): stats[q].copy() for q in parents}
+    for lab, owner in zip(changed.tolist(), np.concatenate([parents, parent[big]]).tolist()):
+        x, y, w, h = (int(v) for v in boxes[owner][:4])
+        ys, xs = np.nonzero(out[y:y + h, x:x + w] == lab)
+        if len(ys) == 0:
+            stats[lab] = 0
+            continue
+        stats[lab] = (x + xs.min(), y + ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1, len(ys))
+        centroids[lab] = (x + xs.mean(), y + ys.mean())
+    return out, stats, centroids, changed

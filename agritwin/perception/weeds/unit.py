@@ -15,7 +15,9 @@ from agritwin.perception.weeds.classifier import CLASSES, LinearClassifier
 from agritwin.perception.weeds.features import FeatureParams, feature_names, region_features
 from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
 from agritwin.perception.weeds.model import WeedModel, load_model, resolve
-from agritwin.perception.weeds.regions import Blob, RegionParams, off_row, vegetation_mask
+from agritwin.perception.greenness import excess_green
+from agritwin.perception.weeds.regions import (Blob, RegionParams, SplitParams, off_row, split_thin_parts,
+                                               vegetation_mask)
 
 PARAMS_FILE = Path(__file__).with_name("weed_classifier.json")
 FRAME_PARAMS_FILE = Path(__file__).with_name("weed_frame_classifier.json")
@@ -29,6 +31,7 @@ class WeedParams:
     regions: RegionParams = field(default_factory=RegionParams)
     features: FeatureParams = field(default_factory=FeatureParams)
     frame: FrameFeatureParams = field(default_factory=FrameFeatureParams)
+    split: SplitParams = field(default_factory=SplitParams)
 
 
 @dataclass(frozen=True)
@@ -121,12 +124,16 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
     if mask.size == 0:
         return []
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    # Touching plants of different kinds: a grass tuft's blades off a rosette become their own blob.
+    labels, stats, centroids, changed = split_thin_parts(mask, excess_green(rgb) if p.split.min_exg_contrast_grey > 0
+                                                         else None, labels, stats, centroids, params=p.split)
     min_area = max(p.regions.min_area_px, p.frame.min_area_px)
     blobs = [Blob(int(st[0]), int(st[1]), int(st[2]), int(st[3]), int(st[4]), (float(c[0]), float(c[1])), i)
              for i, (st, c) in enumerate(zip(stats, centroids)) if i > 0 and st[4] >= min_area]
     keep = off_row(blobs, rows, params=p.regions)
     if not keep:
         return []
-    margins = clf.decision(frame_features(rgb, mask, labels, stats, params=p.frame)[[b.label for b in keep]])
+    feats = frame_features(rgb, mask, labels, stats, params=p.frame, changed=changed)
+    margins = clf.decision(feats[[b.label for b in keep]])
     return [WeedDetection(b.x_px, b.y_px, b.width_px, b.height_px, CLASSES[int(m > 0)], _score(float(m)), b.area_px)
             for b, m in zip(keep, np.atleast_1d(margins))]
