@@ -1,105 +1,92 @@
-"""Balanced accuracy of the weed unit on real plant photos (Aarhus plant seedlings, broad- vs narrow-leaf species),
-by stratified k-fold cross-validation of the linear discriminant on the unit's features.
+"""Held-out balanced accuracy of the weed unit's patch classifier on real plant photos (Aarhus plant seedlings,
+broad- vs narrow-leaf species): nested cross-validation with the L2 penalty chosen inside each outer training fold.
 
-    .venv/bin/python benchmarks/seedlings_eval.py [--datasets DIR] [--folds 5] [--seed 0] [--per-species N]
+    .venv/bin/python benchmarks/seedlings_eval.py [--datasets DIR] [--folds 5] [--seeds 0 1] [--per-species N]
+                                                  [--source real|both] [--model FILE]
 
-The data set lives outside the repository (env AGRITWIN_DATASETS, default ../shared/datasets); it is read, never
-copied. Also prints the shipped (rendered-trained) classifier's balanced accuracy on the photos, as transfer.
+--source both also renders weeds (PyBullet, seeds 0–39) and adds them to every training side. --model scores a
+model file (e.g. a `--source rendered` one) on every photo without refitting: the sim-to-real figure. The data set
+lives outside the repository (env AGRITWIN_DATASETS, default ../shared/datasets); it is read, never copied.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from dataclasses import replace
 from pathlib import Path
 
-import cv2
 import numpy as np
 
-from agritwin.perception.weeds.classifier import LdaParams, balanced_accuracy, cross_validate
-from agritwin.perception.weeds.features import FeatureParams, feature_names, region_features
-from agritwin.perception.weeds.regions import RegionParams, vegetation_mask
-from agritwin.perception.weeds.unit import default_classifier
+from agritwin.perception.weeds.classifier import balanced_accuracy
+from agritwin.perception.weeds.features import feature_names
+from agritwin.perception.weeds.model import WeedModelError, load_model
+from agritwin.perception.weeds.photo_training import (PhotoTrainParams, datasets_dir, load_seedlings, nested_cv,
+                                                      per_species, photo_set, rendered_set)
+from agritwin.perception.weeds.unit import WeedParams, patch_classifier
 
-NARROW_SPECIES = ("Black-grass", "Loose_Silky-bent", "Common_wheat", "Maize")
-BROAD_SPECIES = ("Charlock", "Cleavers", "Common_Chickweed", "Fat_Hen", "Scentless_Mayweed", "Shepherds_Purse",
-                 "Small-flowered_Cranesbill", "Sugar_beet")
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
-
-
-def datasets_dir() -> Path:
-    default = Path(__file__).resolve().parents[1].parent / "shared" / "datasets"
-    return Path(os.environ.get("AGRITWIN_DATASETS", default))
+__all__ = ["datasets_dir", "evaluate", "load_seedlings"]
 
 
-def load_seedlings(root: Path, *, per_species: int | None = None) -> tuple[list[np.ndarray], np.ndarray, list[str]]:
-    """RGB photos, labels (0 broad, 1 narrow) and species of seedlings-train/ (missing species are skipped)."""
-    images, labels, species = [], [], []
-    for label, names in ((0, BROAD_SPECIES), (1, NARROW_SPECIES)):
-        for name in names:
-            files = sorted(f for f in (root / name).glob("*") if f.suffix.lower() in IMAGE_SUFFIXES)
-            for f in files[:per_species]:
-                bgr = cv2.imread(str(f), cv2.IMREAD_COLOR)
-                if bgr is None:
-                    continue
-                images.append(np.ascontiguousarray(bgr[..., ::-1]))
-                labels.append(label)
-                species.append(name)
-    return images, np.array(labels, dtype=int), species
-
-
-def features(images, *, features_params: FeatureParams, region_params: RegionParams) -> np.ndarray:
-    rows = []
-    for rgb in images:
-        mask = vegetation_mask(rgb, params=region_params)
-        rows.append(region_features(rgb, mask, params=features_params))
-    return np.array(rows)
-
-
-def evaluate(root: Path, *, folds: int, seed: int, per_species: int | None = None) -> dict:
-    """Cross-validated balanced accuracy of the CE-only and the full (CE + shape) features, and the transfer of the
-    shipped classifier."""
-    images, y, species = load_seedlings(root, per_species=per_species)
-    if len(images) == 0:
-        raise FileNotFoundError(f"{root}: no seedling photos")
-    regions = RegionParams()
-    full = FeatureParams()
-    x = features(images, features_params=full, region_params=regions)
-    names = feature_names(full)
-    n_ce = len(feature_names(replace(full, shape=False)))
-    result = {"photos": len(y), "narrow": int(y.sum()), "broad": int((y == 0).sum())}
-    lda = LdaParams()
-    result["ce_only"], _ = cross_validate(x[:, :n_ce], y, feature_names=names[:n_ce], k=folds,
-                                          rng=np.random.default_rng(seed), params=lda)
-    result["ce_shape"], pred = cross_validate(x, y, feature_names=names, k=folds, rng=np.random.default_rng(seed),
-                                              params=lda)
-    sp = np.array(species)
-    result["per_species"] = {s: float(np.mean(pred[sp == s] == y[sp == s])) for s in dict.fromkeys(species)}
-    result["shipped_transfer"] = balanced_accuracy(y, default_classifier().predict(x))
-    return result
+def evaluate(root: Path, *, folds: int = 5, seeds=(0,), per_species_n: int | None = None, source: str = "real",
+             model: Path | None = None, params: PhotoTrainParams = PhotoTrainParams()) -> dict:
+    """Nested-CV held-out figures per CV seed (and their mean), or a model file's score on every photo."""
+    weed = WeedParams()
+    photos = photo_set(root, params=weed, per_species=per_species_n)
+    out = {"photos": int(len(photos.y)), "narrow": int(photos.y.sum()), "broad": int((photos.y == 0).sum())}
+    if model is not None:
+        clf = patch_classifier(load_model(model), weed)
+        pred = clf.predict(photos.x)
+        out["model"] = {"balanced_accuracy": balanced_accuracy(photos.y, pred), "per_species": per_species(photos, pred)}
+        return out
+    names = feature_names(weed.features)
+    always = rendered_set(params.train_seeds, params=weed) if source == "both" else None
+    runs = []
+    for seed in seeds:
+        r = nested_cv(photos, names=names, params=replace(params, folds=folds, seed=seed), always=always)
+        r.pop("predictions")
+        runs.append({"seed": seed, **r})
+    out["runs"] = runs
+    out["balanced_accuracy_mean"] = float(np.mean([r["balanced_accuracy"] for r in runs]))
+    out["per_species_min"] = {s: float(min(r["per_species"][s] for r in runs)) for s in runs[0]["per_species"]}
+    return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--datasets", type=Path, default=datasets_dir())
     ap.add_argument("--folds", type=int, default=5)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--per-species", type=int, default=None)
+    ap.add_argument("--source", choices=("real", "both"), default="real")
+    ap.add_argument("--model", type=Path, default=None, help="score this model file on every photo, no refit")
     args = ap.parse_args(argv)
     root = args.datasets / "seedlings-train"
     if not root.is_dir():
         print(f"no seedlings data set at {root} (set AGRITWIN_DATASETS)", file=sys.stderr)
         return 2
-    r = evaluate(root, folds=args.folds, seed=args.seed, per_species=args.per_species)
-    print(f"seedlings-train: {r['photos']} photos ({r['broad']} broad, {r['narrow']} narrow), "
-          f"{args.folds}-fold stratified CV, seed {args.seed}")
-    print(f"balanced accuracy, CE features only (5 scales x 4 angles): {r['ce_only']:.3f}")
-    print(f"balanced accuracy, CE + mask shape features:              {r['ce_shape']:.3f}")
-    print(f"shipped classifier (trained on rendered weeds), no refit:  {r['shipped_transfer']:.3f}")
-    print("per-species accuracy (CE + shape, out of fold):")
-    for s, a in r["per_species"].items():
+    if args.folds < 2:
+        print("--folds must be at least 2", file=sys.stderr)
+        return 2
+    try:
+        r = evaluate(root, folds=args.folds, seeds=args.seeds, per_species_n=args.per_species, source=args.source,
+                     model=args.model)
+    except WeedModelError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    print(f"seedlings-train: {r['photos']} photos ({r['broad']} broad, {r['narrow']} narrow)")
+    if "model" in r:
+        print(f"{args.model} on every photo (no refit): balanced accuracy {r['model']['balanced_accuracy']:.3f}")
+        for s, a in r["model"]["per_species"].items():
+            print(f"  {s:28s} {a:.3f}")
+        return 0
+    print(f"nested {args.folds}-fold CV (L2 penalty chosen inside each training fold), training data: {args.source}")
+    for run in r["runs"]:
+        print(f"  CV seed {run['seed']}: balanced accuracy {run['balanced_accuracy']:.3f}, "
+              f"L2 per fold {run['l2_per_fold']}")
+    print(f"mean balanced accuracy: {r['balanced_accuracy_mean']:.3f}")
+    print("per-species accuracy, out of fold (worst over the CV seeds):")
+    for s, a in r["per_species_min"].items():
         print(f"  {s:28s} {a:.3f}")
     return 0
 

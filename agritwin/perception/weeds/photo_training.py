@@ -4,8 +4,9 @@ Real photos: the seedlings data set (one plant per photo, the folder is the spec
 total weight in the fit, and each class half of it, so the hard, rare-looking species (maize among the grasses,
 sugar beet's narrow seed leaves among the rosettes) are not outvoted by easy ones. The L2 penalty is chosen inside
 each outer training fold by an inner stratified CV; the outer folds' predictions are the held-out figures.
-Rendered weeds (`dataset.py`, PyBullet) are grouped by field seed; with `both` they always stay on the training
-side, so held-out figures on photos are photos the model never saw.
+Rendered weeds are the procedural seedlings of `agritwin.sim.weed_models` (species-like shapes on soil, numpy and
+OpenCV only), PATCHES_PER_SEED per seed, half of each class, grouped by seed; with `both` they always stay on the
+training side, so held-out figures on photos are photos the model never saw.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 SOURCES = ("rendered", "real", "both")
 # The group name rendered weeds of each class get in the species weighting.
 RENDERED_GROUPS = ("rendered_broad", "rendered_narrow")
+PATCHES_PER_SEED = 10
 
 
 @dataclass(frozen=True)
@@ -90,13 +92,25 @@ def photo_set(root: Path, *, params, per_species: int | None = None) -> Labelled
     return LabelledSet(patch_matrix(images, params=params), y, np.array(species))
 
 
-def rendered_set(seeds, *, params) -> LabelledSet:
-    """Features of rendered weed patches (PyBullet, lazily imported) of the given field seeds."""
-    from agritwin.perception.weeds.dataset import DatasetParams, render_patches
+def rendered_patches(seeds) -> tuple[list[np.ndarray], np.ndarray]:
+    """Procedural weed patches (agritwin.sim.weed_models), PATCHES_PER_SEED per seed, classes alternating;
+    deterministic in the seeds."""
+    from agritwin.sim.weed_models import weed_patch
 
-    data = render_patches(seeds, params=DatasetParams())
-    y = data.labels
-    return LabelledSet(patch_matrix(data.patches, params=params), y, np.array(RENDERED_GROUPS)[y])
+    patches, labels = [], []
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        for i in range(PATCHES_PER_SEED):
+            label = i % 2
+            patches.append(weed_patch("narrow" if label else "broad", rng=rng))
+            labels.append(label)
+    return patches, np.array(labels, dtype=int)
+
+
+def rendered_set(seeds, *, params) -> LabelledSet:
+    """Features of the procedural weed patches of the given seeds (params: WeedParams)."""
+    patches, y = rendered_patches(seeds)
+    return LabelledSet(patch_matrix(patches, params=params), y, np.array(RENDERED_GROUPS)[y])
 
 
 def group_weights(y: np.ndarray, group: np.ndarray, *, rendered_share: float) -> np.ndarray:

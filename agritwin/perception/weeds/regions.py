@@ -31,13 +31,17 @@ class SplitParams:
     opening removes is thin (grass blades, one to three pixels wide in the camera). A blob with at least
     min_thick_px of thick part gives each thin piece of at least min_thin_px (8-connected) its own label, when the
     piece's mean excess green differs from the thick part's by at least min_exg_contrast_grey (a leaf's own tip or
-    serrated edge has the leaf's colour; another plant rarely has). enabled=False keeps blobs whole."""
+    serrated edge has the leaf's colour; another plant rarely has) and when at most max_near_thick_share of it lies
+    within near_thick_px of the thick part (a blade sticks out of the rosette; the slivers between a rosette's own
+    leaves, cut off by its veins, lie wholly between thick leaves). enabled=False keeps blobs whole."""
 
     enabled: bool = True
     thick_radius_px: int = 2
     min_thick_px: int = 40
     min_thin_px: int = 25
-    min_exg_contrast_grey: float = 0.0
+    min_exg_contrast_grey: float = 15.0
+    near_thick_px: int = 2
+    max_near_thick_share: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -97,9 +101,10 @@ def off_row(blobs: list[Blob], rows: RowDetection | None, *, params: RegionParam
 
 
 def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stats: np.ndarray,
-                     centroids: np.ndarray, *, params: SplitParams):
+                     centroids: np.ndarray, *, params: SplitParams, only: np.ndarray | None = None):
     """Labels, stats and centroids (as cv2.connectedComponentsWithStats gives them) with the thin pieces of thick
-    blobs relabelled n, n+1, …; and the labels whose pixels changed (the pieces and the blobs they left). One
+    blobs (of the labels `only`, default all) relabelled n, n+1, …; and the labels whose pixels changed (the
+    pieces and the blobs they left). One
     opening and one labelling over the frame, then per changed blob its own box only."""
     n = len(stats)
     none = np.zeros(0, dtype=np.int64)
@@ -109,7 +114,10 @@ def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stat
     disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
     thick = cv2.morphologyEx(mask, cv2.MORPH_OPEN, disc) > 0
     thick_area = np.bincount(labels[thick], minlength=n)
-    thin = (mask > 0) & ~thick & (thick_area[labels] >= params.min_thick_px)
+    may_split = thick_area >= params.min_thick_px
+    if only is not None:
+        may_split &= np.isin(np.arange(n), only)
+    thin = (mask > 0) & ~thick & may_split[labels]
     if not thin.any():
         return labels, stats, centroids, none
     m, thin_lab, pstats, _ = cv2.connectedComponentsWithStats(thin.astype(np.uint8), connectivity=8)
@@ -118,6 +126,11 @@ def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stat
     parent[thin_lab[sel]] = labels[sel]  # a piece lies inside one blob
     big = np.flatnonzero(pstats[:, cv2.CC_STAT_AREA] >= params.min_thin_px)
     big = big[big > 0]
+    if len(big):
+        k = 2 * params.near_thick_px + 1
+        near = cv2.dilate(thick.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
+        near_count = np.bincount(thin_lab[sel & near], minlength=m)
+        big = big[near_count[big] <= params.max_near_thick_share * pstats[big, cv2.CC_STAT_AREA]]
     if len(big) and params.min_exg_contrast_grey > 0:
         e = exg.astype(float)
         thick_mean = np.bincount(labels[thick], weights=e[thick], minlength=n) / np.maximum(thick_area, 1)

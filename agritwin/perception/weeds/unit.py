@@ -112,6 +112,11 @@ def classify_patch(rgb: np.ndarray, model: ModelLike = None, *, params: WeedPara
     return classify_region(rgb, mask, params=p, classifier=clf)[0]
 
 
+def _blobs(stats: np.ndarray, centroids: np.ndarray, labels, min_area: int) -> list[Blob]:
+    return [Blob(int(stats[i, 0]), int(stats[i, 1]), int(stats[i, 2]), int(stats[i, 3]), int(stats[i, 4]),
+                 (float(centroids[i, 0]), float(centroids[i, 1])), int(i)) for i in labels if stats[i, 4] >= min_area]
+
+
 def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: WeedParams | None = None,
                  model: ModelLike = None) -> list[WeedDetection]:
     """Weeds of a camera frame: vegetation blobs of at least params.frame.min_area_px off the crop-row lines of
@@ -124,13 +129,18 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
     if mask.size == 0:
         return []
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    # Touching plants of different kinds: a grass tuft's blades off a rosette become their own blob.
-    labels, stats, centroids, changed = split_thin_parts(mask, excess_green(rgb) if p.split.min_exg_contrast_grey > 0
-                                                         else None, labels, stats, centroids, params=p.split)
     min_area = max(p.regions.min_area_px, p.frame.min_area_px)
-    blobs = [Blob(int(st[0]), int(st[1]), int(st[2]), int(st[3]), int(st[4]), (float(c[0]), float(c[1])), i)
-             for i, (st, c) in enumerate(zip(stats, centroids)) if i > 0 and st[4] >= min_area]
-    keep = off_row(blobs, rows, params=p.regions)
+    keep = off_row(_blobs(stats, centroids, range(1, n), min_area), rows, params=p.regions)
+    changed = None
+    if keep and p.split.enabled:
+        # Touching plants of different kinds: a grass tuft's blades off a rosette become their own blob. Only weed
+        # blobs (off the rows) are split: a crop leaf's thin tip would otherwise become a "weed" beside the row.
+        exg = excess_green(rgb) if p.split.min_exg_contrast_grey > 0 else None
+        labels, stats, centroids, changed = split_thin_parts(mask, exg, labels, stats, centroids, params=p.split,
+                                                             only=np.array([b.label for b in keep]))
+        if len(changed):
+            kept = sorted({b.label for b in keep} | set(range(n, len(stats))))
+            keep = off_row(_blobs(stats, centroids, kept, min_area), rows, params=p.regions)
     if not keep:
         return []
     feats = frame_features(rgb, mask, labels, stats, params=p.frame, changed=changed)

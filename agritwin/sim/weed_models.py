@@ -1,0 +1,237 @@
+"""Procedural weed seedlings seen from above: species-like shapes drawn with numpy/OpenCV (no PyBullet).
+
+Narrow-leaf (grasses): one to four blades from a base, long, tapered, slightly curved, from hair-thin
+(black-grass, loose silky-bent) to the broad single blade of young maize or wheat seen close up. Broad-leaf: seed
+leaves (a pair of ovate or strap-like cotyledons: sugar beet, fat hen), rosettes of round, ovate or lobed leaves on
+petioles (charlock, shepherd's purse, cranesbill), whorls of narrow pointed leaves (cleavers) and finely divided
+leaves (mayweed). Leaf colour is drawn per plant in HSV around real seedlings' range, with a midrib, shading and
+pixel texture; soil is gravel or fine earth. `weed_patch` makes a labelled training patch; `weed_sprite` is the
+hook for a field renderer: the plant alone, RGBA, on a transparent background.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+NARROW_FORMS = ("thin_grass", "blade", "broad_blade")
+BROAD_FORMS = ("cotyledons", "strap_cotyledons", "rosette", "lobed_rosette", "whorl", "divided")
+# Supersampling: shapes are drawn this many times larger and shrunk, for smooth (anti-aliased) outlines.
+SUPERSAMPLE = 2
+
+
+@dataclass(frozen=True)
+class WeedModelParams:
+    """patch_px: side of a training patch; plant_fill_range / narrow_fill_range: a broad / narrow plant's extent
+    over the patch side (grass blades and close-ups of a single blade often run out of the picture);
+    hue_range / sat_range / val_range: leaf colour in OpenCV HSV (hue 0–180); soil_kinds: backgrounds drawn."""
+
+    patch_px: int = 150
+    plant_fill_range: tuple[float, float] = (0.35, 0.95)
+    narrow_fill_range: tuple[float, float] = (0.6, 1.3)
+    hue_range: tuple[float, float] = (30.0, 52.0)
+    sat_range: tuple[float, float] = (70.0, 210.0)
+    val_range: tuple[float, float] = (70.0, 210.0)
+    soil_kinds: tuple[str, ...] = ("gravel", "earth")
+
+
+def _leaf_colour(rng: np.random.Generator, params: WeedModelParams) -> np.ndarray:
+    hsv = np.array([[[rng.uniform(*params.hue_range), rng.uniform(*params.sat_range),
+                      rng.uniform(*params.val_range)]]], dtype=np.float32)
+    return cv2.cvtColor(hsv.astype(np.uint8), cv2.COLOR_HSV2RGB)[0, 0].astype(float)
+
+
+def _polygon_leaf(base: np.ndarray, angle: float, length: float, width: float, *, tip_power: float,
+                  serration: float, rng: np.random.Generator, samples: int = 40) -> np.ndarray:
+    """Outline (N×2) of a leaf from base along angle: half-width profile width·sin(πt)^tip_power shifted
+    towards the base, optional serrated edge, slight bend."""
+    t = np.linspace(0.0, 1.0, samples)
+    profile = np.sin(np.pi * np.clip(t, 0, 1)) ** tip_power
+    if serration > 0:
+        profile = profile * (1.0 + serration * np.abs(np.sin(t * np.pi * rng.integers(4, 9))))
+    half = 0.5 * width * profile
+    bend = rng.uniform(-0.25, 0.25) * length * t ** 2
+    d = np.array([math.cos(angle), math.sin(angle)])
+    nrm = np.array([-d[1], d[0]])
+    along = base + np.outer(t * length, d) + np.outer(bend, nrm)
+    left = along + half[:, None] * nrm
+    right = along - half[:, None] * nrm
+    return np.concatenate([left, right[::-1]])
+
+
+def _blade(base, angle, length, width, rng) -> np.ndarray:
+    """A grass blade: uniform width, tapering only near the tip, curving as it grows."""
+    t = np.linspace(0.0, 1.0, 40)
+    half = 0.5 * width * np.clip((1.0 - t) / 0.25, 0, 1) ** 0.7
+    half = np.maximum(half, 0.3)
+    curve = rng.uniform(-0.35, 0.35)
+    ang = angle + curve * t
+    steps = np.stack([np.cos(ang), np.sin(ang)], axis=1) * (length / len(t))
+    along = base + np.cumsum(steps, axis=0)
+    nrm = np.stack([-np.sin(ang), np.cos(ang)], axis=1)
+    return np.concatenate([along + half[:, None] * nrm, (along - half[:, None] * nrm)[::-1]])
+
+
+def _shapes(form: str, size: float, rng: np.random.Generator) -> list[tuple[np.ndarray, float]]:
+    """(outline, shade) of each leaf of a plant centred at 0 whose extent is about size pixels."""
+    c = np.zeros(2)
+    a0 = rng.uniform(0, 2 * math.pi)
+    out = []
+    if form == "thin_grass":
+        for i in range(rng.integers(1, 5)):
+            base = c + rng.normal(0, size * 0.03, 2)
+            out.append((_blade(base - 0.5 * size * np.array([math.cos(a0), math.sin(a0)]), a0 + rng.normal(0, 0.5),
+                               size * rng.uniform(0.6, 1.0), size * rng.uniform(0.012, 0.035), rng), 1.0))
+    elif form == "blade":
+        for i in range(rng.integers(1, 3)):
+            ang = a0 + rng.normal(0, 0.4)
+            base = -0.5 * size * np.array([math.cos(ang), math.sin(ang)])
+            out.append((_blade(base, ang, size * rng.uniform(0.7, 1.0), size * rng.uniform(0.04, 0.09), rng), 1.0))
+    elif form == "broad_blade":
+        base = -0.5 * size * np.array([math.cos(a0), math.sin(a0)])
+        out.append((_blade(base, a0, size * rng.uniform(0.8, 1.0), size * rng.uniform(0.12, 0.3), rng), 1.0))
+        if rng.random() < 0.5:  # the next, younger blade unrolling from the first one's sheath
+            ang = a0 + rng.normal(0, 0.5)
+            out.append((_blade(base + 0.3 * size * np.array([math.cos(a0), math.sin(a0)]), ang,
+                               size * rng.uniform(0.3, 0.6), size * rng.uniform(0.06, 0.15), rng), 0.9))
+    elif form in ("cotyledons", "strap_cotyledons"):
+        aspect = rng.uniform(1.3, 2.2) if form == "cotyledons" else rng.uniform(2.8, 4.5)
+        length = size * 0.5
+        for k in range(2):
+            ang = a0 + k * math.pi + rng.normal(0, 0.2)
+            out.append((_polygon_leaf(c, ang, length, length / aspect, tip_power=0.6, serration=0.0, rng=rng), 1.0))
+        if rng.random() < 0.4:  # first true leaves between the seed leaves
+            for k in range(2):
+                ang = a0 + math.pi / 2 + k * math.pi
+                out.append((_polygon_leaf(c, ang, length * 0.5, length * 0.35, tip_power=0.7, serration=0.0,
+                                          rng=rng), 0.85))
+    elif form in ("rosette", "lobed_rosette"):
+        n = int(rng.integers(3, 8))
+        for k in range(n):
+            ang = a0 + 2 * math.pi * k / n + rng.normal(0, 0.2)
+            length = size * 0.5 * rng.uniform(0.6, 1.0)
+            stalk = length * rng.uniform(0.15, 0.4)
+            d = np.array([math.cos(ang), math.sin(ang)])
+            out.append((_polygon_leaf(c, ang, stalk + 1, max(size * 0.02, 1.5), tip_power=0.1, serration=0.0,
+                                      rng=rng), 1.0))
+            serr = rng.uniform(0.15, 0.35) if form == "lobed_rosette" else rng.uniform(0.0, 0.08)
+            out.append((_polygon_leaf(c + d * stalk, ang, length - stalk, (length - stalk) * rng.uniform(0.7, 1.1),
+                                      tip_power=0.5, serration=serr, rng=rng), rng.uniform(0.8, 1.1)))
+    elif form == "whorl":
+        for tier in range(int(rng.integers(1, 3))):
+            n = int(rng.integers(4, 9))
+            for k in range(n):
+                ang = a0 + 2 * math.pi * k / n + tier * 0.3
+                length = size * 0.5 * rng.uniform(0.5, 1.0) * (0.7 if tier else 1.0)
+                out.append((_polygon_leaf(c, ang, length, length * rng.uniform(0.25, 0.45), tip_power=0.8,
+                                          serration=0.0, rng=rng), 1.0))
+    elif form == "divided":
+        for k in range(int(rng.integers(3, 6))):
+            ang = a0 + rng.uniform(0, 2 * math.pi)
+            length = size * 0.5 * rng.uniform(0.6, 1.0)
+            d = np.array([math.cos(ang), math.sin(ang)])
+            out.append((_blade(c, ang, length, max(size * 0.02, 1.5), rng), 1.0))
+            for j in range(int(rng.integers(3, 7))):
+                p = c + d * length * rng.uniform(0.2, 0.9)
+                side = ang + rng.choice([-1, 1]) * rng.uniform(0.6, 1.2)
+                out.append((_blade(p, side, length * rng.uniform(0.15, 0.35), max(size * 0.018, 1.3), rng), 1.0))
+    else:
+        raise ValueError(f"unknown weed form {form!r}; known: {', '.join(NARROW_FORMS + BROAD_FORMS)}")
+    return out
+
+
+def _draw_plant(canvas: np.ndarray, alpha: np.ndarray, form: str, centre: np.ndarray, size: float,
+                colour: np.ndarray, rng: np.random.Generator) -> None:
+    """Draw the plant's leaves (supersampled coordinates) into canvas (float RGB) and alpha (0/1)."""
+    h, w = alpha.shape
+    leaves = np.zeros((h, w), np.uint8)
+    veins = np.zeros((h, w), np.uint8)
+    shapes = _shapes(form, size, rng)[:254]
+    tints = np.ones((len(shapes) + 1, 3))
+    for i, (outline, shade) in enumerate(shapes):
+        cv2.fillPoly(leaves, [np.round((outline + centre) * 8).astype(np.int32)], i + 1, lineType=cv2.LINE_8,
+                     shift=3)
+        tints[i + 1] = shade * rng.uniform(0.92, 1.08, 3)
+        half = len(outline) // 2
+        if size > 30 and half > 2:
+            mid = 0.5 * (outline[:half] + outline[::-1][:half]) + centre
+            cv2.polylines(veins, [np.round(mid * 8).astype(np.int32)], False, 1,
+                          thickness=max(1, int(size / 60)), shift=3)
+    sel = leaves > 0
+    if not sel.any():
+        return
+    # Light falls from one side: a smooth gradient across the plant; the midribs are a little darker.
+    ys, xs = np.nonzero(sel)
+    g = rng.normal(0, 1, 2)
+    grad = 1.0 + 0.15 * np.tanh(((xs - centre[0]) * g[0] + (ys - centre[1]) * g[1]) / max(size, 1.0))
+    grad = grad * np.where(veins[ys, xs] > 0, 0.85, 1.0)
+    canvas[ys, xs] = colour[None, :] * tints[leaves[ys, xs]] * grad[:, None]
+    alpha[ys, xs] = 1.0
+
+
+def _soil(shape: tuple[int, int], kind: str, rng: np.random.Generator) -> np.ndarray:
+    """Gravel (pebbles of mixed grey/beige/brown) or fine brown earth, as float RGB."""
+    h, w = shape
+    v = rng.uniform(60, 150)
+    base = v * np.array([1.0, rng.uniform(0.78, 0.92), rng.uniform(0.55, 0.78)])  # browns, never green
+    img = np.ones((h, w, 3)) * base
+    if kind == "gravel":
+        for _ in range(int(rng.integers(40, 160)) * (h * w) // (450 * 450)):
+            cx, cy = rng.uniform(0, w), rng.uniform(0, h)
+            ax = rng.uniform(0.02, 0.09) * w
+            col = rng.uniform(70, 220) * np.array([1.0, rng.uniform(0.88, 1.0), rng.uniform(0.7, 0.95)])
+            cv2.ellipse(img, (int(cx), int(cy)), (int(ax), int(ax * rng.uniform(0.6, 1.0))),
+                        float(rng.uniform(0, 180)), 0, 360, col.tolist(), -1)
+    # Grain at a third of the resolution, enlarged: the look of earth without a full-size noise field.
+    small = rng.normal(0, 1, (h // SUPERSAMPLE + 1, w // SUPERSAMPLE + 1)).astype(np.float32)
+    small = cv2.GaussianBlur(small, (0, 0), rng.uniform(0.5, 1.5))
+    noise = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
+    img += (noise / max(float(noise.std()), 1e-6) * rng.uniform(4, 14))[..., None]
+    return img
+
+
+def _forms(kind: str) -> tuple[str, ...]:
+    if kind == "narrow":
+        return NARROW_FORMS
+    if kind == "broad":
+        return BROAD_FORMS
+    raise ValueError(f"weed kind must be 'broad' or 'narrow', got {kind!r}")
+
+
+def weed_sprite(kind: str, *, rng: np.random.Generator, size_px: int,
+                params: WeedModelParams = WeedModelParams()) -> np.ndarray:
+    """The field renderer's hook: one weed of `kind` seen from above, RGBA uint8 of size_px × size_px, the plant
+    filling most of it, transparent around it (usable as a ground decal or billboard texture)."""
+    s = size_px * SUPERSAMPLE
+    canvas = np.zeros((s, s, 3))
+    alpha = np.zeros((s, s))
+    form = str(rng.choice(_forms(kind)))
+    _draw_plant(canvas, alpha, form, np.array([s / 2, s / 2]), 0.9 * s, _leaf_colour(rng, params), rng)
+    rgba = np.dstack([canvas, alpha * 255.0])
+    rgba = cv2.resize(rgba, (size_px, size_px), interpolation=cv2.INTER_AREA)
+    return np.clip(rgba, 0, 255).astype(np.uint8)
+
+
+def weed_patch(kind: str, *, rng: np.random.Generator, params: WeedModelParams = WeedModelParams()) -> np.ndarray:
+    """A labelled training patch: one weed of `kind` on soil, RGB uint8 patch_px × patch_px, as a camera above
+    a seedling tray or a field sees it (blur, sensor noise)."""
+    n = params.patch_px
+    s = n * SUPERSAMPLE
+    img = _soil((s, s), str(rng.choice(params.soil_kinds)), rng)
+    canvas = np.zeros((s, s, 3))
+    alpha = np.zeros((s, s))
+    form = str(rng.choice(_forms(kind)))
+    size = s * rng.uniform(*(params.narrow_fill_range if kind == "narrow" else params.plant_fill_range))
+    centre = np.array([s / 2, s / 2]) + rng.uniform(-0.15, 0.15, 2) * s
+    colour = _leaf_colour(rng, params)
+    _draw_plant(canvas, alpha, form, centre, size, colour, rng)
+    a = alpha[..., None]
+    img = cv2.resize(img * (1 - a) + canvas * a, (n, n), interpolation=cv2.INTER_AREA)
+    a_n = cv2.resize(alpha, (n, n), interpolation=cv2.INTER_AREA)[..., None]
+    img += rng.normal(0, 1, img.shape) * rng.uniform(2, 6) * a_n  # leaf texture
+    img = cv2.GaussianBlur(img, (0, 0), rng.uniform(0.3, 1.0))
+    img += rng.normal(0, rng.uniform(1, 4), img.shape)
+    return np.clip(img, 0, 255).astype(np.uint8)
