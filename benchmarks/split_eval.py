@@ -85,6 +85,13 @@ def score_frame(rgb, plants, pose, camera, params: WeedParams) -> dict:
         out["merged"] += int(merged)
         out["merged_wrong"] += int(merged and wrong)
     out["detections"] = len(dets)
+    # Detections on crop plants only (no weed centre in the box): what the sprayer would spray on the crop.
+    crop = np.array([plants.kind[i] not in (KIND_BROAD, KIND_NARROW) for i in idx], dtype=bool)
+    out["crop_only"] = 0
+    for dd in dets:
+        in_box = ((uv[:, 0] >= dd.x_px) & (uv[:, 0] <= dd.x_px + dd.width_px)
+                  & (uv[:, 1] >= dd.y_px) & (uv[:, 1] <= dd.y_px + dd.height_px))
+        out["crop_only"] += int(bool(np.any(in_box & crop)) and not np.any(in_box & ~crop))
     return out
 
 
@@ -105,11 +112,12 @@ def main(argv=None) -> int:
                 for key, val in score_frame(rgb, plants, pose, camera, p).items():
                     totals[name][key] = totals[name].get(key, 0) + val
     print(f"field seeds {args.seeds}, {args.frames} frames each, 12 weeds/m² (half in patches)")
-    print("| blobs | detections | weeds in view | found | wrong class | merged with the other kind | of those wrong |")
-    print("|---|---|---|---|---|---|---|")
+    print("| blobs | detections | on crop only | weeds in view | found | wrong class | merged with the other kind "
+          "| of those wrong |")
+    print("|---|---|---|---|---|---|---|---|")
     for name, t in totals.items():
-        print(f"| {name} | {t['detections']} | {t['weeds']} | {t['found']} | {t['wrong']} | {t['merged']} | "
-              f"{t['merged_wrong']} |")
+        print(f"| {name} | {t['detections']} | {t['crop_only']} | {t['weeds']} | {t['found']} | {t['wrong']} | "
+              f"{t['merged']} | {t['merged_wrong']} |")
     return 0
 
 

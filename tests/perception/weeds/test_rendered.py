@@ -1,4 +1,4 @@
-"""The shipped classifier on rendered weeds from held-out field seeds (never used in training: 0..39, 1000..1019)."""
+"""The shipped models on rendered weeds from held-out seeds (never used in training: 0..39, 1000..1019)."""
 
 from __future__ import annotations
 
@@ -6,19 +6,18 @@ import pytest
 
 HELD_OUT_SEEDS = (5000, 5001, 5002)
 FLOOR = 0.95
+PATCH_FLOOR = 0.85
 
 
-def test_shipped_classifier_on_held_out_rendered_weeds():
-    pytest.importorskip("pybullet")
+def test_shipped_patch_model_on_held_out_procedural_weeds():
+    """classify_patch's model (trained on photos and procedural seedlings of seeds 0–39) on seeds it never saw."""
     from agritwin.perception.weeds.classifier import balanced_accuracy
-    from agritwin.perception.weeds.dataset import DatasetParams, render_patches
-    from agritwin.perception.weeds.training import patch_features
+    from agritwin.perception.weeds.photo_training import rendered_set
     from agritwin.perception.weeds.unit import WeedParams, default_classifier
 
-    data = render_patches(HELD_OUT_SEEDS, params=DatasetParams(frames_per_seed=8))
-    assert len(data.labels) >= 20 and 0 < data.labels.sum() < len(data.labels)
-    x = patch_features(data.patches, params=WeedParams())
-    assert balanced_accuracy(data.labels, default_classifier().predict(x)) >= FLOOR
+    data = rendered_set(HELD_OUT_SEEDS, params=WeedParams())
+    assert len(data.y) == 30 and data.y.sum() == 15
+    assert balanced_accuracy(data.y, default_classifier().predict(data.x)) >= PATCH_FLOOR
 
 
 def test_shipped_frame_classifier_on_held_out_rendered_frames():

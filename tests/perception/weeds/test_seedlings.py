@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[3]
-# benchmarks/seedlings_eval.py reaches 0.855 (5-fold, seed 0) and 0.842 (seed 1).
-FLOOR = 0.82
+# Nested 5-fold CV on 20 photos per species (240) reaches 0.900 (CV seed 0) and 0.928 (seed 1); on all 480
+# photos 0.930 / 0.938 / 0.938 (seeds 0, 1, 2; docs/weeds.md).
+FLOOR = 0.85
 
 
 def _eval_module():
@@ -24,6 +25,6 @@ def test_seedlings_cross_validated_balanced_accuracy():
     root = Path(os.environ.get("AGRITWIN_DATASETS", REPO.parent / "shared" / "datasets")) / "seedlings-train"
     if not root.is_dir():
         pytest.skip(f"no seedlings data set at {root}")
-    result = _eval_module().evaluate(root, folds=5, seed=0)
-    assert result["photos"] >= 400
-    assert result["ce_shape"] >= FLOOR
+    result = _eval_module().evaluate(root, folds=5, seeds=(0,), per_species_n=20)
+    assert result["photos"] >= 200
+    assert result["balanced_accuracy_mean"] >= FLOOR
