@@ -61,7 +61,11 @@ def vegetation_mask(rgb: np.ndarray, *, params: RegionParams) -> np.ndarray:
     """uint8 mask (1 = plant) of an RGB image: excess green above Otsu's threshold, but never below the floor."""
     if rgb.shape[0] == 0 or rgb.shape[1] == 0:
         return np.zeros(rgb.shape[:2], dtype=np.uint8)
-    exg = excess_green(rgb)
+    return mask_from_exg(excess_green(rgb), params=params)
+
+
+def mask_from_exg(exg: np.ndarray, *, params: RegionParams) -> np.ndarray:
+    """vegetation_mask from an excess-green image already computed (detect_weeds reuses it for splitting)."""
     k, _ = cv2.threshold(exg, 0, 1, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
     k = max(float(k), params.min_exg_grey)
     _, mask = cv2.threshold(exg, k, 1, cv2.THRESH_BINARY)

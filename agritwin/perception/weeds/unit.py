@@ -16,8 +16,8 @@ from agritwin.perception.weeds.features import FeatureParams, feature_names, reg
 from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
 from agritwin.perception.weeds.model import WeedModel, load_model, resolve
 from agritwin.perception.greenness import excess_green
-from agritwin.perception.weeds.regions import (Blob, RegionParams, SplitParams, off_row, split_thin_parts,
-                                               vegetation_mask)
+from agritwin.perception.weeds.regions import (Blob, RegionParams, SplitParams, mask_from_exg, off_row,
+                                               split_thin_parts, vegetation_mask)
 
 PARAMS_FILE = Path(__file__).with_name("weed_classifier.json")
 FRAME_PARAMS_FILE = Path(__file__).with_name("weed_frame_classifier.json")
@@ -125,9 +125,10 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
     p = params or WeedParams()
     rgb = check_rgb(rgb, who="detect_weeds")
     clf = frame_classifier(model, p)
-    mask = vegetation_mask(rgb, params=p.regions)
-    if mask.size == 0:
+    if rgb.shape[0] == 0 or rgb.shape[1] == 0:
         return []
+    exg = excess_green(rgb)
+    mask = mask_from_exg(exg, params=p.regions)
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
     min_area = max(p.regions.min_area_px, p.frame.min_area_px)
     keep = off_row(_blobs(stats, centroids, range(1, n), min_area), rows, params=p.regions)
@@ -135,7 +136,6 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
     if keep and p.split.enabled:
         # Touching plants of different kinds: a grass tuft's blades off a rosette become their own blob. Only weed
         # blobs (off the rows) are split: a crop leaf's thin tip would otherwise become a "weed" beside the row.
-        exg = excess_green(rgb) if p.split.min_exg_contrast_grey > 0 else None
         labels, stats, centroids, changed = split_thin_parts(mask, exg, labels, stats, centroids, params=p.split,
                                                              only=np.array([b.label for b in keep]))
         if len(changed):

@@ -12,11 +12,13 @@ from tests.perception.weeds.synth_plants import plant_image
 
 
 def test_classify_prints_json_for_each_image(tmp_path, capsys):
-    rng = np.random.default_rng(5)
+    from agritwin.sim.weed_models import weed_patch
+
+    rng = np.random.default_rng(7001)
     paths = []
     for kind in ("broad", "narrow"):
         p = tmp_path / f"{kind}.png"
-        cv2.imwrite(str(p), plant_image(kind, rng=rng)[..., ::-1])
+        cv2.imwrite(str(p), weed_patch(kind, rng=rng)[..., ::-1])
         paths.append(str(p))
     assert main(["weeds", "classify", *paths, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

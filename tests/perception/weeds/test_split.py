@@ -11,6 +11,9 @@ from agritwin.perception.weeds.regions import SplitParams, split_thin_parts
 
 
 def _split(mask, exg=None, params=SplitParams()):
+    if exg is None:  # the tuft (right of x = 47) is yellower than the rosette, as in the rendered fields
+        exg = np.where(mask > 0, 80, 0).astype(np.uint8)
+        exg[:, 47:] = np.where(mask[:, 47:] > 0, 50, 0)
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
     return n, split_thin_parts(mask, exg, labels, stats, centroids, params=params)
 
@@ -49,7 +52,7 @@ def test_colour_gate_keeps_a_same_coloured_piece_attached():
     exg = np.where(mask > 0, 80, 0).astype(np.uint8)
     gated = replace(SplitParams(), min_exg_contrast_grey=10.0)
     assert len(_split(mask, exg, gated)[1][1]) == 2
-    exg[:, 47:] = np.where(mask[:, 47:] > 0, 120, 0)  # the tuft is yellower than the rosette
+    exg[:, 47:] = np.where(mask[:, 47:] > 0, 120, 0)  # another plant, another colour
     assert len(_split(mask, exg, gated)[1][1]) == 3
 
 

@@ -9,10 +9,15 @@ from agritwin.perception.weeds import WeedDetection, classify_patch, detect_weed
 from tests.perception.weeds.synth_plants import SOIL_RGB, plant_image
 
 
-def test_synthetic_rosettes_and_tufts_are_told_apart():
-    rng = np.random.default_rng(3)
-    got = {k: [classify_patch(plant_image(k, rng=rng)) for _ in range(6)] for k in ("broad", "narrow")}
-    assert got["broad"].count("broad") >= 5 and got["narrow"].count("narrow") >= 5
+def test_procedural_seedlings_are_told_apart():
+    """The shipped patch model on procedural seedlings (agritwin.sim.weed_models) of a seed it was not trained on.
+    (The flat star-shaped "tufts" of synth_plants look like cleavers, a broad-leaf species, to a model trained on
+    real photos: they only serve detect_weeds' rendered-frame model.)"""
+    from agritwin.sim.weed_models import weed_patch
+
+    rng = np.random.default_rng(7000)
+    got = {k: [classify_patch(weed_patch(k, rng=rng)) for _ in range(10)] for k in ("broad", "narrow")}
+    assert got["broad"].count("broad") >= 8 and got["narrow"].count("narrow") >= 7
 
 
 def test_degenerate_images_give_no_class_and_no_detections():
