@@ -1,11 +1,9 @@
-"""The linear classifier y = w·x + c (a fitted linear discriminant), its parameter file, and evaluation helpers
-(balanced accuracy, stratified k-fold) in plain numpy."""
+"""The linear classifier y = w·x + c (a linear discriminant or a logistic regression) and evaluation helpers
+(balanced accuracy, stratified k-fold) in plain numpy. Its file format is model.py's."""
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -102,27 +100,6 @@ def fit_logistic(x: np.ndarray, y: np.ndarray, *, feature_names: tuple[str, ...]
         if float(np.abs(step).max()) < params.tolerance:
             break
     return LinearClassifier(tuple(feature_names), mean, scale, w[:-1], float(w[-1]))
-
-
-def save_classifier(clf: LinearClassifier, path: Path, *, meta: dict) -> None:
-    data = {"classes": list(CLASSES), "feature_names": list(clf.feature_names), "mean": clf.mean.tolist(),
-            "scale": clf.scale.tolist(), "weights": clf.weights.tolist(), "bias": clf.bias, "meta": meta}
-    Path(path).write_text(json.dumps(data, indent=1) + "\n")
-
-
-def load_classifier(path: Path) -> tuple[LinearClassifier, dict]:
-    """The classifier of a parameter file and its metadata (how it was trained)."""
-    try:
-        data = json.loads(Path(path).read_text())
-        clf = LinearClassifier(tuple(data["feature_names"]), np.array(data["mean"], dtype=float),
-                               np.array(data["scale"], dtype=float), np.array(data["weights"], dtype=float),
-                               float(data["bias"]))
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ValueError(f"{path}: not a weed classifier parameter file ({exc})") from exc
-    n = len(clf.feature_names)
-    if not (clf.mean.shape == clf.scale.shape == clf.weights.shape == (n,)):
-        raise ValueError(f"{path}: mean, scale and weights must each have {n} values")
-    return clf, data.get("meta", {})
 
 
 def balanced_accuracy(y_true: np.ndarray, y_pred: np.ndarray) -> float:

@@ -9,18 +9,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import cv2
 import numpy as np
 
 from agritwin.perception.weeds.classifier import LdaParams, LinearClassifier, balanced_accuracy, fit_lda
-from agritwin.perception.weeds.model import WeedModel, save_model
 from agritwin.perception.weeds.dataset import DatasetParams, _boxes
 from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
 from agritwin.perception.weeds.regions import RegionParams, vegetation_mask
 
-FRAME_PARAMS_FILE = Path(__file__).with_name("weed_frame_classifier.json")
 # Plants this far ahead / to the side (m) can show in the frame; farther ones are not projected.
 VIEW_AHEAD_M = 6.0
 VIEW_SIDE_M = 4.0
@@ -95,15 +92,3 @@ def train_frame_classifier(train: FrameTrainParams, *, regions: RegionParams,
         "train_seeds": [min(train.train_seeds), max(train.train_seeds)],
         "test_seeds": [min(train.test_seeds), max(train.test_seeds)],
     }
-
-
-def train_and_save(path: Path = FRAME_PARAMS_FILE, *, train: FrameTrainParams | None = None) -> dict:
-    """Rebuild the shipped whole-frame classifier file (about a minute); returns the training report."""
-    from agritwin.perception.weeds.unit import WeedParams
-
-    p = WeedParams()
-    clf, report = train_frame_classifier(train or FrameTrainParams(), regions=p.regions, features=p.frame)
-    save_model(WeedModel("frame", clf, {"source": "rendered",
-                                        "trained_on": "rendered frame blobs (agritwin.perception.weeds.frame_training)",
-                                        **report}), path)
-    return report

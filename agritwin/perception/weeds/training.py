@@ -1,5 +1,5 @@
-"""Training and the paper's experiment on rendered weeds: features of labelled patches, the shipped classifier,
-and the single-feature classification rates per filter scale × line angle (the paper's Tables 1–2)."""
+"""The paper's experiment on rendered (PyBullet) weeds: the single-feature classification rates per filter scale ×
+line angle (the paper's Tables 1–2). The shipped patch model is trained by photo_training.py."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agritwin.perception.weeds.classifier import LdaParams, LinearClassifier, balanced_accuracy, fit_lda
+from agritwin.perception.weeds.classifier import LdaParams, balanced_accuracy, fit_lda
 from agritwin.perception.weeds.continuity import ANGLES_DEG
 from agritwin.perception.weeds.dataset import DatasetParams, render_patches
 from agritwin.perception.weeds.features import feature_names, region_features
@@ -36,23 +36,6 @@ def patch_features(patches, *, params: WeedParams) -> np.ndarray:
 def rendered_features(seeds, *, params: WeedParams, dataset: DatasetParams) -> tuple[np.ndarray, np.ndarray]:
     data = render_patches(seeds, params=dataset)
     return patch_features(data.patches, params=params), data.labels
-
-
-def train(params: WeedParams, train: TrainParams) -> tuple[LinearClassifier, dict]:
-    """The classifier on all features of the training seeds, and its balanced accuracy on the test seeds."""
-    names = feature_names(params.features)
-    x_tr, y_tr = rendered_features(train.train_seeds, params=params, dataset=train.dataset)
-    x_te, y_te = rendered_features(train.test_seeds, params=params, dataset=train.dataset)
-    clf = fit_lda(x_tr, y_tr, feature_names=names, params=train.lda)
-    report = {
-        "train_patches": int(len(y_tr)), "train_narrow": int(y_tr.sum()),
-        "test_patches": int(len(y_te)), "test_narrow": int(y_te.sum()),
-        "train_balanced_accuracy": balanced_accuracy(y_tr, clf.predict(x_tr)),
-        "test_balanced_accuracy": balanced_accuracy(y_te, clf.predict(x_te)),
-        "train_seeds": [min(train.train_seeds), max(train.train_seeds)],
-        "test_seeds": [min(train.test_seeds), max(train.test_seeds)],
-    }
-    return clf, report
 
 
 def scale_angle_table(params: WeedParams, train: TrainParams) -> tuple[np.ndarray, dict]:

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from agritwin.perception.weeds.classifier import (LdaParams, balanced_accuracy, cross_validate, fit_lda,
-                                                  load_classifier, save_classifier, stratified_folds)
+                                                  stratified_folds)
+from agritwin.perception.weeds.model import WeedModel, WeedModelError, load_model, save_model
 from agritwin.perception.weeds.continuity import ContinuityParams, continuity, continuity_features
 from agritwin.perception.weeds.features import granulometry, shape_features
 from agritwin.perception.weeds.filters import FilterParams, edge_image, ideal_filter, scale_kernels
@@ -89,15 +90,15 @@ def test_lda_fits_and_round_trips(tmp_path):
     y = np.array([0] * 60 + [1] * 40)
     clf = fit_lda(x, y, feature_names=("a", "b", "c"), params=LdaParams())
     assert balanced_accuracy(y, clf.predict(x)) > 0.85
-    save_classifier(clf, tmp_path / "c.json", meta={"n": 100})
-    back, meta = load_classifier(tmp_path / "c.json")
-    assert meta == {"n": 100} and np.allclose(back.decision(x), clf.decision(x))
+    save_model(WeedModel("patch", clf, {"n": 100}), tmp_path / "c.json")
+    back = load_model(tmp_path / "c.json")
+    assert back.meta == {"n": 100} and np.allclose(back.classifier.decision(x), clf.decision(x))
     ba, pred = cross_validate(x, y, feature_names=("a", "b", "c"), k=5, rng=np.random.default_rng(0),
                               params=LdaParams())
     assert ba > 0.85 and pred.shape == y.shape
     (tmp_path / "bad.json").write_text("{}")
-    with pytest.raises(ValueError, match="not a weed classifier"):
-        load_classifier(tmp_path / "bad.json")
+    with pytest.raises(WeedModelError, match="not an agritwin weed model"):
+        load_model(tmp_path / "bad.json")
     with pytest.raises(ValueError, match="both classes"):
         fit_lda(x[:60], y[:60], feature_names=("a", "b", "c"), params=LdaParams())
 
