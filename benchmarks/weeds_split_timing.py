@@ -1,5 +1,5 @@
 """detect_weeds with and without blob splitting, timed interleaved in one process (so a shared machine's load
-hits both alike): the ratio is the cost of splitting.
+hits both alike): the ratio is the cost of splitting. Prints wall and process CPU time per frame.
 
     .venv/bin/python benchmarks/weeds_split_timing.py [--frames 200] [--seed 0]
 
@@ -30,16 +30,19 @@ def main(argv=None) -> int:
     base = WeedParams()
     variants = {"whole blobs": replace(base, split=replace(base.split, enabled=False)), "split": base}
     spent = dict.fromkeys(variants, 0.0)
+    cpu = dict.fromkeys(variants, 0.0)
     for f in frames:
         for p in variants.values():
             detect_weeds(f, params=p)
     for i in range(args.frames):
         for name, p in variants.items():
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             detect_weeds(frames[i % len(frames)], params=p)
             spent[name] += time.perf_counter() - t
+            cpu[name] += time.process_time() - c
     for name, s in spent.items():
-        print(f"{name:12s} {1e3 * s / args.frames:8.3f} ms/frame")
+        # CPU time is less inflated than wall time when other jobs share the cores.
+        print(f"{name:12s} {1e3 * s / args.frames:8.3f} ms/frame wall, {1e3 * cpu[name] / args.frames:8.3f} ms CPU")
     print(f"split / whole: {spent['split'] / spent['whole blobs']:.3f}")
     return 0
 
