@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from agritwin.errors import AgritwinError
+from agritwin import cli_args
 
 
 class WeedsError(AgritwinError):
@@ -25,15 +26,16 @@ def register(sub) -> None:
     t.add_argument("--out", type=Path, default=None, help="model file to write")
     t.add_argument("--install", action="store_true", help="also replace the shipped model of this kind")
     t.add_argument("--datasets", type=Path, default=None, help="data-set folder (default: AGRITWIN_DATASETS)")
-    t.add_argument("--train-seeds", type=int, default=40, help="number of rendered training fields (seeds 0..N-1)")
-    t.add_argument("--test-seeds", type=int, default=20, help="number of rendered held-out fields (seeds 1000..)")
-    t.add_argument("--folds", type=int, default=5, help="outer cross-validation folds on the photos")
+    t.add_argument("--train-seeds", type=cli_args.count, default=40,
+                   help="number of rendered training seeds (0..N-1)")
+    t.add_argument("--test-seeds", type=cli_args.count, default=20, help="number of rendered held-out seeds (1000..)")
+    t.add_argument("--folds", type=cli_args.count, default=5, help="outer cross-validation folds on the photos")
     t.add_argument("--cv-seed", type=int, default=0, help="seed of the cross-validation folds")
     t.set_defaults(func=_train)
     tb = wsub.add_parser("table", help="classification rate per filter scale a–e × line angle (paper Tables 1–2)")
     tb.add_argument("--out", type=Path, default=None, help="also write the table as Markdown")
-    tb.add_argument("--train-seeds", type=int, default=40)
-    tb.add_argument("--test-seeds", type=int, default=20)
+    tb.add_argument("--train-seeds", type=cli_args.count, default=40)
+    tb.add_argument("--test-seeds", type=cli_args.count, default=20)
     tb.set_defaults(func=_table)
     c = wsub.add_parser("classify", help="classify photos of single plants as broad or narrow")
     c.add_argument("images", type=Path, nargs="+", metavar="IMAGE")
@@ -51,13 +53,6 @@ def _train_params(args):
                        test_seeds=tuple(range(1000, 1000 + args.test_seeds)))
 
 
-def _check_out(path: Path) -> None:
-    if path.is_dir():
-        raise WeedsError(f"{path}: is a folder, give a model file name")
-    if not path.parent.is_dir():
-        raise WeedsError(f"{path.parent}: no such folder for the model file")
-
-
 def _train(args) -> int:
     from agritwin.perception.weeds.model import load_model, save_model
     from agritwin.perception.weeds.unit import FRAME_PARAMS_FILE, PARAMS_FILE
@@ -66,7 +61,7 @@ def _train(args) -> int:
     if args.out is None and not args.install:
         raise WeedsError("give --out MODEL (and --install to also replace the shipped model)")
     if args.out is not None:
-        _check_out(args.out)
+        cli_args.check_output_file(args.out, what="--out")  # before minutes of training, not after
         if args.out.resolve() == shipped.resolve() and not args.install:
             raise WeedsError(f"{args.out} is the shipped model: add --install to replace it")
     if args.folds < 2:
@@ -122,6 +117,8 @@ def _table(args) -> int:
     from agritwin.perception.weeds.training import scale_angle_table, table_markdown
     from agritwin.perception.weeds.unit import WeedParams
 
+    if args.out:
+        cli_args.check_output_file(args.out, what="--out")
     table, info = scale_angle_table(WeedParams(), _train_params(args))
     text = table_markdown(table, info)
     print(text, end="")
