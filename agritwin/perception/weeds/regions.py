@@ -25,6 +25,26 @@ class RegionParams:
 
 
 @dataclass(frozen=True)
+class SplitParams:
+    """Splitting touching plants of different kinds (a grass tuft inside or against a rosette) before they are
+    classified. The thick part of a blob is what survives an opening with a disc of thick_radius_px; what the
+    opening removes is thin (grass blades, one to three pixels wide in the camera). A blob with at least
+    min_thick_px of thick part gives each thin piece of at least min_thin_px (8-connected) its own label, when the
+    piece's mean excess green differs from the thick part's by at least min_exg_contrast_grey (a leaf's own tip or
+    serrated edge has the leaf's colour; another plant rarely has) and when at most max_near_thick_share of it lies
+    within near_thick_px of the thick part (a blade sticks out of the rosette; the slivers between a rosette's own
+    leaves, cut off by its veins, lie wholly between thick leaves). enabled=False keeps blobs whole."""
+
+    enabled: bool = True
+    thick_radius_px: int = 2
+    min_thick_px: int = 40
+    min_thin_px: int = 25
+    min_exg_contrast_grey: float = 15.0
+    near_thick_px: int = 2
+    max_near_thick_share: float = 0.5
+
+
+@dataclass(frozen=True)
 class Blob:
     """One connected vegetation region: its bounding box (x, y, width, height in pixels), area, centroid, label."""
 
@@ -41,7 +61,11 @@ def vegetation_mask(rgb: np.ndarray, *, params: RegionParams) -> np.ndarray:
     """uint8 mask (1 = plant) of an RGB image: excess green above Otsu's threshold, but never below the floor."""
     if rgb.shape[0] == 0 or rgb.shape[1] == 0:
         return np.zeros(rgb.shape[:2], dtype=np.uint8)
-    exg = excess_green(rgb)
+    return mask_from_exg(excess_green(rgb), params=params)
+
+
+def mask_from_exg(exg: np.ndarray, *, params: RegionParams) -> np.ndarray:
+    """vegetation_mask from an excess-green image already computed (detect_weeds reuses it for splitting)."""
     k, _ = cv2.threshold(exg, 0, 1, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
     k = max(float(k), params.min_exg_grey)
     _, mask = cv2.threshold(exg, k, 1, cv2.THRESH_BINARY)
@@ -78,3 +102,62 @@ def off_row(blobs: list[Blob], rows: RowDetection | None, *, params: RegionParam
         if dist[nearest] > band:
             keep.append(b)
     return keep
+
+
+def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stats: np.ndarray,
+                     centroids: np.ndarray, *, params: SplitParams, only: np.ndarray | None = None):
+    """Labels, stats and centroids (as cv2.connectedComponentsWithStats gives them) with the thin pieces of thick
+    blobs (of the labels `only`, default all) relabelled n, n+1, …; and the labels whose pixels changed (the
+    pieces and the blobs they left). One
+    opening and one labelling over the frame, then per changed blob its own box only."""
+    n = len(stats)
+    none = np.zeros(0, dtype=np.int64)
+    if not params.enabled or n < 2:
+        return labels, stats, centroids, none
+    r = params.thick_radius_px
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    thick = cv2.morphologyEx(mask, cv2.MORPH_OPEN, disc) > 0
+    thick_area = np.bincount(labels[thick], minlength=n)
+    may_split = thick_area >= params.min_thick_px
+    if only is not None:
+        may_split &= np.isin(np.arange(n), only)
+    thin = (mask > 0) & ~thick & may_split[labels]
+    if not thin.any():
+        return labels, stats, centroids, none
+    m, thin_lab, pstats, _ = cv2.connectedComponentsWithStats(thin.astype(np.uint8), connectivity=8)
+    sel = thin_lab > 0
+    parent = np.zeros(m, dtype=np.int64)
+    parent[thin_lab[sel]] = labels[sel]  # a piece lies inside one blob
+    big = np.flatnonzero(pstats[:, cv2.CC_STAT_AREA] >= params.min_thin_px)
+    big = big[big > 0]
+    if len(big):
+        k = 2 * params.near_thick_px + 1
+        near = cv2.dilate(thick.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
+        near_count = np.bincount(thin_lab[sel & near], minlength=m)
+        big = big[near_count[big] <= params.max_near_thick_share * pstats[big, cv2.CC_STAT_AREA]]
+    if len(big) and params.min_exg_contrast_grey > 0:
+        e = exg.astype(float)
+        thick_mean = np.bincount(labels[thick], weights=e[thick], minlength=n) / np.maximum(thick_area, 1)
+        piece_mean = np.bincount(thin_lab[sel], weights=e[sel], minlength=m) / np.maximum(pstats[:, 4], 1)
+        big = big[np.abs(piece_mean[big] - thick_mean[parent[big]]) >= params.min_exg_contrast_grey]
+    if len(big) == 0:
+        return labels, stats, centroids, none
+    remap = np.zeros(m, dtype=np.int32)
+    remap[big] = np.arange(n, n + len(big), dtype=np.int32)
+    out = labels.copy()
+    moved = remap[thin_lab]
+    out[moved > 0] = moved[moved > 0]
+    parents = np.unique(parent[big])
+    stats = np.concatenate([stats, np.zeros((len(big), stats.shape[1]), stats.dtype)])
+    centroids = np.concatenate([centroids, np.zeros((len(big), 2))])
+    changed = np.concatenate([parents, np.arange(n, n + len(big))])
+    boxes = {int(q): stats[q].copy() for q in parents}
+    for lab, owner in zip(changed.tolist(), np.concatenate([parents, parent[big]]).tolist()):
+        x, y, w, h = (int(v) for v in boxes[owner][:4])
+        ys, xs = np.nonzero(out[y:y + h, x:x + w] == lab)
+        if len(ys) == 0:
+            stats[lab] = 0
+            continue
+        stats[lab] = (x + xs.min(), y + ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1, len(ys))
+        centroids[lab] = (x + xs.mean(), y + ys.mean())
+    return out, stats, centroids, changed

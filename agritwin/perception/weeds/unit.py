@@ -11,10 +11,13 @@ import cv2
 import numpy as np
 
 from agritwin.perception.rows import RowDetection
-from agritwin.perception.weeds.classifier import CLASSES, LinearClassifier, load_classifier
+from agritwin.perception.weeds.classifier import CLASSES, LinearClassifier
 from agritwin.perception.weeds.features import FeatureParams, feature_names, region_features
 from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
-from agritwin.perception.weeds.regions import Blob, RegionParams, off_row, vegetation_mask
+from agritwin.perception.weeds.model import WeedModel, load_model, resolve
+from agritwin.perception.greenness import excess_green
+from agritwin.perception.weeds.regions import (Blob, RegionParams, SplitParams, mask_from_exg, off_row,
+                                               split_thin_parts, vegetation_mask)
 
 PARAMS_FILE = Path(__file__).with_name("weed_classifier.json")
 FRAME_PARAMS_FILE = Path(__file__).with_name("weed_frame_classifier.json")
@@ -28,6 +31,7 @@ class WeedParams:
     regions: RegionParams = field(default_factory=RegionParams)
     features: FeatureParams = field(default_factory=FeatureParams)
     frame: FrameFeatureParams = field(default_factory=FrameFeatureParams)
+    split: SplitParams = field(default_factory=SplitParams)
 
 
 @dataclass(frozen=True)
@@ -45,15 +49,23 @@ class WeedDetection:
 
 
 @functools.lru_cache(maxsize=1)
-def default_classifier() -> LinearClassifier:
-    """The classifier shipped with the package (trained by `agritwin weeds train` on rendered weeds)."""
-    return load_classifier(PARAMS_FILE)[0]
+def default_model() -> WeedModel:
+    """The shipped patch model (`agritwin weeds train --source both --install`)."""
+    return load_model(PARAMS_FILE)
 
 
 @functools.lru_cache(maxsize=1)
+def default_frame_model() -> WeedModel:
+    """The shipped whole-frame model of detect_weeds (trained on blobs of rendered frames)."""
+    return load_model(FRAME_PARAMS_FILE)
+
+
+def default_classifier() -> LinearClassifier:
+    return default_model().classifier
+
+
 def default_frame_classifier() -> LinearClassifier:
-    """The whole-frame classifier shipped with the package (trained on blobs of rendered frames)."""
-    return load_classifier(FRAME_PARAMS_FILE)[0]
+    return default_frame_model().classifier
 
 
 def check_rgb(rgb, *, who: str) -> np.ndarray:
@@ -64,14 +76,6 @@ def check_rgb(rgb, *, who: str) -> np.ndarray:
     if rgb.dtype != np.uint8:
         raise ValueError(f"{who} needs a uint8 image, got dtype {rgb.dtype}")
     return np.ascontiguousarray(rgb)
-
-
-def _classifier_for(params: WeedParams, classifier: LinearClassifier | None) -> LinearClassifier:
-    clf = classifier if classifier is not None else default_classifier()
-    if clf.feature_names != feature_names(params.features):
-        raise ValueError("the classifier was trained on other features than these WeedParams compute "
-                         f"({len(clf.feature_names)} vs {len(feature_names(params.features))} features)")
-    return clf
 
 
 def _score(margin: float) -> float:
@@ -85,38 +89,61 @@ def classify_region(rgb: np.ndarray, mask: np.ndarray, *, params: WeedParams,
     return CLASSES[int(margin > 0)], _score(margin)
 
 
-def classify_patch(rgb: np.ndarray, *, params: WeedParams | None = None,
-                   classifier: LinearClassifier | None = None) -> str | None:
-    """"broad" or "narrow" for an RGB uint8 image of one plant (any size); None when it shows no vegetation."""
+ModelLike = WeedModel | LinearClassifier | str | Path | None
+
+
+def patch_classifier(model: ModelLike, params: WeedParams) -> LinearClassifier:
+    return resolve(model, kind="patch", default=default_model, feature_names=feature_names(params.features))
+
+
+def frame_classifier(model: ModelLike, params: WeedParams) -> LinearClassifier:
+    return resolve(model, kind="frame", default=default_frame_model, feature_names=frame_feature_names(params.frame))
+
+
+def classify_patch(rgb: np.ndarray, model: ModelLike = None, *, params: WeedParams | None = None) -> str | None:
+    """"broad" or "narrow" for an RGB uint8 image of one plant (any size); None when it shows no vegetation.
+    model: a "patch" model file path, a loaded WeedModel or LinearClassifier (None: the shipped model)."""
     p = params or WeedParams()
     rgb = check_rgb(rgb, who="classify_patch")
-    clf = _classifier_for(p, classifier)
+    clf = patch_classifier(model, p)
     mask = vegetation_mask(rgb, params=p.regions)
     if int(mask.sum()) < p.regions.min_area_px:
         return None
     return classify_region(rgb, mask, params=p, classifier=clf)[0]
 
 
+def _blobs(stats: np.ndarray, centroids: np.ndarray, labels, min_area: int) -> list[Blob]:
+    return [Blob(int(stats[i, 0]), int(stats[i, 1]), int(stats[i, 2]), int(stats[i, 3]), int(stats[i, 4]),
+                 (float(centroids[i, 0]), float(centroids[i, 1])), int(i)) for i in labels if stats[i, 4] >= min_area]
+
+
 def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: WeedParams | None = None,
-                 classifier: LinearClassifier | None = None) -> list[WeedDetection]:
+                 model: ModelLike = None) -> list[WeedDetection]:
     """Weeds of a camera frame: vegetation blobs of at least params.frame.min_area_px off the crop-row lines of
-    `rows` (every blob without rows), classified from whole-frame features at the frame's resolution."""
+    `rows` (every blob without rows), classified from whole-frame features at the frame's resolution.
+    model: a "frame" model file path, a loaded WeedModel or LinearClassifier (None: the shipped model)."""
     p = params or WeedParams()
     rgb = check_rgb(rgb, who="detect_weeds")
-    clf = classifier if classifier is not None else default_frame_classifier()
-    if clf.feature_names != frame_feature_names(p.frame):
-        raise ValueError("the classifier was trained on other features than these WeedParams compute "
-                         f"({len(clf.feature_names)} vs {len(frame_feature_names(p.frame))} features)")
-    mask = vegetation_mask(rgb, params=p.regions)
-    if mask.size == 0:
+    clf = frame_classifier(model, p)
+    if rgb.shape[0] == 0 or rgb.shape[1] == 0:
         return []
+    exg = excess_green(rgb)
+    mask = mask_from_exg(exg, params=p.regions)
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
     min_area = max(p.regions.min_area_px, p.frame.min_area_px)
-    blobs = [Blob(int(st[0]), int(st[1]), int(st[2]), int(st[3]), int(st[4]), (float(c[0]), float(c[1])), i)
-             for i, (st, c) in enumerate(zip(stats, centroids)) if i > 0 and st[4] >= min_area]
-    keep = off_row(blobs, rows, params=p.regions)
+    keep = off_row(_blobs(stats, centroids, range(1, n), min_area), rows, params=p.regions)
+    changed = None
+    if keep and p.split.enabled:
+        # Touching plants of different kinds: a grass tuft's blades off a rosette become their own blob. Only weed
+        # blobs (off the rows) are split: a crop leaf's thin tip would otherwise become a "weed" beside the row.
+        labels, stats, centroids, changed = split_thin_parts(mask, exg, labels, stats, centroids, params=p.split,
+                                                             only=np.array([b.label for b in keep]))
+        if len(changed):
+            kept = sorted({b.label for b in keep} | set(range(n, len(stats))))
+            keep = off_row(_blobs(stats, centroids, kept, min_area), rows, params=p.regions)
     if not keep:
         return []
-    margins = clf.decision(frame_features(rgb, mask, labels, stats, params=p.frame)[[b.label for b in keep]])
+    feats = frame_features(rgb, mask, labels, stats, params=p.frame, changed=changed)
+    margins = clf.decision(feats[[b.label for b in keep]])
     return [WeedDetection(b.x_px, b.y_px, b.width_px, b.height_px, CLASSES[int(m > 0)], _score(float(m)), b.area_px)
             for b, m in zip(keep, np.atleast_1d(margins))]
