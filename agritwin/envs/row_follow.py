@@ -159,7 +159,8 @@ class RowFollowEnv(gym.Env):
         self.start_pose = s.start_poses[self.robot_id]
         self.mission = build_missions(scenario, s.field)[self.robot_id]
         leg = self.mission.legs[0]
-        self.band = RowBand(leg.centerline, half_width_m=row_half_width_m(s.field, self.band_params),
+        # The band scores against the row as planted (the truth); the mission's leg is the farm's map of it.
+        self.band = RowBand(s.field.rows[leg.row_id].centerline, half_width_m=row_half_width_m(s.field, self.band_params),
                             params=self.band_params)
         self._damage = CropDamage(s.field, self._robot.wheel_contact_points())
         self._t0 = s.world.time_s

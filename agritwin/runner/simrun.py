@@ -93,6 +93,7 @@ class RunResult:
                     ctes.append(s[12])
                     heads.append(s[13])
             stats = follow_stats(np.asarray(ctes), np.asarray(heads)).as_dict()
+            stats["map_error_rms_m"] = map_error_rms(self.field, rec.samples)
             weeds = {"weeds": self.weeds[rid]} if self.weeds is not None else {}
             robots[rid] = {**stats, **weeds, "distance_m": round(rec.distance_m, 4),
                            "rows_completed": len(rows_done(rec.max_along, lengths)),
@@ -120,13 +121,33 @@ class RunResult:
         }
 
 
+def map_error_rms(fm: FieldModel, samples: list[tuple]) -> Optional[float]:
+    """How far the robot's map was from the planted rows where it drove them: at each scored sample (on a row),
+    the distance from the planted centre-line's point beside the robot to the planned centre-line; rms, metres."""
+    by_row: dict[int, list[tuple[float, float]]] = {}
+    for s in samples:
+        if s[11] is not None and s[12] is not None:
+            by_row.setdefault(s[11], []).append((s[2], s[3]))
+    errors = []
+    for row, xy in sorted(by_row.items()):
+        planted, planned = fm.rows[row].centerline, fm.planned_rows[row].centerline
+        pts = np.asarray(xy)
+        proj = project_onto_polyline(pts, planted)
+        foot = pts - proj.signed_m[:, None] * np.stack([-np.sin(proj.tangent_rad), np.cos(proj.tangent_rad)], axis=1)
+        errors.append(project_onto_polyline(foot, planned).signed_m)
+    if not errors:
+        return None
+    return round(float(np.sqrt(np.mean(np.square(np.concatenate(errors))))), 6)
+
+
 def build_missions(scenario: Scenario, fm: FieldModel) -> dict[str, Mission]:
-    """Each robot's rows, alternating direction from its start so consecutive rows join in the headlands."""
+    """Each robot's rows, alternating direction from its start so consecutive rows join in the headlands. A mission
+    carries the rows as planned (the farm's map), never as planted."""
     missions = {}
     for spec in scenario.robots:
         legs = []
         for k, row in enumerate(spec.rows or [spec.start_row]):
-            line = fm.rows[row].centerline
+            line = fm.planned_rows[row].centerline
             legs.append(RowLeg(row_id=row, centerline=line if k % 2 == 0 else line[::-1].copy()))
         missions[spec.id] = Mission(robot_id=spec.id, legs=tuple(legs), speed_mps=spec.speed_mps,
                                     headland_width_m=fm.spec.headland_width_m)

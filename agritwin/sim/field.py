@@ -1,6 +1,9 @@
 """The procedural field model: rows, crop plants, weeds and their ground truth, from a spec and a seed.
 
-Pure numpy (no PyBullet) so perception and planning tests can use the ground truth without a world.
+Two descriptions of the rows: as planned (the farm's map, the spec's geometry: what missions carry) and as planted
+(where the planter really put them: the plan moved by the sowing errors of `spec.sowing`; the plants grow on it,
+and scoring measures against it). Pure numpy (no PyBullet) so perception and planning tests can use the ground
+truth without a world.
 """
 
 from __future__ import annotations
@@ -50,12 +53,27 @@ class Plants:
 
 
 @dataclass(frozen=True)
+class SowingErrors:
+    """One planter pass's errors (spec.sowing): lateral offset to the left, heading error about the row start,
+    the wobble's phase."""
+
+    offset_m: float
+    heading_rad: float
+    wobble_phase_rad: float
+
+
+@dataclass(frozen=True)
 class FieldModel:
     spec: FieldSpec
     seed: int
-    rows: tuple[RowTruth, ...]
+    rows: tuple[RowTruth, ...]  # as planted: the truth the world grows and scoring measures against
     plants: Plants
     index: GridIndex
+    planned_rows: tuple[RowTruth, ...] = ()  # as planned: the farm's map, all on-board code may know of the rows
+
+    def __post_init__(self) -> None:
+        if not self.planned_rows:
+            object.__setattr__(self, "planned_rows", self.rows)
 
     @property
     def perimeter(self) -> np.ndarray:
@@ -71,6 +89,10 @@ class FieldModel:
             "rows": [
                 {"index": r.index, "length_m": round(r.length_m, 4), "centerline": np.round(r.centerline, 4).tolist()}
                 for r in self.rows
+            ],
+            "planned_rows": [
+                {"index": r.index, "length_m": round(r.length_m, 4), "centerline": np.round(r.centerline, 4).tolist()}
+                for r in self.planned_rows
             ],
             "plants": [
                 {
@@ -118,8 +140,34 @@ def _row_centerline(spec: FieldSpec, i: int) -> tuple[np.ndarray, np.ndarray]:
     return pts, np.concatenate([[0.0], np.cumsum(seg)])
 
 
-def _crop_row(spec: FieldSpec, i: int, rng: np.random.Generator) -> tuple[RowTruth, dict]:
-    line, s = _row_centerline(spec, i)
+def _left_normals(line: np.ndarray) -> np.ndarray:
+    tangent = np.gradient(line, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    return np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
+
+
+def sowing_errors(spec: FieldSpec, rng: np.random.Generator) -> tuple[SowingErrors, ...]:
+    """Each planter pass's errors, drawn from spec.sowing (pass k sows rows k·rows_per_pass onwards)."""
+    sw = spec.sowing
+    passes = -(-spec.rows.count // sw.rows_per_pass)
+    offset = rng.normal(0.0, 1.0, passes) * sw.pass_offset_sd_m
+    heading = rng.normal(0.0, 1.0, passes) * math.radians(sw.pass_heading_sd_deg)
+    phase = rng.uniform(0.0, 2 * math.pi, passes)
+    return tuple(SowingErrors(float(o), float(h), float(p)) for o, h, p in zip(offset, heading, phase))
+
+
+def planted_centerline(spec: FieldSpec, planned: np.ndarray, s: np.ndarray, errors: SowingErrors) -> np.ndarray:
+    """The row as planted: the planned centre-line moved to its left by the pass's offset, its heading error
+    (growing from the row start) and the wobble, at each point's distance s along the plan."""
+    sw = spec.sowing
+    lateral = (errors.offset_m + s * math.tan(errors.heading_rad)
+               + sw.wobble_amplitude_m * np.sin(2 * math.pi * s / sw.wobble_wavelength_m + errors.wobble_phase_rad))
+    return planned + _left_normals(planned) * lateral[:, None]
+
+
+def _crop_row(spec: FieldSpec, i: int, rng: np.random.Generator, line: np.ndarray) -> tuple[RowTruth, dict]:
+    seg = np.linalg.norm(np.diff(line, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
     ps = spec.plants
     length = float(s[-1])
     k = np.arange(int(length // ps.spacing_m) + 1)
@@ -129,9 +177,7 @@ def _crop_row(spec: FieldSpec, i: int, rng: np.random.Generator) -> tuple[RowTru
     s_plant = s_plant[keep]
     xy = np.stack([np.interp(s_plant, s, line[:, 0]), np.interp(s_plant, s, line[:, 1])], axis=1)
     # Across-row jitter along the local normal (the centre-line's left-hand perpendicular).
-    tangent = np.gradient(line, axis=0)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
+    normal = _left_normals(line)
     idx = np.clip(np.searchsorted(s, s_plant), 0, len(s) - 1)
     xy += normal[idx] * (rng.uniform(-1, 1, len(s_plant)) * ps.jitter_across_m)[:, None]
     n = len(s_plant)
@@ -210,10 +256,16 @@ def rows_outside_perimeter(spec: FieldSpec) -> list[int]:
 
 def build_field(spec: FieldSpec, *, rng: np.random.Generator, seed: int = 0) -> FieldModel:
     """Generate the whole field. The same spec and generator state give the same field, bit for bit."""
-    row_rng, weed_rng = rng.spawn(2)
-    rows, parts = [], []
+    # The sowing stream is spawned third, so the plants and weeds of a field without sowing error are the same as
+    # before the as-planted layer existed.
+    row_rng, weed_rng, sowing_rng = rng.spawn(3)
+    errors = sowing_errors(spec, sowing_rng)
+    rows, planned, parts = [], [], []
     for i, child in enumerate(row_rng.spawn(spec.rows.count)):
-        truth, plants = _crop_row(spec, i, child)
+        plan, s = _row_centerline(spec, i)
+        planned.append(RowTruth(index=i, centerline=plan, length_m=float(s[-1])))
+        line = planted_centerline(spec, plan, s, errors[i // spec.sowing.rows_per_pass])
+        truth, plants = _crop_row(spec, i, child, line)
         rows.append(truth)
         parts.append(plants)
     parts.append(_weeds(spec, weed_rng))
@@ -225,7 +277,8 @@ def build_field(spec: FieldSpec, *, rng: np.random.Generator, seed: int = 0) -> 
         in_obstacle |= _inside_polygon(merged["xy"], np.asarray(polygon, dtype=float))
     merged = {key: value[~in_obstacle] for key, value in merged.items()}
     plants = Plants(**merged)
-    return FieldModel(spec=spec, seed=seed, rows=tuple(rows), plants=plants, index=GridIndex.build(plants.xy))
+    return FieldModel(spec=spec, seed=seed, rows=tuple(rows), plants=plants, index=GridIndex.build(plants.xy),
+                      planned_rows=tuple(planned))
 
 
 def row_pose(row: RowTruth, along_m: float, *, offset_m: float = 0.0, heading_offset_rad: float = 0.0):

@@ -66,6 +66,26 @@ class PlantsSpec(StrictModel):
     height_m: float = Field(0.30, gt=0.01, le=0.4)
 
 
+class SowingSpec(StrictModel):
+    """How far the rows as planted are from the rows as planned (the farm's map). The planter sows
+    rows_per_pass rows at once, so the rows of one pass share its errors: a lateral offset and a heading error
+    (drawn per pass, normal, these standard deviations; the heading pivots about the pass's row starts) and a
+    sideways wobble (a sine of this amplitude and wavelength, its phase drawn per pass). All zero: planted = planned.
+
+    Defaults, for an RTK auto-steered planter: RTK keeps a vehicle on a straight line with a 1.4 cm standard
+    deviation (Carballido et al. 2014, Appl. Eng. Agric. 30(3)); sowing executed with auto-steer (RTX) stays within
+    3.8 cm of the designed lines, with the largest pass-to-pass errors 5.2 cm on straight and 8.8 cm on curved
+    routes (peanut sowing, Eng. Agríc. 38(4), 2018). 2 cm offset, 0.02° heading (0.7 cm over 20 m) and a 1.5 cm
+    wobble over 12 m give rows about 2.3 cm rms from their plan, at most ~6 cm. A manual planter is several times
+    worse (offset 5–10 cm)."""
+
+    pass_offset_sd_m: float = Field(0.02, ge=0, le=0.5)
+    pass_heading_sd_deg: float = Field(0.02, ge=0, le=5)
+    wobble_amplitude_m: float = Field(0.015, ge=0, le=0.2)
+    wobble_wavelength_m: float = Field(12.0, gt=0.5, le=1000)
+    rows_per_pass: int = Field(6, ge=1, le=100)
+
+
 class WeedsSpec(StrictModel):
     density_per_m2: float = Field(1.0, ge=0, le=50)
     broad_fraction: float = Field(0.5, ge=0, le=1)
@@ -101,6 +121,7 @@ class FieldSpec(StrictModel):
     obstacles: list[list[tuple[float, float]]] = Field(default_factory=list)
     rows: RowsSpec = RowsSpec()
     plants: PlantsSpec = PlantsSpec()
+    sowing: SowingSpec = SowingSpec()
     weeds: WeedsSpec = WeedsSpec()
     soil: SoilSpec = SoilSpec()
 

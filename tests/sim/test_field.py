@@ -67,7 +67,7 @@ def test_weeds_grow_in_and_between_rows():
 
 def test_sine_rows_follow_their_formula():
     f = make({"rows": {"shape": "sine", "amplitude_m": 0.3, "period_m": 10.0}, "plants": {"jitter_across_m": 0}})
-    line = f.rows[1].centerline
+    line = f.planned_rows[1].centerline
     expected = 0.75 + 0.3 * np.sin(2 * np.pi * line[:, 0] / 10.0)
     assert np.allclose(line[:, 1], expected, atol=1e-9)
 
@@ -77,7 +77,7 @@ def test_arc_rows_are_concentric_and_keep_their_spacing():
                                   "perimeter": [[-5, -5], [30, -5], [30, 30], [-5, 30]]})
     f = build_field(spec, rng=np.random.default_rng(0))
     centre = np.array([0.0, 12.0])
-    radii = [np.linalg.norm(r.centerline - centre, axis=1) for r in f.rows]
+    radii = [np.linalg.norm(r.centerline - centre, axis=1) for r in f.planned_rows]
     for i, r in enumerate(radii):
         assert np.allclose(r, 12.0 - 0.75 * i, atol=1e-9)
 
@@ -89,7 +89,7 @@ def test_arc_tighter_than_3m_is_rejected():
 
 def test_row_pose_lies_on_the_row_and_points_along_it():
     f = make()
-    pose = row_pose(f.rows[2], 3.0, offset_m=0.1)
+    pose = row_pose(f.planned_rows[2], 3.0, offset_m=0.1)
     assert pose.x_m == pytest.approx(3.0) and pose.y_m == pytest.approx(1.6) and pose.yaw_rad == pytest.approx(0.0)
 
 
@@ -100,3 +100,38 @@ def test_hectare_field_generates_quickly_enough_to_load():
     near = f.index.query_radius(f.plants.xy, np.array([50.0, 50.0]), 2.0)
     brute = np.nonzero(np.linalg.norm(f.plants.xy - [50.0, 50.0], axis=1) <= 2.0)[0]
     assert set(near.tolist()) == set(brute.tolist())
+
+
+NO_SOWING_ERROR = {"sowing": {"pass_offset_sd_m": 0, "pass_heading_sd_deg": 0, "wobble_amplitude_m": 0}}
+
+
+def test_without_sowing_error_the_rows_are_planted_as_planned():
+    f = make(NO_SOWING_ERROR)
+    for planted, planned in zip(f.rows, f.planned_rows):
+        assert np.array_equal(planted.centerline, planned.centerline)
+
+
+def test_sowing_error_moves_the_plants_not_the_weeds():
+    exact, sown = make(NO_SOWING_ERROR, seed=3), make(seed=3)
+    crop = exact.plants.kind == KIND_CROP
+    assert np.array_equal(exact.plants.kind, sown.plants.kind)
+    assert np.array_equal(exact.plants.xy[~crop], sown.plants.xy[~crop])
+    moved = np.abs(sown.plants.xy[crop, 1] - exact.plants.xy[crop, 1])
+    assert moved.max() > 0.002
+
+
+def test_rows_of_one_pass_share_their_errors_and_passes_differ():
+    f = make({"rows": {"count": 4}, "sowing": {"rows_per_pass": 2, "wobble_amplitude_m": 0}}, seed=2)
+    shift = [r.centerline[:, 1] - p.centerline[:, 1] for r, p in zip(f.rows, f.planned_rows)]
+    assert np.allclose(shift[0], shift[1]) and np.allclose(shift[2], shift[3])
+    assert not np.allclose(shift[0], shift[2])
+
+
+def test_default_sowing_error_is_a_few_centimetres():
+    # Over many fields (seeds), the rows' rms distance from their plan is what the defaults describe (~2.3 cm).
+    rms = []
+    for seed in range(40):
+        f = make(seed=seed)
+        rms.append(np.sqrt(np.mean([(r.centerline[:, 1] - p.centerline[:, 1]) ** 2
+                                    for r, p in zip(f.rows, f.planned_rows)])))
+    assert 0.012 < np.sqrt(np.mean(np.square(rms))) < 0.035
