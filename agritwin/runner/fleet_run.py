@@ -28,6 +28,7 @@ from agritwin.fleet.robot_link import RobotLinkAgent, RobotLinkParams
 from agritwin.fleet.transport import CentralEndpoint, RobotEndpoint
 from agritwin.robot.control import ControlParams
 from agritwin.robot.mission import MissionError, RowLeg
+from agritwin.runner.rtk import RtkParams, RtkReporter
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.types import Pose2D
 
@@ -43,7 +44,8 @@ class HeadlandParams:
     """Headland traffic. A robot about to start a row reserves the path it will drive until it waits again: out of
     its parking spot, the headland turn, the row, and on to its next parking spot. The reservation must keep
     clearance_m (centre to centre) from every other robot's position and reserved path, else the robot keeps waiting
-    and retries next tick.
+    and retries next tick. Positions are those the robots report (runner/rtk.py: an RTK fix carried by odometry),
+    so the clearance is widened by the error bounds of both robots' reports.
     clearance_m: the agribot's outer width (0.75 m track + 0.08 m tyre) plus 0.07 m for path-tracking error; it is
     more than the 0.75 m row spacing, so robots never work neighbouring rows side by side (they would touch).
     Parking: a robot waits on its row's line, deep in the headland (its far end edge_margin_m inside the headland's
@@ -94,10 +96,12 @@ class HeadlandLayout:
     turn_zone_m: Optional[float]
 
 
-def headland_layout(params: HeadlandParams, *, headland_width_m: float, control: ControlParams) -> HeadlandLayout:
+def headland_layout(params: HeadlandParams, *, headland_width_m: float, control: ControlParams,
+                    position_error_m: float = 0.0) -> HeadlandLayout:
+    """position_error_m: what the reported positions of two robots may together be off by (their fixes' bounds)."""
     deep = headland_width_m - control.robot_half_length_m - params.edge_margin_m
     shallow = deep - params.park_stagger_m
-    zone = shallow - params.clearance_m - params.park_error_m
+    zone = shallow - params.clearance_m - position_error_m - params.park_error_m
     # A turn needs the exit stretch and at least a U of the smallest radius inside the zone.
     if zone < control.exit_clearance_m + control.min_turn_radius_m:
         return HeadlandLayout(park_m=(), turn_zone_m=None)
@@ -136,11 +140,14 @@ class FleetHarness:
     def __init__(self, plan: FleetPlan, *, speed_mps: float, headland_width_m: float, link: LinkParams,
                  outages_s: dict[str, list[tuple[float, float]]], failures_s: dict[str, float],
                  rng: np.random.Generator, central: CentralParams, robot: RobotLinkParams,
-                 headland: HeadlandParams = HeadlandParams(), control: ControlParams = ControlParams()) -> None:
+                 headland: HeadlandParams = HeadlandParams(), control: ControlParams = ControlParams(),
+                 rtk: RtkParams = RtkParams()) -> None:
         self.plan = plan
         self.headland = headland
-        self.layout = headland_layout(headland, headland_width_m=headland_width_m, control=control)
+        self.layout = headland_layout(headland, headland_width_m=headland_width_m, control=control,
+                                      position_error_m=2 * rtk.fix_bound_m)
         self._position: dict[str, Point] = {}
+        self._error_bound_m: dict[str, float] = {}
         self._to_world: dict[str, tuple[Pose2D, Pose2D]] = {}
         self._reserved: dict[str, LineString] = {}
         self._full_path: dict[str, LineString] = {}  # each robot's last reservation, as it was made
@@ -157,6 +164,8 @@ class FleetHarness:
         self.links = {r: DuplexLink.create(LinkParams(link.latency_s, link.jitter_s, link.loss,
                                                       tuple(map(tuple, outages_s.get(r, ())))), g)
                       for r, g in zip(ids, rng.spawn(len(ids)))}
+        # Spawned after the links' generators, so the links draw what they drew before positions were reported.
+        self.gps = {r: RtkReporter(rtk, rng=g) for r, g in zip(ids, rng.spawn(len(ids)))}
         self.central = CentralUnit(plan.assignments, speed_mps=speed_mps, headland_width_m=headland_width_m,
                                    params=central)
         self.central_endpoint = CentralEndpoint(self.links)
@@ -182,16 +191,19 @@ class FleetHarness:
         t = self.failures_s.get(robot_id)
         return t is not None and robot_id not in self._failed and now >= t and loop.waiting
 
-    def robot_step(self, robot_id: str, now: float, loop, pose, *, fix: Optional[Pose2D] = None) -> None:
+    def robot_step(self, robot_id: str, now: float, loop, pose, *, truth: Pose2D) -> None:
         """Before the robot's loop steps: messages in, row dispatch at the headland, telemetry and messages out.
-        pose: the robot's own estimate (sent as telemetry). fix: where the robot really is, to the precision of an
-        RTK-GNSS fix, which headland traffic needs: the on-board estimate can be decimetres off across the row after
-        a row (the loop follows the crop by vision and corrects odometry only at row ends), and two robots 0.75 m
-        apart must not be put side by side on such an estimate. Without it the on-board estimate is used."""
+        pose: the robot's own estimate. truth: where the robot really is, seen only by its RTK receiver model: the
+        robot reports (in telemetry, and to headland traffic) its RTK fix carried to now by odometry, with an error
+        bound. The on-board estimate alone can be decimetres off across the row after a row (the loop follows the
+        crop by vision and corrects odometry only at row ends): two robots 0.75 m apart must not be put side by
+        side on it."""
         est = loop.pose_estimate or pose
-        where = fix or est
+        report = self.gps[robot_id].step(now, truth, est)
+        where = Pose2D(report.x_m, report.y_m, report.yaw_rad)
         self._position[robot_id] = Point(where.x_m, where.y_m)
-        # The loop plans in its own odometry frame: its paths are carried into the fix's frame.
+        self._error_bound_m[robot_id] = report.error_bound_m
+        # The loop plans in its own odometry frame: its paths are carried into the reported position's frame.
         self._to_world[robot_id] = (est, where)
         if loop.waiting or loop.done:
             self._reserved.pop(robot_id, None)
@@ -222,7 +234,7 @@ class FleetHarness:
                          and self.all_rows_done())
             if (finishing or breaking) and robot_id not in self._signed_off:
                 self._signed_off.add(robot_id)
-                agent.queue_telemetry(now, x_m=pose.x_m, y_m=pose.y_m, heading_rad=pose.yaw_rad,
+                agent.queue_telemetry(now, x_m=where.x_m, y_m=where.y_m, heading_rad=pose.yaw_rad,
                                       mode="done" if finishing else TELEMETRY_MODE.get(loop.mode, loop.mode))
             if finishing and self._confirmed(agent):
                 loop.finish()
@@ -233,7 +245,7 @@ class FleetHarness:
         # down stops talking: a report then in flight would never arrive), only retransmits what is unacknowledged:
         # with a new report every second, a lossy link would seldom see none unacknowledged.
         if mission is not None and robot_id not in self._signed_off and now >= self._next_telemetry_s[robot_id]:
-            agent.queue_telemetry(now, x_m=pose.x_m, y_m=pose.y_m, heading_rad=pose.yaw_rad,
+            agent.queue_telemetry(now, x_m=where.x_m, y_m=where.y_m, heading_rad=pose.yaw_rad,
                                   mode=TELEMETRY_MODE.get(loop.mode, loop.mode))
             self._next_telemetry_s[robot_id] = now + 1.0 / mission.telemetry_rate_hz
         for msg in agent.outgoing(now):
@@ -281,8 +293,8 @@ class FleetHarness:
         here = self._position[robot_id]
         kept = [r for r in sorted(self._blocked_since)
                 if r != robot_id and now - self._blocked_since[r] >= h.yield_after_s]
-        if not any(self._wanted[r].difference(self._position[r].buffer(h.own_start_m)).distance(here) < h.clearance_m
-                   for r in kept):
+        if not any(self._wanted[r].difference(self._position[r].buffer(h.own_start_m)).distance(here)
+                   < self._gap_m(robot_id, r) for r in kept):
             return
         waiting = [self._wanted[r] for r in kept]
         line = self._last_leg[robot_id].centerline
@@ -290,8 +302,8 @@ class FleetHarness:
         retreat = () if robot_id in self.failures_s else (-h.yield_retreat_m,)
         for spot_m in retreat + self.layout.park_m:
             spot = Point(*(end + end_dir * spot_m))
-            if spot.distance(here) < h.clearance_m or any(w.distance(spot) < h.clearance_m + h.park_error_m
-                                                          for w in waiting):
+            if spot.distance(here) < h.clearance_m or any(
+                    w.distance(spot) < self._gap_m(robot_id, r) + h.park_error_m for r, w in zip(kept, waiting)):
                 continue
             move = LineString([(here.x, here.y), (spot.x, spot.y)])
             if not self._clear(robot_id, move):
@@ -347,6 +359,11 @@ class FleetHarness:
         self._progress_m[robot_id] = float(ahead[k])
         self._reserved[robot_id] = substring(path, float(ahead[k]), path.length)
 
+    def _gap_m(self, a: str, b: str) -> float:
+        """Centre-to-centre distance robots a and b must keep, judged on their reports: the clearance plus what
+        each report may be off by."""
+        return self.headland.clearance_m + self._error_bound_m.get(a, 0.0) + self._error_bound_m.get(b, 0.0)
+
     def _clear(self, robot_id: str, path: LineString) -> bool:
         h = self.headland
         here = self._position[robot_id]
@@ -357,10 +374,11 @@ class FleetHarness:
         for other in sorted(self._position):
             if other == robot_id:
                 continue
-            if ahead.distance(self._position[other]) < h.clearance_m:
+            gap = self._gap_m(robot_id, other)
+            if ahead.distance(self._position[other]) < gap:
                 return False
             reserved = self._reserved.get(other)
-            if reserved is not None and ahead.distance(reserved) < h.clearance_m:
+            if reserved is not None and ahead.distance(reserved) < gap:
                 return False
         return True
 

@@ -252,7 +252,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
             if t >= next_ctl - 1e-9:
                 for rid, robot in setup.robots.items():
                     if fleet is not None:
-                        fleet.robot_step(rid, t, loops[rid], harnesses[rid].estimated_pose(), fix=robot.pose())
+                        fleet.robot_step(rid, t, loops[rid], harnesses[rid].estimated_pose(), truth=robot.pose())
                         if fleet.failed(rid, t):
                             robot.set_velocity_command(0.0, 0.0)
                             continue

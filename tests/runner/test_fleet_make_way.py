@@ -14,6 +14,7 @@ from agritwin.fleet.messages import RowSpec
 from agritwin.fleet.robot_link import RobotLinkParams
 from agritwin.robot.control import ControlParams
 from agritwin.runner.fleet_run import FleetHarness, FleetPlan, HeadlandParams, headland_layout
+from agritwin.runner.rtk import RtkParams
 from agritwin.types import Pose2D
 
 LENGTH_M, SPACING_M, HEADLAND_M = 6.0, 0.75, 3.5
@@ -77,20 +78,24 @@ class PathLoop:
             self.legs_completed += self._row_done
 
 
-def _run(assignments, starts, *, until_s, headland=HeadlandParams(), failures_s=None):
+# Exact reports (no noise, no outages): these tests are about the moves, not about position error.
+EXACT_RTK = RtkParams(noise_sd_m=0.0, outage_interval_s=1e9)
+
+
+def _run(assignments, starts, *, until_s, headland=HeadlandParams(), failures_s=None, rtk=EXACT_RTK):
     plan = FleetPlan(assignments={r: [_row(k) for k in rows] for r, rows in assignments.items()},
                      crop_row={k: k for rows in assignments.values() for k in rows})
     harness = FleetHarness(plan, speed_mps=0.5, headland_width_m=HEADLAND_M,
                            link=LinkParams(latency_s=0.0, jitter_s=0.0, loss=0.0), outages_s={}, failures_s=failures_s or {},
                            rng=np.random.default_rng(0), central=CentralParams(release_ahead_rows=0),
-                           robot=RobotLinkParams(), headland=headland)
+                           robot=RobotLinkParams(), headland=headland, rtk=rtk)
     loops = {r: PathLoop(r, starts[r]) for r in assignments}
     log = []
     for k in range(int(until_s / DT_S)):
         now = k * DT_S
         harness.central_step(now)
         for r in sorted(loops):
-            harness.robot_step(r, now, loops[r], loops[r].pose_estimate)
+            harness.robot_step(r, now, loops[r], loops[r].pose_estimate, truth=loops[r].pose_estimate)
         for r in sorted(loops):
             if not harness.failed(r, now):
                 loops[r].tick()
@@ -151,3 +156,15 @@ def test_nobody_makes_way_for_a_robot_that_has_broken_down():
     assert loops["r2"].released == [(0, headland_layout(HeadlandParams(), headland_width_m=HEADLAND_M,
                                                           control=ControlParams()).park_m[1])]
     assert loops["r2"].shifts == []
+
+
+def test_noisy_reports_with_outages_keep_robots_apart_and_finish_the_field():
+    """Default RTK reports (2 cm noise, latency) with outages every 20 s on average: the margins widen (here r2
+    waits and parks deep instead of shallow: no trap arises), the field is finished and the robots never come
+    within the clearance of each other."""
+    harness, _, log = _run(*TRAP, until_s=150.0, rtk=RtkParams(outage_interval_s=20.0))
+    assert harness.all_rows_done() and any(harness.gps[r].outages_s[0][0] < 100.0 for r in harness.gps)
+    # In the headland (they start side by side on neighbouring rows, where the plan put them).
+    gaps = [np.hypot(e["r1"][2].x_m - e["r2"][2].x_m, e["r1"][2].y_m - e["r2"][2].y_m) for e in log
+            if max(e["r1"][2].x_m, e["r2"][2].x_m) > LENGTH_M]
+    assert gaps and min(gaps) >= HeadlandParams().clearance_m
