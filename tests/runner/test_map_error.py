@@ -1,0 +1,41 @@
+"""The farm's map is not the field: missions carry the planned rows, metrics say how far those were from the planted
+ones. No PyBullet."""
+
+import numpy as np
+import pytest
+
+from agritwin.config import SCENARIOS_DIR
+from agritwin.runner.simrun import build_missions, map_error_rms
+from agritwin.scenario import load_scenario
+from agritwin.sim.field import build_field
+
+
+@pytest.fixture(scope="module")
+def straight():
+    scenario, spec = load_scenario(SCENARIOS_DIR / "straight.yaml")
+    return scenario, build_field(spec, rng=np.random.default_rng(3), seed=3)
+
+
+def test_missions_carry_the_planned_rows_not_the_planted_ones(straight):
+    scenario, fm = straight
+    legs = build_missions(scenario, fm)["r1"].legs
+    for k, leg in enumerate(legs):
+        planned = fm.planned_rows[leg.row_id].centerline
+        assert np.array_equal(leg.centerline, planned if k % 2 == 0 else planned[::-1])
+        assert not np.allclose(leg.centerline, fm.rows[leg.row_id].centerline[:: 1 if k % 2 == 0 else -1], atol=1e-3)
+
+
+def _samples(fm, row, xy):
+    # (time, robot, x, y, yaw, ..., mode, row_id, cte, heading): the fields map_error_rms reads.
+    return [(0.0, "r1", x, y, 0.0, None, None, None, 0.5, 0.0, "row", row, 0.0, 0.0) for x, y in xy]
+
+
+def test_map_error_is_the_planned_to_planted_distance_where_the_robot_drove(straight):
+    _, fm = straight
+    planted = fm.rows[2].centerline
+    along = planted[20:-20:10]
+    expected = np.sqrt(np.mean(np.square(along[:, 1] - np.interp(along[:, 0], *fm.planned_rows[2].centerline.T))))
+    # A robot 5 cm beside the planted row sees the same map error as one on it.
+    got = map_error_rms(fm, _samples(fm, 2, along + [0.0, 0.05]))
+    assert got == pytest.approx(expected, abs=2e-4) and got > 0.003
+    assert map_error_rms(fm, []) is None
