@@ -34,6 +34,7 @@ def test_robot_completes_a_row_turns_in_the_headland_and_follows_the_next(quicks
 def test_row_following_accuracy_and_no_crop_damage(quickstart):
     r1 = quickstart[1]["robots"]["r1"]
     assert r1["cte_rms_m"] <= 0.02 and r1["cte_p95_m"] <= 0.04
+    assert r1["map_error_rms_m"] > 0.002  # the map it followed was not the field (default sowing error)
     assert r1["plants_damaged"] == 0
 
 

@@ -39,3 +39,13 @@ def test_map_error_is_the_planned_to_planted_distance_where_the_robot_drove(stra
     got = map_error_rms(fm, _samples(fm, 2, along + [0.0, 0.05]))
     assert got == pytest.approx(expected, abs=2e-4) and got > 0.003
     assert map_error_rms(fm, []) is None
+
+
+@pytest.mark.parametrize("path", sorted(SCENARIOS_DIR.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_scenario_has_its_map_off_its_field(path):
+    scenario, spec = load_scenario(path)
+    fm = build_field(spec, rng=np.random.default_rng(scenario.seed), seed=scenario.seed)
+    rows = {row for r in scenario.robots for row in (r.rows or [r.start_row])}
+    for row in rows:
+        gap = np.abs(fm.rows[row].centerline - fm.planned_rows[row].centerline).max()
+        assert 0.002 < gap < 0.15, (path.stem, row, gap)
