@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from agritwin.config import SCENARIOS_DIR
+from agritwin.fleet.mirror.field_layout import run_field
 from agritwin.runner.simrun import build_missions, map_error_rms
 from agritwin.scenario import load_scenario
 from agritwin.sim.field import build_field
@@ -44,8 +45,8 @@ def test_map_error_is_the_planned_to_planted_distance_where_the_robot_drove(stra
 @pytest.mark.parametrize("path", sorted(SCENARIOS_DIR.glob("*.yaml")), ids=lambda p: p.stem)
 def test_every_shipped_scenario_has_its_map_off_its_field(path):
     scenario, spec = load_scenario(path)
-    fm = build_field(spec, rng=np.random.default_rng(scenario.seed), seed=scenario.seed)
+    fm = run_field(spec, scenario.seed)  # the field the scenario's run works in
     rows = {row for r in scenario.robots for row in (r.rows or [r.start_row])}
     for row in rows:
-        gap = np.abs(fm.rows[row].centerline - fm.planned_rows[row].centerline).max()
-        assert 0.002 < gap < 0.15, (path.stem, row, gap)
+        on_row = [(0.0, "r1", x, y) + (None,) * 7 + (row, 0.0, 0.0) for x, y in fm.rows[row].centerline[5:-5]]
+        assert 0.002 < map_error_rms(fm, on_row) < 0.15, (path.stem, row)
