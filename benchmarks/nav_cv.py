@@ -169,6 +169,24 @@ def candidates() -> dict[str, RowParams]:
         "pencil-exg-w160": replace(pen, index="exg", band_frac=0.2, work_width_px=160),
         "pencil-exg-band0.15": replace(pen, index="exg", band_frac=0.15),
     }
+    # Round 2 (i14b): variations around the folds' choice (pencil-exg-depth3-lat1).
+    chosen = variants["pencil-exg-depth3-lat1"]
+    variants.update({
+        "f-own2": replace(chosen, own_degree=2),
+        "f-ownreg0.7": replace(chosen, own_region_frac=0.7),
+        "f-w160": replace(chosen, work_width_px=160),
+        "f-band0.15": replace(chosen, band_frac=0.15),
+        "f-pw0.3": replace(chosen, own_prior_weight=0.3),
+        "f-pw0.03": replace(chosen, own_prior_weight=0.03),
+        "f-pw0.01": replace(chosen, own_prior_weight=0.01),
+        "f-pw0": replace(chosen, own_prior_weight=0.0),
+        "f-region0.85": replace(chosen, region_frac=0.85),
+        "f-cov0.4": replace(chosen, min_coverage_frac=0.4),
+        "f-slant0.5": replace(chosen, slant_penalty=0.5),
+        "f-slant1": replace(chosen, slant_penalty=1.0),
+        "f-slant2": replace(chosen, slant_penalty=2.0),
+        "f-slant4": replace(chosen, slant_penalty=4.0),
+    })
     for name, pp in variants.items():
         out[name] = replace(base, method="pencil", pencil=pp)
     out["grid-norepair"] = replace(base, grid=replace(base.grid, profile_below_contrast=-1.0))

@@ -6,7 +6,11 @@ Features (all scale-free, so any image size works): the detector's own support m
 the centre row was seen), the lattice contrast of the mask along the rows against between them, the vegetation
 cover of the mask, the number of rows found (capped), and how far the centre row's bottom is from the image
 centre-line as a fraction of the row spacing, and (method "auto") how closely two unlike detectors agree on the
-centre row: the strips pipeline and the pencil fail in different ways, so agreement is strong evidence.
+centre row: the strips pipeline and the pencil fail in different ways, so agreement is strong evidence; the
+centre row's lean (|dx/dy| over the lower part of the frame: a robot driving along its row sees its own row nearly
+upright, so a strongly leaning one is more often a wrong row or a wrong direction), and the rows' convergence (the
+frame height over the height of their vanishing point, from how the rows' slopes change across the frame: a
+camera looking ahead over a field sees rows converge; parallel or diverging rows are more often a false lattice).
 """
 
 from __future__ import annotations
@@ -15,8 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off", "agreement")
+FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off", "agreement", "lean", "converge")
 MAX_ROWS_FEATURE = 6.0
+MAX_LEAN = 2.0  # |dx/dy|; beyond it a row lies closer to horizontal than to upright
+CONVERGE_RANGE = (-1.0, 2.0)  # frame heights over vanishing-point height; clipped so a stray row cannot dominate
+LEAN_REGION_FRAC = 0.4  # the lower part of the frame where lean and convergence are read (the robot's rows)
 L2_PENALTY = 1e-3
 NEWTON_STEPS = 50
 
@@ -26,19 +33,28 @@ class ConfidenceParams:
     """bias and weights (order of FEATURE_NAMES) of the logistic model; chosen by `benchmarks/nav_cv.py`."""
 
     bias: float = 0.0
-    weights: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    weights: tuple[float, ...] = (0.0,) * len(FEATURE_NAMES)
 
 
 def confidence_features(det) -> np.ndarray:
     """The features of a RowDetection (a fixed-length float vector, FEATURE_NAMES order)."""
     if det.center is None:
-        return np.array([0.0, 0.0, det.cover, 0.0, 1.0, 0.0])
-    x_bottom = np.array([r.x_at(det.height_px - 1) for r in det.rows])
+        return np.array([0.0, 0.0, det.cover, 0.0, 1.0, 0.0, 0.0, 0.0])
+    y_bottom = det.height_px - 1.0
+    y_up = (1.0 - LEAN_REGION_FRAC) * y_bottom
+    x_bottom = np.array([r.x_at(y_bottom) for r in det.rows])
+    slopes = (x_bottom - np.array([r.x_at(y_up) for r in det.rows])) / max(y_bottom - y_up, 1.0)  # dx/dy
     c = det.center_index
     spacing = float(np.median(np.diff(x_bottom))) if len(x_bottom) > 1 else float(det.width_px)
     off = abs(x_bottom[c] - (det.width_px - 1) / 2) / max(spacing, 1.0)
+    converge = 0.0
+    if len(x_bottom) > 1 and np.ptp(x_bottom) > 1.0:
+        # Rows through one vanishing point v above the bottom have dx/dy = (x_bottom − x_vp) / v: the slope's
+        # change across the frame is 1 / v, and height / v says how far up the frame they meet.
+        converge = float(np.polyfit(x_bottom, slopes, 1)[0]) * det.height_px
     return np.array([det.support, det.contrast, det.cover, min(len(det.rows), MAX_ROWS_FEATURE) / MAX_ROWS_FEATURE,
-                     min(off, 1.0), det.agreement])
+                     min(off, 1.0), det.agreement, min(abs(float(slopes[c])), MAX_LEAN),
+                     float(np.clip(converge, *CONVERGE_RANGE))])
 
 
 def calibrated(features: np.ndarray, params: ConfidenceParams) -> float:

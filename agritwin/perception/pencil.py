@@ -44,6 +44,8 @@ class PencilParams:
     column drift per pixel up). n_converge / converge_max: the convergence grid, g·H (0: parallel rows; 1: the
     vanishing point at the top row). max_vp_frac: pixels with g·u beyond this are too near the vanishing point.
     fine_steps: the fine search around the best coarse cell (±1 cell, this many steps each way).
+    slant_penalty: the search's score is divided by (1 + slant_penalty·|a|): a camera on a robot driving along
+    its rows sees the row through its centre column nearly upright (0: no preference, any camera).
     spacing_min_frac / spacing_max_frac: the lattice spacing at the bottom (fraction of the width).
     min_coverage_frac: a pencil line counts where it crosses at least this share of the region's height.
     band_frac: a pixel belongs to a row within this fraction of the spacing of its line.
@@ -70,6 +72,7 @@ class PencilParams:
     converge_max: float = 1.3
     max_vp_frac: float = 0.92
     fine_steps: int = 2
+    slant_penalty: float = 0.0
     spacing_min_frac: float = 0.08
     spacing_max_frac: float = 0.7
     min_coverage_frac: float = 0.25
@@ -180,7 +183,7 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
     if spacing_hi <= spacing_lo:
         return None
     a, g = _search_pencil(x, u, cx, u_region, slants, converges, params.max_vp_frac, int(params.fine_steps), ws,
-                          params.min_coverage_frac)
+                          params.min_coverage_frac, float(params.slant_penalty))
     n_bins = 3 * ws
     green, seen = _line_profiles(x, u, float(ws), float(hs), cx, a, g, u_region, params.max_vp_frac, n_bins)
     coverage = seen / max(1.0, np.max(seen))
@@ -318,14 +321,16 @@ def _concentration(x, u, cx, u_region, a, g, max_vp, n_bins, offset, ws, min_cov
 
 
 @njit(cache=True, nogil=True)
-def _search_pencil(x, u, cx, u_region, slants, converges, max_vp, fine_steps, ws, min_cov):
-    """(a, g) of the most concentrated bottom-column histogram (2-pixel bins): the coarse grid, then ±1 cell."""
+def _search_pencil(x, u, cx, u_region, slants, converges, max_vp, fine_steps, ws, min_cov, slant_penalty):
+    """(a, g) of the most concentrated bottom-column histogram (2-pixel bins), divided by 1 + slant_penalty·|a|:
+    the coarse grid, then ±1 cell."""
     n_bins = 3 * ws // 2 + 2
     offset = ws // 2
     best, best_a, best_g = -1.0, 0.0, 0.0
     for ia in range(len(slants)):
         for ig in range(len(converges)):
             s = _concentration(x, u, cx, u_region, slants[ia], converges[ig], max_vp, n_bins, offset, ws, min_cov)
+            s /= 1.0 + slant_penalty * abs(slants[ia])
             if s > best:
                 best, best_a, best_g = s, slants[ia], converges[ig]
     da = (slants[1] - slants[0]) if len(slants) > 1 else 0.0
@@ -338,6 +343,7 @@ def _search_pencil(x, u, cx, u_region, slants, converges, max_vp, fine_steps, ws
             if g < 0:
                 continue
             s = _concentration(x, u, cx, u_region, a, g, max_vp, n_bins, offset, ws, min_cov)
+            s /= 1.0 + slant_penalty * abs(a)
             if s > best:
                 best, best_a, best_g = s, a, g
     return best_a, best_g

@@ -130,7 +130,7 @@ FIELD_PARAMS = RowParams(
     method="pencil",
     pencil=PencilParams(index="exg", threshold="otsu", band_frac=0.2, converge_max=1.1, own_depth_power=3.0,
                         lattice_depth_power=1.0),
-    confidence=ConfidenceParams(bias=-1.0993, weights=(1.5904, 1.0824, -3.9829, 1.0391, -2.7224, 0.0)))
+    confidence=ConfidenceParams(bias=-1.0993, weights=(1.5904, 1.0824, -3.9829, 1.0391, -2.7224, 0.0, 0.0, 0.0)))
 
 
 def _check_rgb(rgb) -> np.ndarray:
