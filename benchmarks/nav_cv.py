@@ -186,6 +186,9 @@ def candidates() -> dict[str, RowParams]:
         "f-slant1": replace(chosen, slant_penalty=1.0),
         "f-slant2": replace(chosen, slant_penalty=2.0),
         "f-slant4": replace(chosen, slant_penalty=4.0),
+        "f-slant1.5": replace(chosen, slant_penalty=1.5),
+        "f-slant1-pw0.03": replace(chosen, slant_penalty=1.0, own_prior_weight=0.03),
+        "f-slant1.5-pw0.03": replace(chosen, slant_penalty=1.5, own_prior_weight=0.03),
     })
     for name, pp in variants.items():
         out[name] = replace(base, method="pencil", pencil=pp)

@@ -20,7 +20,7 @@ DATASETS = Path(os.environ.get("AGRITWIN_DATASETS", REPO.parent / "shared" / "da
 CRDLD = DATASETS / "crdld-shared"
 TOOLS = DATASETS.parent / "tools"
 CALIBRATION_TOLERANCE = 0.05
-AUC_FLOOR = 0.65  # measured 0.70 (this photo set, FIELD_PARAMS)
+AUC_FLOOR = 0.65  # measured 0.683 (this photo set, FIELD_PARAMS of round 2; 0.70 in round 1)
 
 pytestmark = pytest.mark.skipif(not (CRDLD / "label").is_dir() or not (TOOLS / "crdld.py").is_file(),
                                 reason=f"no CRDLD photos at {CRDLD}")
