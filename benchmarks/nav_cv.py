@@ -189,6 +189,9 @@ def candidates() -> dict[str, RowParams]:
         "f-slant1.5": replace(chosen, slant_penalty=1.5),
         "f-slant1-pw0.03": replace(chosen, slant_penalty=1.0, own_prior_weight=0.03),
         "f-slant1.5-pw0.03": replace(chosen, slant_penalty=1.5, own_prior_weight=0.03),
+        "f-slant1-pw0.03-conv1.3": replace(chosen, slant_penalty=1.0, own_prior_weight=0.03, converge_max=1.3),
+        "f-slant1-pw0.03-lat2": replace(chosen, slant_penalty=1.0, own_prior_weight=0.03, lattice_depth_power=2.0),
+        "f-slant1-pw0.03-nexg": replace(chosen, slant_penalty=1.0, own_prior_weight=0.03, index="nexg"),
     })
     for name, pp in variants.items():
         out[name] = replace(base, method="pencil", pencil=pp)

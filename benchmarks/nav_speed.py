@@ -39,7 +39,11 @@ def main() -> int:
         frames += [cv2.resize(cv2.cvtColor(cv2.imread(str(p)), cv2.COLOR_BGR2RGB), (WIDTH_PX, HEIGHT_PX),
                               interpolation=cv2.INTER_AREA) for p in paths]
     methods = {"grid (default)": RowParams(), "paper": replace(RowParams(), method="paper"),
-               "pencil (FIELD_PARAMS)": FIELD_PARAMS, "auto": replace(FIELD_PARAMS, method="auto")}
+               "pencil (FIELD_PARAMS)": FIELD_PARAMS,
+               # Round 1's field setting, to show what round 2's slant penalty and prior weight cost.
+               "pencil (round 1)": replace(FIELD_PARAMS, pencil=replace(FIELD_PARAMS.pencil, slant_penalty=0.0,
+                                                                        own_prior_weight=0.1)),
+               "auto": replace(FIELD_PARAMS, method="auto")}
     times = {name: [] for name in methods}
     for f in frames:  # warm-up (compiles or loads the kernels)
         for p in methods.values():
