@@ -35,6 +35,12 @@ class ConfidenceParams:
     bias: float = 0.0
     weights: tuple[float, ...] = (0.0,) * len(FEATURE_NAMES)
 
+    def __post_init__(self):
+        # Weights stored for an older feature list would silently pair with the wrong features.
+        if len(self.weights) != len(FEATURE_NAMES):
+            raise ValueError(f"ConfidenceParams needs {len(FEATURE_NAMES)} weights ({', '.join(FEATURE_NAMES)}), "
+                             f"got {len(self.weights)}")
+
 
 def confidence_features(det) -> np.ndarray:
     """The features of a RowDetection (a fixed-length float vector, FEATURE_NAMES order)."""

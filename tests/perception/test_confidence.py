@@ -59,3 +59,8 @@ def test_slant_penalty_keeps_upright_rows():
     penalised = detect_rows(img, replace(PENCIL, pencil=replace(PENCIL.pencil, slant_penalty=2.0)))
     y = np.linspace(rows.height_px - 1, 0.4 * rows.height_px, 6)
     assert np.max(np.abs(penalised.center.x_at(y) - plain.center.x_at(y))) < 0.05 * rows.spacing_px
+
+
+def test_weights_for_another_feature_list_are_rejected():
+    with pytest.raises(ValueError, match="weights"):
+        ConfidenceParams(bias=0.0, weights=(1.0,) * (len(FEATURE_NAMES) - 2))
