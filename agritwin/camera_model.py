@@ -25,6 +25,11 @@ class CameraModel:
     fps: float = 15.0
     near_m: float = 0.05
     far_m: float = 20.0
+    # Radial lens distortion (OpenCV's k1, k2): x_d = x (1 + k1 r² + k2 r⁴) in normalised coordinates. The
+    # projection methods here are the ideal pinhole; a renderer distorts its frames with these, and a navigation
+    # unit undistorts pixels with `undistort_pixels` before using them.
+    distortion_k1: float = 0.0
+    distortion_k2: float = 0.0
     _r_cam_to_robot: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -71,6 +76,16 @@ class CameraModel:
     def rotation_cam_to_robot(self) -> np.ndarray:
         """3×3 matrix whose columns are the camera's x, y, z axes in the robot frame."""
         return self._r_cam_to_robot.copy()
+
+    def undistort_pixels(self, uv: np.ndarray) -> np.ndarray:
+        """N×2 pixels of the (distorted) camera image -> where the ideal pinhole camera would see them."""
+        uv = np.atleast_2d(np.asarray(uv, dtype=float))
+        if self.distortion_k1 == 0.0 and self.distortion_k2 == 0.0:
+            return uv.copy()
+        import cv2
+
+        dist = np.array([self.distortion_k1, self.distortion_k2, 0.0, 0.0])
+        return cv2.undistortPoints(uv[:, None, :], self.K, dist, P=self.K).reshape(-1, 2)
 
     def project_robot_points(self, points_robot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Project N×3 robot-frame points to pixels. Returns (N×2 pixel coordinates, N bool in front)."""

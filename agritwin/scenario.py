@@ -14,6 +14,7 @@ from agritwin.config import FIELDS_DIR, deep_merge, read_yaml, validate
 from agritwin.errors import ScenarioError
 from agritwin.sim.field import rows_outside_perimeter
 from agritwin.sim.field_spec import FieldSpec
+from agritwin.sim.appearance import AppearanceSpec
 from agritwin.sim.lighting import LightingSpec
 
 
@@ -30,13 +31,17 @@ class CameraSpec(StrictModel):
     height_m: float = Field(1.10, gt=0.2, le=5)
     tilt_from_vertical_deg: float = Field(30.0, ge=0, lt=80)
     forward_m: float = Field(0.30, ge=-1, le=2)
-    noise_std: float = Field(2.0, ge=0, le=50)
+    noise_std: Optional[float] = Field(None, ge=0, le=50,
+                                       description="sensor read noise (0-255 units); default: appearance.read_noise_std")
     auto_exposure: bool = True
+    distortion_k1: float = Field(0.0, ge=-1, le=1, description="radial lens distortion k1 (OpenCV model)")
+    distortion_k2: float = Field(0.0, ge=-1, le=1, description="radial lens distortion k2 (OpenCV model)")
 
     def model(self) -> CameraModel:
         return CameraModel(
             width_px=self.width_px, height_px=self.height_px, vfov_deg=self.vfov_deg, height_m=self.height_m,
             tilt_from_vertical_deg=self.tilt_from_vertical_deg, forward_m=self.forward_m, fps=self.fps,
+            distortion_k1=self.distortion_k1, distortion_k2=self.distortion_k2,
         )
 
 
@@ -82,6 +87,8 @@ class Scenario(StrictModel):
     field: FieldRef
     lighting: LightingSpec = LightingSpec()
     camera: CameraSpec = CameraSpec()
+    appearance: AppearanceSpec = Field(AppearanceSpec(), description=(
+        "how the field and the camera look; every knob left out is drawn by the seed from a realistic range"))
     robots: list[RobotSpec] = Field(min_length=1)
     control: dict[str, Any] = Field(default_factory=dict, description="overrides of agritwin.robot ControlParams")
     outputs: OutputsSpec = OutputsSpec()

@@ -318,7 +318,8 @@ def _render_pool(scenario: Scenario, setup) -> RenderPool:
         jobs.append(CameraJob(robot_id=rid, model=cam.model, params=cam.params, rng=cam.rng,
                               urdf_path=str(agribot_urdf_path(robot.geometry)),
                               spawn_z_m=robot.geometry.chassis_centre_height_m))
-    return RenderPool(setup.field, scenario.lighting, jobs, workers=scenario.render_workers)
+    return RenderPool(setup.field, scenario.lighting, jobs, workers=scenario.render_workers,
+                      appearance=setup.world.appearance)
 
 
 def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, last_xy, estimate) -> None:

@@ -1,5 +1,6 @@
 """The robot camera: plants and robots by PyBullet's TinyRenderer, the ground by GroundRenderer, merged by the
-segmentation mask; then exposure, colour cast and sensor noise.
+segmentation mask; then the camera's own effects (agritwin.sim.camera_effects): vignetting, auto-exposure with
+clipping, motion and lens blur, shot and read noise, JPEG.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import numpy as np
 from agritwin.sim._pybullet import p
 
 from agritwin.camera_model import CameraModel
+from agritwin.sim.camera_effects import CameraEffects, EffectsState
 from agritwin.sim.world import World
 
 BORDER_SAMPLES = 24
@@ -18,7 +20,7 @@ BORDER_SAMPLES = 24
 
 @dataclass(frozen=True)
 class CameraParams:
-    noise_std: float = 2.0
+    noise_std: float = 2.0  # read noise, 0-255 units
     auto_exposure: bool = True
     exposure_target_luma: float = 105.0
     exposure_gain_range: tuple[float, float] = (0.6, 2.5)
@@ -28,6 +30,8 @@ class CameraParams:
     # Beyond this the ground is drawn as sky: a tilted-up view would otherwise generate dozens of soil tiles a frame.
     max_ground_range_m: float = 8.0
     tiny_shadows: bool = False
+    # Camera effects; the defaults are an ideal camera (scenarios get realistic ones from their appearance).
+    effects: CameraEffects = CameraEffects()
 
 
 class SimCamera:
@@ -38,6 +42,8 @@ class SimCamera:
         self.params = params
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._exposure = 1.0
+        self._effects = EffectsState(model, params.effects, self.rng)
+        self._last_eye: np.ndarray | None = None
         proj = list(p.computeProjectionMatrixFOV(model.vfov_deg, model.width_px / model.height_px,
                                                  model.near_m, model.far_m))
         # TinyRenderer puts NDC (0, 0) at pixel (W/2, H/2 - 1) + ½; shift half a pixel so rendered images
@@ -135,27 +141,50 @@ class SimCamera:
         fp, sees_sky = self.footprint_world(eye, r_wc)
         # Every pixel gets a defined value even if no tile reaches it: frames must be a function of the pose only.
         out = np.empty((m.height_px, m.width_px, 3), dtype=np.uint8)
-        out[:] = world.field.spec.soil.colour_rgb
+        out[:] = world.ground.soil_rgb
         if sees_sky:
             out[self._sky_mask(eye, r_wc)] = world.ground.params.sky_rgb
         world.ground.draw(out, self.ground_homography(eye, r_wc), fp)
         objects = seg >= 0
         out[objects] = rgba[..., :3][objects]
-        return self._expose(out)
+        return self._expose(out, self._image_speed_px(eye, r_wc))
 
-    def _expose(self, img: np.ndarray) -> np.ndarray:
+    def _image_speed_px(self, eye: np.ndarray, r_wc: np.ndarray) -> np.ndarray:
+        """Image motion of the ground at the image centre during one frame (px, as (du, dv)), from the camera's
+        move since the last frame; a jump faster than a robot drives (a new pose) counts as standing still."""
+        last, self._last_eye = self._last_eye, eye.copy()
+        if last is None:
+            return np.zeros(2)
+        step = eye - last
+        if np.linalg.norm(step) * self.model.fps > self.params.effects.max_speed_mps:
+            return np.zeros(2)
+        m = self.model
+        centre = self.pixels_ground_point(eye, r_wc)
+        if centre is None:
+            return np.zeros(2)
+        cam_now = (centre - eye) @ r_wc
+        cam_then = (centre - (eye - step)) @ r_wc
+        uv = lambda c: np.array([m.fx * c[0] / c[2], m.fy * c[1] / c[2]])
+        return uv(cam_now) - uv(cam_then)
+
+    def pixels_ground_point(self, eye: np.ndarray, r_wc: np.ndarray) -> np.ndarray | None:
+        """The ground point seen at the image centre (world), or None when the optical axis misses the ground."""
+        ray = r_wc[:, 2]
+        if ray[2] > -1e-6:
+            return None
+        return eye + ray * (-eye[2] / ray[2])
+
+    def _expose(self, img: np.ndarray, motion_px: np.ndarray) -> np.ndarray:
         prm = self.params
         gain = self.world.lighting.gain_rgb()
-        f = img.astype(np.float32) * gain
+        f = img.astype(np.float32)
         if prm.auto_exposure:
-            luma = float(f.mean()) + 1e-3
+            luma = float(f.mean()) * float(gain.mean()) + 1e-3
             lo, hi = prm.exposure_gain_range
             target = float(np.clip(prm.exposure_target_luma / luma, lo, hi))
             self._exposure += prm.exposure_smoothing * (target - self._exposure)
-            f *= self._exposure
-        if prm.noise_std > 0:
-            f += self.rng.standard_normal(f.shape, dtype=np.float32) * prm.noise_std
-        return np.clip(f, 0, 255).astype(np.uint8)
+            gain = gain * self._exposure
+        return self._effects.apply(f, gain, motion_px, read_noise_std=prm.noise_std)
 
 
 def look_transform(x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:

@@ -77,16 +77,19 @@ class WeedsSpec(StrictModel):
 
 
 class SoilSpec(StrictModel):
-    colour_rgb: tuple[int, int, int] = (120, 92, 68)
-    texture: float = Field(0.15, ge=0, le=1)
-    clod_density_per_m2: float = Field(150.0, ge=0, le=5000)
-    residue_fraction: float = Field(0.05, ge=0, le=0.8)
-    residue_colour_rgb: tuple[int, int, int] = (186, 168, 130)
+    """Soil and residue; a knob left out (None) takes the scenario's appearance (drawn by the seed)."""
+
+    colour_rgb: Optional[tuple[int, int, int]] = Field(None, description="soil colour; default: appearance")
+    texture: Optional[float] = Field(None, ge=0, le=1, description="coarse shading contrast; default: appearance")
+    clod_density_per_m2: Optional[float] = Field(None, ge=0, le=5000, description="clods per m²; default: appearance")
+    residue_fraction: float = Field(0.05, ge=0, le=0.8, description="share of the ground covered by crop residue")
+    residue_colour_rgb: Optional[tuple[int, int, int]] = Field(None, description="straw colour; default: appearance")
 
     @model_validator(mode="after")
     def _colours(self) -> "SoilSpec":
         for name in ("colour_rgb", "residue_colour_rgb"):
-            if any(not 0 <= c <= 255 for c in getattr(self, name)):
+            value = getattr(self, name)
+            if value is not None and any(not 0 <= c <= 255 for c in value):
                 raise ValueError(f"{name} components must be in 0..255")
         return self
 

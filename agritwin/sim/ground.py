@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from agritwin.sim.appearance import Appearance
 from agritwin.sim.field import FieldModel
 from agritwin.sim.lighting import LightingSpec
 
@@ -27,10 +28,14 @@ class GroundParams:
     resolution_m_per_px: float = 0.004
     lattice_coarse_m: float = 0.5
     lattice_fine_m: float = 0.1
-    grain_std: float = 6.0
-    clod_radius_m: tuple[float, float] = (0.004, 0.02)
-    residue_length_m: tuple[float, float] = (0.04, 0.22)
-    residue_width_px: tuple[int, int] = (1, 3)
+    lattice_crumb_m: float = 0.016
+    lattice_moisture_m: float = 1.6
+    moisture_darkening: float = 0.35  # fully moist soil reflects this much less
+    clod_radius_m: tuple[float, float] = (0.004, 0.025)
+    stone_radius_m: tuple[float, float] = (0.004, 0.015)
+    residue_length_m: tuple[float, float] = (0.02, 0.30)
+    residue_width_px: tuple[int, int] = (1, 4)
+    residue_buried_fraction: float = 0.4  # share of straws partly under soil (drawn broken)
     shadow_margin_m: float = 0.6
     cache_tiles: int = 96
     sky_rgb: tuple[int, int, int] = (170, 190, 215)
@@ -74,10 +79,19 @@ def _value_noise(seed: int, x0: float, y0: float, n_px: int, res: float, lattice
 class GroundRenderer:
     """Draws the ground of one field under one lighting into camera images."""
 
-    def __init__(self, field: FieldModel, lighting: LightingSpec, *, params: GroundParams = GroundParams()) -> None:
+    def __init__(self, field: FieldModel, lighting: LightingSpec, appearance: Appearance, *,
+                 params: GroundParams = GroundParams()) -> None:
         self.field = field
         self.lighting = lighting
+        self.appearance = appearance
         self.params = params
+        soil, look = field.spec.soil, appearance
+        # The field file's soil knobs win over the appearance's drawn ones.
+        self.soil_rgb = np.asarray(soil.colour_rgb, dtype=np.float32) if soil.colour_rgb else look.soil_rgb
+        self.residue_rgb = (np.asarray(soil.residue_colour_rgb, dtype=np.float32) if soil.residue_colour_rgb
+                            else look.residue_rgb)
+        self.texture = look.soil_texture if soil.texture is None else soil.texture
+        self.clod_density_per_m2 = look.clod_density_per_m2 if soil.clod_density_per_m2 is None else soil.clod_density_per_m2
         # One pixel of overlap on each side: without it BORDER_TRANSPARENT leaves a seam between tiles.
         self._n_px = int(round(params.tile_m / params.resolution_m_per_px)) + 2 * TILE_PAD_PX
         self._cache: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
@@ -100,19 +114,24 @@ class GroundRenderer:
         return np.random.default_rng([self.field.seed & 0xFFFFFFFF, 0x50117, tx & 0xFFFFFFFF, ty & 0xFFFFFFFF])
 
     def _make_tile(self, tx: int, ty: int) -> np.ndarray:
-        p, soil, n = self.params, self.field.spec.soil, self._n_px
+        p, look, n = self.params, self.appearance, self._n_px
         res, tile_m = p.resolution_m_per_px, p.tile_m
         x0, y0 = tx * tile_m - TILE_PAD_PX * res, ty * tile_m - TILE_PAD_PX * res
         seed = self.field.seed
-        shade = 1.0 + soil.texture * (
-            0.7 * _value_noise(seed, x0, y0, n, res, p.lattice_coarse_m, 1)
-            + 0.3 * _value_noise(seed, x0, y0, n, res, p.lattice_fine_m, 2)
+        shade = 1.0 + self.texture * (
+            0.55 * _value_noise(seed, x0, y0, n, res, p.lattice_coarse_m, 1)
+            + 0.30 * _value_noise(seed, x0, y0, n, res, p.lattice_fine_m, 2)
+            + 0.15 * _value_noise(seed, x0, y0, n, res, p.lattice_crumb_m, 3)
         )
-        base = np.asarray(soil.colour_rgb, dtype=np.float32)
-        img = shade[:, :, None] * base[None, None, :]
-        grain = self._objects_rng(tx, ty).normal(0.0, p.grain_std, (n, n, 1)).astype(np.float32)
+        if look.soil_moisture > 0:
+            # Moist patches: darker; wetness above a threshold of low-frequency noise, soft edges.
+            wet = np.clip(_value_noise(seed, x0, y0, n, res, p.lattice_moisture_m, 4) * 2.0, 0.0, 1.0)
+            shade *= 1.0 - p.moisture_darkening * look.soil_moisture * wet
+        img = shade[:, :, None] * self.soil_rgb[None, None, :]
+        rng = self._objects_rng(tx, ty)
+        grain = rng.normal(0.0, look.soil_grain_std, (n, n, 1)).astype(np.float32)
         img += grain
-        # Clods and residue straws of this tile and its neighbours, so objects cross tile borders seamlessly.
+        # Clods, stones and residue straws of this tile and its neighbours, so objects cross tile borders seamlessly.
         for dx in (-1, 0, 1):
             for dy in (-1, 0, 1):
                 self._draw_objects(img, tx + dx, ty + dy, x0, y0)
@@ -121,37 +140,74 @@ class GroundRenderer:
         return np.clip(img, 0, 255).astype(np.uint8)
 
     def _draw_objects(self, img: np.ndarray, ox: int, oy: int, x0: float, y0: float) -> None:
-        p, soil = self.params, self.field.spec.soil
+        p, look = self.params, self.appearance
         rng = self._objects_rng(ox, oy)
         rng.normal(size=0)  # keep the stream layout independent of the grain draw size
         tile_area = p.tile_m**2
         scale = 1.0 / p.resolution_m_per_px
-        n_clods = rng.poisson(soil.clod_density_per_m2 * tile_area)
+        base = self.soil_rgb
+        # Clods: a lit face towards the sun over a shaded one, so they read as lumps, not discs.
+        sun = self.lighting.sun_vector()[:2]
+        n_clods = rng.poisson(self.clod_density_per_m2 * tile_area)
         cx = ox * p.tile_m + rng.uniform(0, p.tile_m, n_clods)
         cy = oy * p.tile_m + rng.uniform(0, p.tile_m, n_clods)
         cr = rng.uniform(*p.clod_radius_m, n_clods)
-        tone = rng.uniform(0.65, 1.25, n_clods)
-        base = np.asarray(soil.colour_rgb, dtype=np.float32)
+        tone = rng.uniform(0.75, 1.15, n_clods)
         near = self._near_tile(cx, cy, x0, y0, p.clod_radius_m[1])
         for x, y, r, t in zip(cx[near], cy[near], cr[near], tone[near]):
+            c = np.array([(x - x0) * scale, (y - y0) * scale])
+            rad = max(1, int(r * scale))
+            off = sun * rad * 0.35
+            cv2.circle(img, tuple(int(v) for v in c - off), rad, tuple(float(v) for v in base * t * 0.7), -1, cv2.LINE_AA)
+            cv2.circle(img, tuple(int(v) for v in c + off * 0.5), max(1, int(rad * 0.75)),
+                       tuple(float(v) for v in base * t * 1.15), -1, cv2.LINE_AA)
+        n_stones = rng.poisson(look.stone_density_per_m2 * tile_area)
+        sx = ox * p.tile_m + rng.uniform(0, p.tile_m, n_stones)
+        sy = oy * p.tile_m + rng.uniform(0, p.tile_m, n_stones)
+        sr = rng.uniform(*p.stone_radius_m, n_stones)
+        s_ang = rng.uniform(0, 180, n_stones)
+        s_grey = rng.uniform(110, 200, n_stones)
+        near = self._near_tile(sx, sy, x0, y0, p.stone_radius_m[1])
+        for x, y, r, a, g in zip(sx[near], sy[near], sr[near], s_ang[near], s_grey[near]):
             c = (int((x - x0) * scale), int((y - y0) * scale))
-            cv2.circle(img, c, max(1, int(r * scale)), tuple(float(v) for v in base * t), -1, cv2.LINE_AA)
-        mean_len = float(np.mean(p.residue_length_m))
+            axes = (max(1, int(r * scale)), max(1, int(r * scale * 0.65)))
+            cv2.ellipse(img, c, axes, float(a), 0, 360, (g * 1.02, g, g * 0.95), -1, cv2.LINE_AA)
+        self._draw_residue(img, rng, ox, oy, x0, y0)
+
+    def _draw_residue(self, img: np.ndarray, rng: np.random.Generator, ox: int, oy: int, x0: float, y0: float) -> None:
+        """Straw of varied length (log-normal), width, colour and orientation; some partly buried (broken)."""
+        p = self.params
+        scale = 1.0 / p.resolution_m_per_px
+        lo, hi = p.residue_length_m
+        mean_len = math.sqrt(lo * hi)
         mean_w = float(np.mean(p.residue_width_px)) * p.resolution_m_per_px
-        n_straws = rng.poisson(soil.residue_fraction * tile_area / (mean_len * mean_w))
-        sx = ox * p.tile_m + rng.uniform(0, p.tile_m, n_straws)
-        sy = oy * p.tile_m + rng.uniform(0, p.tile_m, n_straws)
-        length = rng.uniform(*p.residue_length_m, n_straws)
-        ang = rng.uniform(0, math.pi, n_straws)
-        width = rng.integers(p.residue_width_px[0], p.residue_width_px[1] + 1, n_straws)
-        tone = rng.uniform(0.8, 1.1, n_straws)
-        straw = np.asarray(soil.residue_colour_rgb, dtype=np.float32)
-        near = self._near_tile(sx, sy, x0, y0, p.residue_length_m[1])
-        for x, y, ln, a, w, t in zip(sx[near], sy[near], length[near], ang[near], width[near], tone[near]):
+        n = rng.poisson(self.field.spec.soil.residue_fraction * p.tile_m**2 / (mean_len * mean_w))
+        sx = ox * p.tile_m + rng.uniform(0, p.tile_m, n)
+        sy = oy * p.tile_m + rng.uniform(0, p.tile_m, n)
+        length = np.clip(np.exp(rng.normal(math.log(mean_len), 0.6, n)), lo, hi)
+        # Straw lies loosely along the last pass of the harvester, with a wide spread.
+        ang = rng.normal(rng.uniform(0, math.pi), 0.8, n)
+        width = rng.integers(p.residue_width_px[0], p.residue_width_px[1] + 1, n)
+        tone = rng.uniform(0.65, 1.2, n)
+        grey = rng.uniform(0.0, 1.0, n)  # weathered straw goes grey
+        buried = rng.random(n) < p.residue_buried_fraction
+        near = self._near_tile(sx, sy, x0, y0, hi)
+        soil_mean = float(self.soil_rgb.mean())
+        for x, y, ln, a, w, t, g, bur in zip(sx[near], sy[near], length[near], ang[near], width[near], tone[near],
+                                               grey[near], buried[near]):
+            col = self.residue_rgb * t
+            col = col + g * 0.5 * (col.mean() - col)
+            col = col + (bur * 0.35) * (soil_mean - col)
             dx, dy = 0.5 * ln * math.cos(a), 0.5 * ln * math.sin(a)
-            p1 = (int((x - dx - x0) * scale), int((y - dy - y0) * scale))
-            p2 = (int((x + dx - x0) * scale), int((y + dy - y0) * scale))
-            cv2.line(img, p1, p2, tuple(float(v) for v in straw * t), int(w), cv2.LINE_AA)
+            p1 = np.array([x - dx - x0, y - dy - y0]) * scale
+            p2 = np.array([x + dx - x0, y + dy - y0]) * scale
+            colour = tuple(float(v) for v in col)
+            if bur:  # a buried straw shows in two pieces
+                mid1, mid2 = p1 + (p2 - p1) * 0.4, p1 + (p2 - p1) * 0.65
+                cv2.line(img, tuple(int(v) for v in p1), tuple(int(v) for v in mid1), colour, int(w), cv2.LINE_AA)
+                cv2.line(img, tuple(int(v) for v in mid2), tuple(int(v) for v in p2), colour, int(w), cv2.LINE_AA)
+            else:
+                cv2.line(img, tuple(int(v) for v in p1), tuple(int(v) for v in p2), colour, int(w), cv2.LINE_AA)
 
     def _near_tile(self, x: np.ndarray, y: np.ndarray, x0: float, y0: float, reach_m: float) -> np.ndarray:
         t = self.params.tile_m

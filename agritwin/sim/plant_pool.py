@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from agritwin.sim._pybullet import p
 
+from agritwin.sim.appearance import Appearance
 from agritwin.sim.field import FieldModel
 from agritwin.sim.plant_meshes import plant_mesh
 
@@ -24,11 +25,15 @@ PARK_POSITION = (1.0e5, 1.0e5, -1.0e3)
 class PoolParams:
     # Rendered size classes relative to the spec's nominal radius; a plant is drawn with the nearest one.
     size_bins: tuple[float, ...] = (0.6, 0.75, 0.9, 1.05, 1.2, 1.4)
+    # Growth stage of a crop plant from its drawn radius: emergence at the first, rows closing at the second.
+    stage_radius_m: tuple[float, float] = (0.03, 0.25)
 
 
 class PlantPool:
-    def __init__(self, client: int, field: FieldModel, *, params: PoolParams = PoolParams()) -> None:
+    def __init__(self, client: int, field: FieldModel, *, appearance: Appearance,
+                 params: PoolParams = PoolParams()) -> None:
         self.client = client
+        self.appearance = appearance
         self.field = field
         self.params = params
         pl = field.plants
@@ -52,14 +57,15 @@ class PlantPool:
         if vs is None:
             kind, variant, b = key
             spec = self.field.spec
-            mesh = plant_mesh(kind, variant, crop=spec.crop)
             nominal = spec.plants.radius_m if kind == 0 else spec.weeds.radius_m
             r = nominal * self.params.size_bins[b]
+            lo, hi = self.params.stage_radius_m
+            mesh = plant_mesh(kind, variant, crop=spec.crop, stage=float(np.clip((r - lo) / (hi - lo), 0, 1)))
             nominal_h = spec.plants.height_m if kind == 0 else float(self.field.plants.height_m[i])
             h = nominal_h * self.params.size_bins[b] if kind == 0 else nominal_h
             vs = p.createVisualShape(
                 p.GEOM_MESH, vertices=mesh.vertices.tolist(), indices=mesh.indices.ravel().tolist(),
-                normals=mesh.normals.tolist(), meshScale=[r, r, h], rgbaColor=list(mesh.rgba),
+                normals=mesh.normals.tolist(), meshScale=[r, r, h], rgbaColor=list(self.appearance.leaf_rgba(key)),
                 specularColor=[0.05, 0.05, 0.05], physicsClientId=self.client,
             )
             self._visual[key] = vs

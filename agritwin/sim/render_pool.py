@@ -17,6 +17,7 @@ import numpy as np
 
 from agritwin.camera_model import CameraModel
 from agritwin.errors import AgritwinError
+from agritwin.sim.appearance import Appearance
 from agritwin.sim.camera import CameraParams, SimCamera
 from agritwin.sim.field import FieldModel
 from agritwin.sim.lighting import LightingSpec
@@ -37,11 +38,12 @@ class CameraJob:
     spawn_z_m: float
 
 
-def _worker(conn, field: FieldModel, lighting: LightingSpec, jobs: list[CameraJob], all_robots: list[tuple[str, str, float]]):
+def _worker(conn, field: FieldModel, lighting: LightingSpec, appearance: Appearance | None, jobs: list[CameraJob],
+            all_robots: list[tuple[str, str, float]]):
     from agritwin.sim._pybullet import p
     from agritwin.sim.world import World
 
-    world = World(field, lighting)
+    world = World(field, lighting, appearance=appearance)
     bodies = {rid: p.loadURDF(urdf, [0, 0, z], physicsClientId=world.client) for rid, urdf, z in all_robots}
     cameras = {j.robot_id: SimCamera(world, j.model, params=j.params, rng=j.rng) for j in jobs}
     try:
@@ -58,7 +60,8 @@ def _worker(conn, field: FieldModel, lighting: LightingSpec, jobs: list[CameraJo
 
 
 class RenderPool:
-    def __init__(self, field: FieldModel, lighting: LightingSpec, jobs: list[CameraJob], *, workers: int) -> None:
+    def __init__(self, field: FieldModel, lighting: LightingSpec, jobs: list[CameraJob], *, workers: int,
+                 appearance: Appearance | None = None) -> None:
         if workers < 1:
             raise AgritwinError(f"render workers: need at least 1, got {workers}")
         ctx = mp.get_context("spawn")
@@ -69,7 +72,7 @@ class RenderPool:
         for w in range(n):
             parent, child = ctx.Pipe()
             mine = [j for j in jobs if self._owner[j.robot_id] == w]
-            proc = ctx.Process(target=_worker, args=(child, field, lighting, mine, all_robots), daemon=True)
+            proc = ctx.Process(target=_worker, args=(child, field, lighting, appearance, mine, all_robots), daemon=True)
             proc.start()
             child.close()
             self._conns.append(parent)

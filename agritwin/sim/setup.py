@@ -8,7 +8,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agritwin.scenario import Scenario
+from agritwin.sim.appearance import draw_appearance
 from agritwin.sim.camera import CameraParams, SimCamera
+from agritwin.sim.camera_effects import effects_from_appearance
 from agritwin.sim.field import FieldModel, build_field, row_pose
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.robot import RobotParams
@@ -39,10 +41,11 @@ def build_sim(scenario: Scenario, field_spec: FieldSpec, *, seed: int | None = N
     # Children in a fixed order: adding a stream at the end leaves the earlier ones (and their results) unchanged.
     field_rng, camera_rng, hal_rng, fleet_rng = root.spawn(4)
     field_model = build_field(field_spec, rng=field_rng, seed=seed)
-    world = World(field_model, scenario.lighting, params=WorldParams(gui=gui))
+    look = draw_appearance(scenario.appearance, seed)
+    world = World(field_model, scenario.lighting, params=WorldParams(gui=gui), appearance=look)
     setup = SimSetup(scenario=scenario, field=field_model, world=world, fleet_rng=fleet_rng)
     cam_spec = scenario.camera
-    cam_params = CameraParams(noise_std=cam_spec.noise_std, auto_exposure=cam_spec.auto_exposure)
+    cam_params = camera_params_for(look, noise_std=cam_spec.noise_std, auto_exposure=cam_spec.auto_exposure)
     robot_params = RobotParams(track_width_m=field_spec.rows.spacing_m)
     for spec, rng, hal_child in zip(scenario.robots, camera_rng.spawn(len(scenario.robots)),
                                     hal_rng.spawn(len(scenario.robots))):
@@ -54,3 +57,10 @@ def build_sim(scenario: Scenario, field_spec: FieldSpec, *, seed: int | None = N
         setup.cameras[spec.id] = SimCamera(world, cam_spec.model(), params=cam_params, rng=rng)
     world.step(settle_steps)  # let the robots settle on their wheels before anything is measured
     return setup
+
+
+def camera_params_for(look, *, noise_std: float | None = None, auto_exposure: bool = True) -> CameraParams:
+    """The camera of a world with appearance `look`: its noise, exposure target and effects."""
+    return CameraParams(noise_std=look.read_noise_std if noise_std is None else noise_std,
+                        auto_exposure=auto_exposure, exposure_target_luma=look.exposure_target_luma,
+                        effects=effects_from_appearance(look))

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from agritwin.sim._pybullet import p
 
+from agritwin.sim.appearance import Appearance, AppearanceSpec, draw_appearance
 from agritwin.sim.field import FieldModel
 from agritwin.sim.ground import GroundParams, GroundRenderer
 from agritwin.sim.lighting import LightingSpec
@@ -27,9 +28,11 @@ class World:
     """Owns one PyBullet client. Headless (p.DIRECT) unless params.gui."""
 
     def __init__(self, field: FieldModel, lighting: LightingSpec, *, params: WorldParams = WorldParams(),
-                 ground: GroundParams = GroundParams()) -> None:
+                 ground: GroundParams = GroundParams(), appearance: Appearance | None = None) -> None:
         self.field = field
         self.lighting = lighting
+        # Without one given, the field's seed draws a realistic look (domain randomisation).
+        self.appearance = appearance if appearance is not None else draw_appearance(AppearanceSpec(), field.seed)
         self.params = params
         self.client = p.connect(p.GUI if params.gui else p.DIRECT)
         p.setGravity(0, 0, -params.gravity_mps2, physicsClientId=self.client)
@@ -42,8 +45,8 @@ class World:
         p.changeDynamics(self.ground_body, -1, lateralFriction=params.ground_friction, physicsClientId=self.client)
         # PyBullet draws a body without a visual shape from its collision shape; a transparent colour hides it.
         p.changeVisualShape(self.ground_body, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=self.client)
-        self.plants = PlantPool(self.client, field)
-        self.ground = GroundRenderer(field, lighting, params=ground)
+        self.plants = PlantPool(self.client, field, appearance=self.appearance)
+        self.ground = GroundRenderer(field, lighting, self.appearance, params=ground)
         self.robots: dict = {}
         self.steps = 0
 

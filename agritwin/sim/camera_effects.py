@@ -1,0 +1,127 @@
+"""What a real camera does to the light it gets, after the scene is drawn: vignetting, lens distortion, motion and
+lens blur, shot and read noise, clipping, JPEG compression. Numpy and OpenCV only.
+
+Everything that does not change from frame to frame (the vignetting map, the distortion map, a bank of Gaussian
+noise) is computed once per camera, so the effects cost a few array passes a frame: a frame with them must cost
+no more than one without (the budget in docs/realism.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from agritwin.camera_model import CameraModel
+
+# Noise bank margin: each frame takes the bank at a random offset within it.
+NOISE_BANK_MARGIN_PX = 32
+
+
+@dataclass(frozen=True)
+class CameraEffects:
+    """The defaults are an ideal camera; `from_appearance` gives a realistic one."""
+
+    shot_noise_gain: float = 0.0  # variance per unit of signal (0-255 units)
+    defocus_sigma_px: float = 0.0
+    exposure_time_ms: float = 0.0  # motion blur = image speed × exposure time
+    vignetting: float = 0.0  # share of brightness lost in the corners (cos⁴-like radial fall-off)
+    jpeg_quality: int = 100  # 100: no compression
+    # A pose change faster than this between frames is a jump (a new scene), not motion.
+    max_speed_mps: float = 3.0
+    min_blur_px: float = 0.5  # motion shorter than this is not worth a filter pass
+
+
+def effects_from_appearance(look) -> CameraEffects:
+    return CameraEffects(shot_noise_gain=look.shot_noise_gain, defocus_sigma_px=look.defocus_sigma_px,
+                         exposure_time_ms=look.exposure_time_ms, vignetting=look.vignetting,
+                         jpeg_quality=int(round(look.jpeg_quality)))
+
+
+def vignetting_map(model: CameraModel, strength: float) -> np.ndarray:
+    """H×W×1 gain, 1 at the centre falling to 1 − strength in the corners (smooth radial, like cos⁴ of the
+    field angle scaled to the lens)."""
+    h, w = model.height_px, model.width_px
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    r2 = ((xx - model.cx) ** 2 + (yy - model.cy) ** 2) / (model.cx ** 2 + model.cy ** 2)
+    return (1.0 - strength * r2 * (0.6 + 0.4 * r2))[:, :, None].astype(np.float32)
+
+
+def distortion_maps(model: CameraModel) -> tuple[np.ndarray, np.ndarray] | None:
+    """For cv2.remap: for every pixel of the distorted image, where it lies in the ideal (pinhole) image; None for
+    a lens without distortion."""
+    if model.distortion_k1 == 0.0 and model.distortion_k2 == 0.0:
+        return None
+    h, w = model.height_px, model.width_px
+    vv, uu = np.mgrid[0:h, 0:w].astype(np.float32)
+    pts = np.stack([uu.ravel(), vv.ravel()], axis=1)[:, None, :]
+    dist = np.array([model.distortion_k1, model.distortion_k2, 0.0, 0.0], dtype=np.float64)
+    ideal = cv2.undistortPoints(pts, model.K, dist, P=model.K).reshape(h, w, 2)
+    return ideal[..., 0].astype(np.float32), ideal[..., 1].astype(np.float32)
+
+
+class EffectsState:
+    """One camera's effects with its precomputed maps and its own noise stream."""
+
+    def __init__(self, model: CameraModel, effects: CameraEffects, rng: np.random.Generator) -> None:
+        self.model = model
+        self.effects = effects
+        self.rng = rng
+        self._vig = vignetting_map(model, effects.vignetting) if effects.vignetting > 0 else None
+        self._maps = distortion_maps(model)
+        self._bank: np.ndarray | None = None
+
+    def _noise(self, h: int, w: int) -> np.ndarray:
+        if self._bank is None:
+            m = NOISE_BANK_MARGIN_PX
+            self._bank = self.rng.standard_normal((h + m, w + m, 3), dtype=np.float32)
+        oy, ox = (int(v) for v in self.rng.integers(0, NOISE_BANK_MARGIN_PX, 2))
+        flip = bool(self.rng.integers(0, 2))
+        patch = self._bank[oy:oy + h, ox:ox + w]
+        return patch[::-1] if flip else patch
+
+    def apply(self, f: np.ndarray, gain_rgb: np.ndarray, motion_px: np.ndarray, *, read_noise_std: float) -> np.ndarray:
+        """H×W×3 float32 linear image (0-255 scale, modified in place) -> the camera's uint8 RGB frame."""
+        e = self.effects
+        f *= np.asarray(gain_rgb, dtype=np.float32)
+        if self._vig is not None:
+            f *= self._vig
+        if self._maps is not None:
+            f = cv2.remap(f, self._maps[0], self._maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        blur = np.asarray(motion_px, dtype=float) * e.exposure_time_ms * 1e-3 * self.model.fps
+        length = float(np.hypot(*blur))
+        if length >= e.min_blur_px:
+            f = cv2.filter2D(f, -1, _line_kernel(blur))
+        if e.defocus_sigma_px > 0.05:
+            f = cv2.GaussianBlur(f, (0, 0), e.defocus_sigma_px)
+        h, w = f.shape[:2]
+        if read_noise_std > 0 or e.shot_noise_gain > 0:
+            var = np.maximum(f, 0.0)
+            var *= e.shot_noise_gain
+            var += read_noise_std * read_noise_std
+            np.sqrt(var, out=var)
+            var *= self._noise(h, w)
+            f += var
+        np.clip(f, 0, 255, out=f)
+        out = f.astype(np.uint8)
+        if e.jpeg_quality < 100:
+            # OpenCV's JPEG takes BGR: its luma weights must fall on the right channels.
+            ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(out[..., ::-1]),
+                                   [cv2.IMWRITE_JPEG_QUALITY, int(e.jpeg_quality)])
+            if ok:
+                out = np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
+        return out
+
+
+def _line_kernel(blur_px: np.ndarray) -> np.ndarray:
+    """A normalised line of the blur's length and direction (box motion blur)."""
+    length = float(np.hypot(*blur_px))
+    size = int(math.ceil(length)) | 1
+    k = np.zeros((size, size), np.float32)
+    c = size // 2
+    d = blur_px / max(length, 1e-9) * (length / 2)
+    cv2.line(k, (int(round(c - d[0])), int(round(c - d[1]))), (int(round(c + d[0])), int(round(c + d[1]))), 1.0, 1,
+             cv2.LINE_AA)
+    return k / max(float(k.sum()), 1e-9)
