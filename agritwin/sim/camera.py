@@ -13,6 +13,7 @@ from agritwin.sim._pybullet import p
 
 from agritwin.camera_model import CameraModel
 from agritwin.sim.camera_effects import CameraEffects, EffectsState
+from agritwin.sim.surroundings import draw_beyond
 from agritwin.sim.world import World
 
 BORDER_SAMPLES = 24
@@ -81,12 +82,13 @@ class SimCamera:
         dist = np.where(miss, far, reach)
         return eye[:2] + dirs * dist[:, None], bool(miss.any())
 
-    def _sky_mask(self, eye: np.ndarray, r_world_cam: np.ndarray) -> np.ndarray:
+    def _beyond_range(self, eye: np.ndarray, r_world_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World rays of every pixel, and which pixels see no ground within max range (far field or sky)."""
         rays = self._pixel_rays_cam @ r_world_cam.T
         with np.errstate(divide="ignore", invalid="ignore"):
             s = np.where(rays[..., 2] < -1e-9, -eye[2] / rays[..., 2], np.inf)
         reach = s * np.linalg.norm(rays[..., :2], axis=-1)
-        return ~np.isfinite(reach) | (reach > self.params.max_ground_range_m)
+        return rays, ~np.isfinite(reach) | (reach > self.params.max_ground_range_m)
 
     def pose_world(self, t_world_robot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Camera optical centre and camera-to-world rotation for a robot ground-frame transform."""
@@ -143,7 +145,11 @@ class SimCamera:
         out = np.empty((m.height_px, m.width_px, 3), dtype=np.uint8)
         out[:] = world.ground.soil_rgb
         if sees_sky:
-            out[self._sky_mask(eye, r_wc)] = world.ground.params.sky_rgb
+            rays, beyond = self._beyond_range(eye, r_wc)
+            spec = world.field.spec
+            cover = min(1.0, 2 * spec.plants.radius_m / spec.rows.spacing_m)
+            draw_beyond(out, beyond, rays, eye, look=world.appearance, lighting=world.lighting,
+                        soil_rgb=world.ground.soil_rgb, crop_cover=cover, max_range_m=self.params.max_ground_range_m)
         world.ground.draw(out, self.ground_homography(eye, r_wc), fp)
         objects = seg >= 0
         out[objects] = rgba[..., :3][objects]

@@ -38,7 +38,6 @@ class GroundParams:
     residue_buried_fraction: float = 0.4  # share of straws partly under soil (drawn broken)
     shadow_margin_m: float = 0.6
     cache_tiles: int = 96
-    sky_rgb: tuple[int, int, int] = (170, 190, 215)
 
 
 def _hash_uniform(seed: int, ix: np.ndarray, iy: np.ndarray, salt: int) -> np.ndarray:
