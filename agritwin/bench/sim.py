@@ -25,6 +25,7 @@ def _bench_field(path: str, row: int, frames: int, speed_mps: float) -> dict:
     from agritwin.sim.camera import SimCamera, look_transform
     from agritwin.sim.field import build_field
     from agritwin.sim.lighting import LightingSpec
+    from agritwin.sim.setup import camera_params_for
     from agritwin.sim.world import World
 
     t0 = time.perf_counter()
@@ -32,7 +33,8 @@ def _bench_field(path: str, row: int, frames: int, speed_mps: float) -> dict:
     field = build_field(spec, rng=np.random.default_rng(0), seed=0)
     world = World(field, LightingSpec())
     load_s = time.perf_counter() - t0
-    cam = SimCamera(world, CameraModel())
+    # The camera a scenario gets by default: its effects (noise, vignetting, blur, JPEG) drawn by the seed.
+    cam = SimCamera(world, CameraModel(), params=camera_params_for(world.appearance))
     y = row * spec.rows.spacing_m
     step = speed_mps / cam.model.fps
     times = []

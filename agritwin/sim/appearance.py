@@ -21,7 +21,7 @@ from agritwin.strict_model import StrictModel
 # knob -> (hard lower bound, hard upper bound, default range drawn by the seed, description)
 KNOBS: dict[str, tuple[float, float, tuple[float, float], str]] = {
     "soil_value": (20, 240, (95, 150), "soil brightness before light, 0-255"),
-    "soil_warmth": (-0.5, 1.5, (-0.3, 1.3), "soil colour: 0 grey loam, 1 warm brown (beyond: greyer, browner)"),
+    "soil_warmth": (-0.5, 1.5, (-0.1, 1.1), "soil colour: 0 grey loam, 1 warm brown (beyond: greyer, browner)"),
     "soil_texture": (0, 1, (0.05, 0.25), "contrast of coarse soil shading (value noise amplitude)"),
     "soil_grain_std": (0, 60, (16, 34), "fine soil grain (crumbs, pores), standard deviation in 0-255 units"),
     "soil_moisture": (0, 1, (0.0, 0.7), "darker, less saturated moist patches: share of full strength"),
@@ -33,6 +33,7 @@ KNOBS: dict[str, tuple[float, float, tuple[float, float], str]] = {
     "plant_saturation": (0, 1, (0.14, 0.40), "mean leaf saturation (HSV)"),
     "plant_value": (0.1, 1, (0.40, 0.62), "mean leaf brightness (HSV value, 0-1)"),
     "plant_colour_variation": (0, 1, (0.02, 0.06), "spread of leaf colour between plants (HSV units)"),
+    "leaf_texture": (0, 80, (8, 22), "leaf surface texture (veins, speckle, gloss), contrast in 0-255 units"),
     "yellowed_fraction": (0, 1, (0.0, 0.15), "share of plants with yellowed or damaged leaves"),
     "cloud_cover": (0, 1, (0.0, 1.0), "share of the sky under cloud"),
     "exposure_target_luma": (40, 220, (105, 150), "auto-exposure's target mean brightness, 0-255"),
@@ -61,6 +62,7 @@ class AppearanceSpec(StrictModel):
     plant_saturation: float | None = None
     plant_value: float | None = None
     plant_colour_variation: float | None = None
+    leaf_texture: float | None = None
     yellowed_fraction: float | None = None
     cloud_cover: float | None = None
     exposure_target_luma: float | None = None
@@ -95,6 +97,7 @@ class Appearance:
     plant_saturation: float
     plant_value: float
     plant_colour_variation: float
+    leaf_texture: float
     yellowed_fraction: float
     cloud_cover: float
     exposure_target_luma: float
@@ -106,13 +109,17 @@ class Appearance:
     jpeg_quality: float
     seed: int = 0
 
-    # Chromaticity of soil at the two ends of soil_warmth (channel / mean), from the photos' soil medians.
-    _GREY_SOIL = (1.03, 0.96, 1.01)
-    _BROWN_SOIL = (1.11, 1.04, 0.85)
+    # Chromaticity of soil (channel / mean) at the two ends of soil_warmth, from the photos' soil medians: grey
+    # loam with red and blue equal, and warm brown. Fields are mostly one or the other, so the warmth is eased
+    # towards the ends (smoothstep) and the in-between browns-greys are rarer.
+    _GREY_SOIL = (1.025, 0.965, 1.01)
+    _BROWN_SOIL = (1.12, 1.045, 0.835)
 
     @property
     def soil_rgb(self) -> np.ndarray:
-        c = np.asarray(self._GREY_SOIL) + self.soil_warmth * (np.asarray(self._BROWN_SOIL) - self._GREY_SOIL)
+        t = float(np.clip(self.soil_warmth, 0.0, 1.0))
+        t = t * t * (3 - 2 * t) + (self.soil_warmth - np.clip(self.soil_warmth, 0.0, 1.0)) * 0.3
+        c = np.asarray(self._GREY_SOIL) + t * (np.asarray(self._BROWN_SOIL) - self._GREY_SOIL)
         return (c * self.soil_value).astype(np.float32)
 
     @property

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from agritwin.sim._pybullet import p
 
@@ -45,6 +46,7 @@ class SimCamera:
         self._exposure = 1.0
         self._effects = EffectsState(model, params.effects, self.rng)
         self._last_eye: np.ndarray | None = None
+        self._leaf_bank: np.ndarray | None = None
         proj = list(p.computeProjectionMatrixFOV(model.vfov_deg, model.width_px / model.height_px,
                                                  model.near_m, model.far_m))
         # TinyRenderer puts NDC (0, 0) at pixel (W/2, H/2 - 1) + ½; shift half a pixel so rendered images
@@ -151,9 +153,24 @@ class SimCamera:
             draw_beyond(out, beyond, rays, eye, look=world.appearance, lighting=world.lighting,
                         soil_rgb=world.ground.soil_rgb, crop_cover=cover, max_range_m=self.params.max_ground_range_m)
         world.ground.draw(out, self.ground_homography(eye, r_wc), fp)
-        objects = seg >= 0
-        out[objects] = rgba[..., :3][objects]
+        objects = np.ascontiguousarray(rgba[..., :3])
+        if world.appearance.leaf_texture > 0:
+            # Leaves are not flat colour: veins, speckle and gloss give their pixels fine contrast.
+            objects = cv2.add(objects, self._leaf_texture(), dtype=cv2.CV_8U)
+        np.copyto(out, objects, where=(seg >= 0)[..., None])
         return self._expose(out, self._image_speed_px(eye, r_wc))
+
+    def _leaf_texture(self) -> np.ndarray:
+        """H×W×3 float32 zero-mean texture for object pixels, a fresh window of a fixed bank each frame."""
+        m = self.model
+        if self._leaf_bank is None:
+            rng = np.random.default_rng([self.world.appearance.seed & 0xFFFFFFFF, 0x7E47])
+            bank = rng.standard_normal((m.height_px + 32, m.width_px + 32, 1), dtype=np.float32)
+            bank = cv2.GaussianBlur(bank, (0, 0), 0.7)[:, :, None]
+            bank *= self.world.appearance.leaf_texture / max(float(bank.std()), 1e-6)
+            self._leaf_bank = np.ascontiguousarray(np.repeat(bank, 3, axis=2))
+        oy, ox = (int(v) for v in self.rng.integers(0, 32, 2))
+        return self._leaf_bank[oy:oy + m.height_px, ox:ox + m.width_px]
 
     def _image_speed_px(self, eye: np.ndarray, r_wc: np.ndarray) -> np.ndarray:
         """Image motion of the ground at the image centre during one frame (px, as (du, dv)), from the camera's
@@ -183,14 +200,13 @@ class SimCamera:
     def _expose(self, img: np.ndarray, motion_px: np.ndarray) -> np.ndarray:
         prm = self.params
         gain = self.world.lighting.gain_rgb()
-        f = img.astype(np.float32)
         if prm.auto_exposure:
-            luma = float(f.mean()) * float(gain.mean()) + 1e-3
+            luma = float(np.mean(cv2.mean(img)[:3])) * float(gain.mean()) + 1e-3
             lo, hi = prm.exposure_gain_range
             target = float(np.clip(prm.exposure_target_luma / luma, lo, hi))
             self._exposure += prm.exposure_smoothing * (target - self._exposure)
             gain = gain * self._exposure
-        return self._effects.apply(f, gain, motion_px, read_noise_std=prm.noise_std)
+        return self._effects.apply(img, gain, motion_px, read_noise_std=prm.noise_std)
 
 
 def look_transform(x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:

@@ -41,7 +41,7 @@ def effects_from_appearance(look) -> CameraEffects:
 
 
 def vignetting_map(model: CameraModel, strength: float) -> np.ndarray:
-    """H×W×1 gain, 1 at the centre falling to 1 − strength in the corners (smooth radial, like cos⁴ of the
+    """H×W×1 float32 gain, 1 at the centre falling to 1 − strength in the corners (smooth radial, like cos⁴ of the
     field angle scaled to the lens)."""
     h, w = model.height_px, model.width_px
     yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
@@ -63,55 +63,61 @@ def distortion_maps(model: CameraModel) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 class EffectsState:
-    """One camera's effects with its precomputed maps and its own noise stream."""
+    """One camera's effects with its precomputed maps and its own noise stream.
+
+    The per-frame work is done in uint8 through lookup tables and OpenCV's saturating arithmetic: gain and
+    clipping by one 3-channel table, the noise level per pixel by another, so a frame with the effects costs
+    less than the plain float pipeline it replaced."""
 
     def __init__(self, model: CameraModel, effects: CameraEffects, rng: np.random.Generator) -> None:
         self.model = model
         self.effects = effects
         self.rng = rng
-        self._vig = vignetting_map(model, effects.vignetting) if effects.vignetting > 0 else None
+        self._vig = None
+        if effects.vignetting > 0:
+            self._vig = np.repeat(vignetting_map(model, effects.vignetting), 3, axis=2)
         self._maps = distortion_maps(model)
         self._bank: np.ndarray | None = None
+        self._levels = np.arange(256, dtype=np.float32)
 
     def _noise(self, h: int, w: int) -> np.ndarray:
         if self._bank is None:
             m = NOISE_BANK_MARGIN_PX
             self._bank = self.rng.standard_normal((h + m, w + m, 3), dtype=np.float32)
         oy, ox = (int(v) for v in self.rng.integers(0, NOISE_BANK_MARGIN_PX, 2))
-        flip = bool(self.rng.integers(0, 2))
-        patch = self._bank[oy:oy + h, ox:ox + w]
-        return patch[::-1] if flip else patch
+        return self._bank[oy:oy + h, ox:ox + w]
 
-    def apply(self, f: np.ndarray, gain_rgb: np.ndarray, motion_px: np.ndarray, *, read_noise_std: float) -> np.ndarray:
-        """H×W×3 float32 linear image (0-255 scale, modified in place) -> the camera's uint8 RGB frame."""
+    def apply(self, img: np.ndarray, gain_rgb: np.ndarray, motion_px: np.ndarray, *,
+              read_noise_std: float) -> np.ndarray:
+        """H×W×3 uint8 scene radiance (0-255 scale) and the exposure gain per channel -> the camera's uint8 RGB
+        frame: vignetting, distortion, blur, exposure with clipping, noise, JPEG."""
         e = self.effects
-        f *= np.asarray(gain_rgb, dtype=np.float32)
+        out = img
         if self._vig is not None:
-            f *= self._vig
+            out = cv2.multiply(out, self._vig, dtype=cv2.CV_8U)
         if self._maps is not None:
-            f = cv2.remap(f, self._maps[0], self._maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+            out = cv2.remap(out, self._maps[0], self._maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         blur = np.asarray(motion_px, dtype=float) * e.exposure_time_ms * 1e-3 * self.model.fps
-        length = float(np.hypot(*blur))
-        if length >= e.min_blur_px:
-            f = cv2.filter2D(f, -1, _line_kernel(blur))
+        if float(np.hypot(*blur)) >= e.min_blur_px:
+            out = cv2.filter2D(out, -1, _line_kernel(blur))
         if e.defocus_sigma_px > 0.05:
-            f = cv2.GaussianBlur(f, (0, 0), e.defocus_sigma_px)
-        h, w = f.shape[:2]
+            out = cv2.GaussianBlur(out, (0, 0), e.defocus_sigma_px)
+        # Exposure: one table per channel maps scene level to the sensor's clipped level.
+        gain = np.asarray(gain_rgb, dtype=np.float32)
+        lut = np.clip(self._levels[:, None] * gain[None, :] + 0.5, 0, 255).astype(np.uint8)
+        out = cv2.LUT(np.ascontiguousarray(out), lut.reshape(256, 1, 3))
         if read_noise_std > 0 or e.shot_noise_gain > 0:
-            var = np.maximum(f, 0.0)
-            var *= e.shot_noise_gain
-            var += read_noise_std * read_noise_std
-            np.sqrt(var, out=var)
-            var *= self._noise(h, w)
-            f += var
-        np.clip(f, 0, 255, out=f)
-        out = f.astype(np.uint8)
+            std = np.sqrt(read_noise_std ** 2 + e.shot_noise_gain * self._levels).astype(np.float32)
+            sigma = cv2.LUT(out, np.repeat(std[:, None], 3, axis=1).reshape(256, 1, 3))
+            h, w = out.shape[:2]
+            sigma = cv2.multiply(sigma, self._noise(h, w))
+            out = cv2.add(out, sigma, dtype=cv2.CV_8U)
         if e.jpeg_quality < 100:
             # OpenCV's JPEG takes BGR: its luma weights must fall on the right channels.
-            ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(out[..., ::-1]),
+            ok, buf = cv2.imencode(".jpg", cv2.cvtColor(out, cv2.COLOR_RGB2BGR),
                                    [cv2.IMWRITE_JPEG_QUALITY, int(e.jpeg_quality)])
             if ok:
-                out = np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1])
+                out = cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
         return out
 
 

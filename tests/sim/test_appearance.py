@@ -41,7 +41,7 @@ def test_leaf_colours_vary_between_prototypes_and_stay_greenish():
 
 def _apply(effects: CameraEffects, img: np.ndarray, *, read: float = 0.0, seed: int = 0) -> np.ndarray:
     state = EffectsState(CameraModel(), effects, np.random.default_rng(seed))
-    return state.apply(img.astype(np.float32), np.ones(3), np.zeros(2), read_noise_std=read)
+    return state.apply(img, np.ones(3), np.zeros(2), read_noise_std=read)
 
 
 def test_an_ideal_camera_changes_nothing():
@@ -66,7 +66,7 @@ def test_jpeg_and_motion_blur_alter_a_sharp_frame():
     img[:, ::8] = 255
     assert not np.array_equal(_apply(CameraEffects(jpeg_quality=60), img), img)
     state = EffectsState(CameraModel(), CameraEffects(exposure_time_ms=20.0), np.random.default_rng(0))
-    blurred = state.apply(img.astype(np.float32), np.ones(3), np.array([30.0, 0.0]), read_noise_std=0.0)
+    blurred = state.apply(img, np.ones(3), np.array([30.0, 0.0]), read_noise_std=0.0)
     assert blurred[:, ::8].mean() < 200  # vertical lines smeared sideways
 
 
