@@ -8,12 +8,15 @@ import time
 
 import numpy as np
 
+MAX_BENCH_ROBOTS = 16
+
 
 def add_arguments(parser) -> None:
     parser.add_argument("--frames", type=int, default=150, help="frames rendered per field (default 150)")
     parser.add_argument("--speed", type=float, default=0.5, help="robot speed between frames, m/s (default 0.5)")
     parser.add_argument("--robots", type=int, default=0,
-                        help="instead: closed-loop run of N robots (1-4) of scenarios/four-robots.yaml; real-time factor")
+                        help="instead: closed-loop run of N robots (1-16) on the field of scenarios/four-robots.yaml "
+                             "(widened to one row per robot beyond 4); real-time factor")
     parser.add_argument("--duration", type=float, default=20.0, help="with --robots: simulated seconds (default 20)")
     parser.add_argument("--workers", type=int, nargs="+", default=[0, 2],
                         help="with --robots: render worker counts to compare (default 0 2)")
@@ -58,9 +61,23 @@ def _bench_robots(args) -> int:
     from agritwin.scenario import control_params, load_scenario
 
     scenario, field = load_scenario(SCENARIOS_DIR / "four-robots.yaml")
-    if not 1 <= args.robots <= len(scenario.robots):
-        raise AgritwinError(f"--robots: 1..{len(scenario.robots)}, got {args.robots}")
-    robots = scenario.robots[: args.robots]
+    if not 1 <= args.robots <= MAX_BENCH_ROBOTS:
+        raise AgritwinError(f"--robots: 1..{MAX_BENCH_ROBOTS}, got {args.robots}")
+    if args.robots <= len(scenario.robots):
+        robots = scenario.robots[: args.robots]
+    else:
+        # A robot on every other row (neighbours would touch wheels), the field and its perimeter widened to hold them.
+        spacing = field.rows.spacing_m
+        count = 2 * args.robots
+        top = field.rows.start[1] + (count - 1) * spacing + field.headland_width_m + 0.5
+        xs = [pt[0] for pt in field.perimeter]
+        ys = [pt[1] for pt in field.perimeter]
+        field = field.model_copy(update={
+            "rows": field.rows.model_copy(update={"count": count}),
+            "perimeter": [(min(xs), min(ys)), (max(xs), min(ys)), (max(xs), top), (min(xs), top)]})
+        template = scenario.robots[0]
+        robots = [template.model_copy(update={"id": f"r{k + 1}", "start_row": 2 * k, "rows": [2 * k]})
+                  for k in range(args.robots)]
     print(f"machine: {platform.machine()}, {args.robots} robot(s), cameras 400x300 at {scenario.camera.fps:g} fps, "
           f"control {control_params(scenario).rate_hz:g} Hz, {args.duration:g} s simulated")
     print(f"{'render workers':>14} {'wall s':>8} {'real-time factor':>17}")
