@@ -34,7 +34,8 @@ class CameraSpec(StrictModel):
     tilt_from_vertical_deg: float = Field(30.0, ge=0, lt=80)
     forward_m: float = Field(0.30, ge=-1, le=2)
     noise_std: Optional[float] = Field(None, ge=0, le=50,
-                                       description="sensor read noise (0-255 units); default: appearance.read_noise_std")
+                                       description="sensor read noise (0-255 units); default: appearance.read_noise_std "
+                                                   "with an appearance section, else 2.0")
     auto_exposure: bool = True
     distortion_k1: float = Field(0.0, ge=-1, le=1, description="radial lens distortion k1 (OpenCV model)")
     distortion_k2: float = Field(0.0, ge=-1, le=1, description="radial lens distortion k2 (OpenCV model)")
@@ -89,8 +90,11 @@ class Scenario(StrictModel):
     field: FieldRef
     lighting: LightingSpec = LightingSpec()
     camera: CameraSpec = CameraSpec()
-    appearance: AppearanceSpec = Field(AppearanceSpec(), description=(
-        "how the field and the camera look; every knob left out is drawn by the seed from a realistic range"))
+    appearance: Optional[AppearanceSpec] = Field(None, description=(
+        "the realistic look (issue 16): how the field and the camera look. Left out: the classic look (flat-coloured "
+        "plants, plain soil and camera), which the closed-loop baselines were measured on. Given, even as "
+        "'appearance: {}', it turns the realistic look on: every knob left out is drawn by the seed from a "
+        "realistic range (domain randomisation)"))
     robots: list[RobotSpec] = Field(min_length=1)
     control: dict[str, Any] = Field(default_factory=dict, description="overrides of agritwin.robot ControlParams")
     outputs: OutputsSpec = OutputsSpec()

@@ -2,6 +2,10 @@
 
 Without --frames: one frame from the robot's start pose into --out (a file). With --frames N: N frames at poses
 spread along the robot's rows (deterministic by the seed) into the folder --out, for realism checks and training.
+
+--look: 'scenario' renders as the scenario says (the classic look unless it has an `appearance:` section);
+'realistic' adds an empty `appearance: {}` when it has none (the seeded realistic look). Default: 'realistic' with
+--frames (sets are for realism checks and training data), 'scenario' for one frame.
 """
 
 from __future__ import annotations
@@ -32,6 +36,9 @@ def register(sub) -> None:
                    help="write this many frames spread along the robot's rows into the folder --out")
     p.add_argument("--camera", choices=sorted(CAMERA_PRESETS), default="scenario",
                    help="'oblique': 1.3 m high, 62° from vertical, as in the field photos (default: the scenario's camera)")
+    p.add_argument("--look", choices=("realistic", "scenario"),
+                   help="'realistic': the seeded realistic look even without an appearance section; 'scenario': as "
+                        "the scenario says (default: realistic with --frames, scenario otherwise)")
     p.add_argument("--seed", type=cli_args.seed, help="override the scenario's seed")
     p.set_defaults(func=run)
 
@@ -51,6 +58,11 @@ def run(args) -> int:
     if robot_id not in {r.id for r in scenario.robots}:
         known = ", ".join(r.id for r in scenario.robots)
         raise ScenarioError(f"{args.scenario}: robots: no robot '{robot_id}' (known: {known})")
+    look = args.look or ("scenario" if args.frames is None else "realistic")
+    if look == "realistic" and scenario.appearance is None:
+        from agritwin.sim.appearance import AppearanceSpec
+
+        scenario = scenario.model_copy(update={"appearance": AppearanceSpec()})
     preset = CAMERA_PRESETS[args.camera]
     if preset:
         scenario = scenario.model_copy(update={"camera": scenario.camera.model_copy(update=preset)})
@@ -78,5 +90,5 @@ def run(args) -> int:
             write_image_atomic(out / f"{scenario.name}_s{seed}_{k:04d}.png", cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
     finally:
         setup.close()
-    print(f"{scenario.name}: robot {robot_id}, {args.frames} frames ({args.camera} camera) -> {out}/")
+    print(f"{scenario.name}: robot {robot_id}, {args.frames} frames ({args.camera} camera, {look} look) -> {out}/")
     return 0

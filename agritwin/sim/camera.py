@@ -146,7 +146,10 @@ class SimCamera:
         # Every pixel gets a defined value even if no tile reaches it: frames must be a function of the pose only.
         out = np.empty((m.height_px, m.width_px, 3), dtype=np.uint8)
         out[:] = world.ground.soil_rgb
-        if sees_sky:
+        look = world.appearance
+        if sees_sky and look is None:  # the classic look: a flat sky colour beyond max range
+            out[self._beyond_range(eye, r_wc)[1]] = world.ground.params.sky_rgb
+        elif sees_sky:
             rays, beyond = self._beyond_range(eye, r_wc)
             spec = world.field.spec
             cover = min(1.0, 2 * spec.plants.radius_m / spec.rows.spacing_m)
@@ -154,10 +157,12 @@ class SimCamera:
                         soil_rgb=world.ground.soil_rgb, crop_cover=cover, max_range_m=self.params.max_ground_range_m)
         world.ground.draw(out, self.ground_homography(eye, r_wc), fp)
         objects = np.ascontiguousarray(rgba[..., :3])
-        if world.appearance.leaf_texture > 0:
+        if look is not None and look.leaf_texture > 0:
             # Leaves are not flat colour: veins, speckle and gloss give their pixels fine contrast.
             objects = cv2.add(objects, self._leaf_texture(), dtype=cv2.CV_8U)
         np.copyto(out, objects, where=(seg >= 0)[..., None])
+        if look is None:
+            return self._expose_classic(out)
         return self._expose(out, self._image_speed_px(eye, r_wc))
 
     def _leaf_texture(self) -> np.ndarray:
@@ -196,6 +201,20 @@ class SimCamera:
         if ray[2] > -1e-6:
             return None
         return eye + ray * (-eye[2] / ray[2])
+
+    def _expose_classic(self, img: np.ndarray) -> np.ndarray:
+        """Exposure, colour cast and Gaussian noise as main had them before issue 16 (the classic look)."""
+        prm = self.params
+        f = img.astype(np.float32) * self.world.lighting.gain_rgb()
+        if prm.auto_exposure:
+            luma = float(f.mean()) + 1e-3
+            lo, hi = prm.exposure_gain_range
+            target = float(np.clip(prm.exposure_target_luma / luma, lo, hi))
+            self._exposure += prm.exposure_smoothing * (target - self._exposure)
+            f *= self._exposure
+        if prm.noise_std > 0:
+            f += self.rng.standard_normal(f.shape, dtype=np.float32) * prm.noise_std
+        return np.clip(f, 0, 255).astype(np.uint8)
 
     def _expose(self, img: np.ndarray, motion_px: np.ndarray) -> np.ndarray:
         prm = self.params

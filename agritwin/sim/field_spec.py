@@ -77,13 +77,18 @@ class WeedsSpec(StrictModel):
 
 
 class SoilSpec(StrictModel):
-    """Soil and residue; a knob left out (None) takes the scenario's appearance (drawn by the seed)."""
+    """Soil and residue; a knob left out (None) takes the scenario's appearance (drawn by the seed), or without
+    an appearance section the classic look's value (agritwin.sim.ground CLASSIC_*)."""
 
-    colour_rgb: Optional[tuple[int, int, int]] = Field(None, description="soil colour; default: appearance")
-    texture: Optional[float] = Field(None, ge=0, le=1, description="coarse shading contrast; default: appearance")
-    clod_density_per_m2: Optional[float] = Field(None, ge=0, le=5000, description="clods per m²; default: appearance")
+    colour_rgb: Optional[tuple[int, int, int]] = Field(
+        None, description="soil colour; default: drawn by the appearance, classic look (120, 92, 68)")
+    texture: Optional[float] = Field(
+        None, ge=0, le=1, description="coarse shading contrast; default: drawn by the appearance, classic look 0.15")
+    clod_density_per_m2: Optional[float] = Field(
+        None, ge=0, le=5000, description="clods per m²; default: drawn by the appearance, classic look 150")
     residue_fraction: float = Field(0.05, ge=0, le=0.8, description="share of the ground covered by crop residue")
-    residue_colour_rgb: Optional[tuple[int, int, int]] = Field(None, description="straw colour; default: appearance")
+    residue_colour_rgb: Optional[tuple[int, int, int]] = Field(
+        None, description="straw colour; default: drawn by the appearance, classic look (186, 168, 130)")
 
     @model_validator(mode="after")
     def _colours(self) -> "SoilSpec":

@@ -38,6 +38,19 @@ class GroundParams:
     residue_buried_fraction: float = 0.4  # share of straws partly under soil (drawn broken)
     shadow_margin_m: float = 0.6
     cache_tiles: int = 96
+    # The classic look (a world without an appearance): main's soil before issue 16, kept bit for bit.
+    classic_grain_std: float = 6.0
+    classic_clod_radius_m: tuple[float, float] = (0.004, 0.02)
+    classic_residue_length_m: tuple[float, float] = (0.04, 0.22)
+    classic_residue_width_px: tuple[int, int] = (1, 3)
+    sky_rgb: tuple[int, int, int] = (170, 190, 215)
+
+
+# The classic look's soil when the field file names none (SoilSpec's defaults before issue 16).
+CLASSIC_SOIL_RGB = (120, 92, 68)
+CLASSIC_SOIL_TEXTURE = 0.15
+CLASSIC_CLOD_DENSITY_PER_M2 = 150.0
+CLASSIC_RESIDUE_RGB = (186, 168, 130)
 
 
 def _hash_uniform(seed: int, ix: np.ndarray, iy: np.ndarray, salt: int) -> np.ndarray:
@@ -78,19 +91,25 @@ def _value_noise(seed: int, x0: float, y0: float, n_px: int, res: float, lattice
 class GroundRenderer:
     """Draws the ground of one field under one lighting into camera images."""
 
-    def __init__(self, field: FieldModel, lighting: LightingSpec, appearance: Appearance, *,
+    def __init__(self, field: FieldModel, lighting: LightingSpec, appearance: Appearance | None = None, *,
                  params: GroundParams = GroundParams()) -> None:
         self.field = field
         self.lighting = lighting
         self.appearance = appearance
         self.params = params
         soil, look = field.spec.soil, appearance
-        # The field file's soil knobs win over the appearance's drawn ones.
-        self.soil_rgb = np.asarray(soil.colour_rgb, dtype=np.float32) if soil.colour_rgb else look.soil_rgb
+        # The field file's soil knobs win over the appearance's drawn ones (or the classic look's fixed ones).
+        if look is None:
+            soil_rgb, residue_rgb = np.asarray(CLASSIC_SOIL_RGB, np.float32), np.asarray(CLASSIC_RESIDUE_RGB, np.float32)
+            texture, clods = CLASSIC_SOIL_TEXTURE, CLASSIC_CLOD_DENSITY_PER_M2
+        else:
+            soil_rgb, residue_rgb = look.soil_rgb, look.residue_rgb
+            texture, clods = look.soil_texture, look.clod_density_per_m2
+        self.soil_rgb = np.asarray(soil.colour_rgb, dtype=np.float32) if soil.colour_rgb else soil_rgb
         self.residue_rgb = (np.asarray(soil.residue_colour_rgb, dtype=np.float32) if soil.residue_colour_rgb
-                            else look.residue_rgb)
-        self.texture = look.soil_texture if soil.texture is None else soil.texture
-        self.clod_density_per_m2 = look.clod_density_per_m2 if soil.clod_density_per_m2 is None else soil.clod_density_per_m2
+                            else residue_rgb)
+        self.texture = texture if soil.texture is None else soil.texture
+        self.clod_density_per_m2 = clods if soil.clod_density_per_m2 is None else soil.clod_density_per_m2
         # One pixel of overlap on each side: without it BORDER_TRANSPARENT leaves a seam between tiles.
         self._n_px = int(round(params.tile_m / params.resolution_m_per_px)) + 2 * TILE_PAD_PX
         self._cache: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
@@ -113,6 +132,8 @@ class GroundRenderer:
         return np.random.default_rng([self.field.seed & 0xFFFFFFFF, 0x50117, tx & 0xFFFFFFFF, ty & 0xFFFFFFFF])
 
     def _make_tile(self, tx: int, ty: int) -> np.ndarray:
+        if self.appearance is None:
+            return self._make_tile_classic(tx, ty)
         p, look, n = self.params, self.appearance, self._n_px
         res, tile_m = p.resolution_m_per_px, p.tile_m
         x0, y0 = tx * tile_m - TILE_PAD_PX * res, ty * tile_m - TILE_PAD_PX * res
@@ -207,6 +228,57 @@ class GroundRenderer:
                 cv2.line(img, tuple(int(v) for v in mid2), tuple(int(v) for v in p2), colour, int(w), cv2.LINE_AA)
             else:
                 cv2.line(img, tuple(int(v) for v in p1), tuple(int(v) for v in p2), colour, int(w), cv2.LINE_AA)
+
+    def _make_tile_classic(self, tx: int, ty: int) -> np.ndarray:
+        """The soil as main drew it before issue 16 (the closed-loop baselines were measured on it)."""
+        p, n = self.params, self._n_px
+        res, tile_m = p.resolution_m_per_px, p.tile_m
+        x0, y0 = tx * tile_m - TILE_PAD_PX * res, ty * tile_m - TILE_PAD_PX * res
+        seed = self.field.seed
+        shade = 1.0 + self.texture * (
+            0.7 * _value_noise(seed, x0, y0, n, res, p.lattice_coarse_m, 1)
+            + 0.3 * _value_noise(seed, x0, y0, n, res, p.lattice_fine_m, 2)
+        )
+        img = shade[:, :, None] * self.soil_rgb[None, None, :]
+        img += self._objects_rng(tx, ty).normal(0.0, p.classic_grain_std, (n, n, 1)).astype(np.float32)
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                self._draw_objects_classic(img, tx + dx, ty + dy, x0, y0)
+        img *= self._light_map(x0, y0)[:, :, None]
+        return np.clip(img, 0, 255).astype(np.uint8)
+
+    def _draw_objects_classic(self, img: np.ndarray, ox: int, oy: int, x0: float, y0: float) -> None:
+        p = self.params
+        rng = self._objects_rng(ox, oy)
+        rng.normal(size=0)  # keep the stream layout independent of the grain draw size
+        tile_area = p.tile_m**2
+        scale = 1.0 / p.resolution_m_per_px
+        n_clods = rng.poisson(self.clod_density_per_m2 * tile_area)
+        cx = ox * p.tile_m + rng.uniform(0, p.tile_m, n_clods)
+        cy = oy * p.tile_m + rng.uniform(0, p.tile_m, n_clods)
+        cr = rng.uniform(*p.classic_clod_radius_m, n_clods)
+        tone = rng.uniform(0.65, 1.25, n_clods)
+        base = self.soil_rgb
+        near = self._near_tile(cx, cy, x0, y0, p.classic_clod_radius_m[1])
+        for x, y, r, t in zip(cx[near], cy[near], cr[near], tone[near]):
+            c = (int((x - x0) * scale), int((y - y0) * scale))
+            cv2.circle(img, c, max(1, int(r * scale)), tuple(float(v) for v in base * t), -1, cv2.LINE_AA)
+        mean_len = float(np.mean(p.classic_residue_length_m))
+        mean_w = float(np.mean(p.classic_residue_width_px)) * p.resolution_m_per_px
+        n_straws = rng.poisson(self.field.spec.soil.residue_fraction * tile_area / (mean_len * mean_w))
+        sx = ox * p.tile_m + rng.uniform(0, p.tile_m, n_straws)
+        sy = oy * p.tile_m + rng.uniform(0, p.tile_m, n_straws)
+        length = rng.uniform(*p.classic_residue_length_m, n_straws)
+        ang = rng.uniform(0, math.pi, n_straws)
+        width = rng.integers(p.classic_residue_width_px[0], p.classic_residue_width_px[1] + 1, n_straws)
+        tone = rng.uniform(0.8, 1.1, n_straws)
+        straw = self.residue_rgb
+        near = self._near_tile(sx, sy, x0, y0, p.classic_residue_length_m[1])
+        for x, y, ln, a, w, t in zip(sx[near], sy[near], length[near], ang[near], width[near], tone[near]):
+            dx, dy = 0.5 * ln * math.cos(a), 0.5 * ln * math.sin(a)
+            p1 = (int((x - dx - x0) * scale), int((y - dy - y0) * scale))
+            p2 = (int((x + dx - x0) * scale), int((y + dy - y0) * scale))
+            cv2.line(img, p1, p2, tuple(float(v) for v in straw * t), int(w), cv2.LINE_AA)
 
     def _near_tile(self, x: np.ndarray, y: np.ndarray, x0: float, y0: float, reach_m: float) -> np.ndarray:
         t = self.params.tile_m

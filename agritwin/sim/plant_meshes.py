@@ -100,11 +100,12 @@ def _blade(angle: float, length: float, rise: float, width: float, segs: int, dr
         tris.append((b, c, d))
 
 
-def plant_mesh(kind: int, variant: int, *, crop: str = "maize", stage: float = 0.6,
+def plant_mesh(kind: int, variant: int, *, crop: str = "maize", stage: float | None = None,
                params: MeshParams = MeshParams()) -> Mesh:
-    """The unit-size mesh of one (kind, variant) prototype; deterministic in its arguments. Crop plants come
-    from agritwin.sim.crop_models, species by species, at a growth stage in 0..1."""
-    if kind == KIND_CROP:
+    """The unit-size mesh of one (kind, variant) prototype; deterministic in its arguments. With a growth stage
+    (0..1, the realistic look) crop plants come from agritwin.sim.crop_models, species by species; without one
+    (the classic look) they are the simple shapes below."""
+    if kind == KIND_CROP and stage is not None:
         from agritwin.sim.crop_models import crop_mesh
 
         return crop_mesh(crop, variant, stage=stage, params=params)
@@ -118,14 +119,21 @@ def plant_mesh(kind: int, variant: int, *, crop: str = "maize", stage: float = 0
             angle = 2 * math.pi * j / n + rng.uniform(-0.3, 0.3)
             _blade(angle, rng.uniform(0.7, 1.0), rng.uniform(0.6, 1.0), params.narrow_blade_width, 3, 0.2, verts, tris, norms)
         rgba = (0.45 + 0.05 * variant, 0.62, 0.18, 1.0)
-    else:
+    elif kind == KIND_BROAD or (kind == KIND_CROP and crop != "maize"):
         n = int(rng.integers(*params.broad_leaf_count_range))
         lobed = variant % 2 == 1
-        lift = 0.05
+        lift = 0.05 if kind == KIND_BROAD else 0.35
         for j in range(n):
             angle = 2 * math.pi * j / n + rng.uniform(-0.25, 0.25)
             _broad_leaf(angle, rng.uniform(0.75, 1.0), lobed, params.broad_leaf_segments, params.broad_leaf_width,
                         lift, verts, tris, norms)
-        rgba = (0.20 + 0.04 * variant, 0.50, 0.12, 1.0)
+        rgba = (0.20 + 0.04 * variant, 0.50, 0.12, 1.0) if kind == KIND_BROAD else (0.22, 0.55, 0.16, 1.0)
+    else:  # maize crop: arching strap leaves around a short stem
+        n = int(rng.integers(*params.maize_leaf_count_range))
+        for j in range(n):
+            angle = 2 * math.pi * j / n + rng.uniform(-0.4, 0.4)
+            _blade(angle, rng.uniform(0.8, 1.0), rng.uniform(0.6, 1.0), params.maize_leaf_width,
+                   params.maize_leaf_segments, 0.7, verts, tris, norms)
+        rgba = (0.18 + 0.03 * variant, 0.52, 0.14, 1.0)
     v, t, nrm = _double_sided(verts, tris, norms)
     return Mesh(vertices=v, indices=t, normals=nrm, rgba=rgba)

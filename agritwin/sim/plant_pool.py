@@ -30,7 +30,7 @@ class PoolParams:
 
 
 class PlantPool:
-    def __init__(self, client: int, field: FieldModel, *, appearance: Appearance,
+    def __init__(self, client: int, field: FieldModel, *, appearance: Appearance | None = None,
                  params: PoolParams = PoolParams()) -> None:
         self.client = client
         self.appearance = appearance
@@ -59,13 +59,19 @@ class PlantPool:
             spec = self.field.spec
             nominal = spec.plants.radius_m if kind == 0 else spec.weeds.radius_m
             r = nominal * self.params.size_bins[b]
-            lo, hi = self.params.stage_radius_m
-            mesh = plant_mesh(kind, variant, crop=spec.crop, stage=float(np.clip((r - lo) / (hi - lo), 0, 1)))
+            look = self.appearance
+            if look is None:  # the classic look: the prototypes' own shapes and colours
+                mesh = plant_mesh(kind, variant, crop=spec.crop)
+                rgba = mesh.rgba
+            else:
+                lo, hi = self.params.stage_radius_m
+                mesh = plant_mesh(kind, variant, crop=spec.crop, stage=float(np.clip((r - lo) / (hi - lo), 0, 1)))
+                rgba = look.leaf_rgba(key)
             nominal_h = spec.plants.height_m if kind == 0 else float(self.field.plants.height_m[i])
             h = nominal_h * self.params.size_bins[b] if kind == 0 else nominal_h
             vs = p.createVisualShape(
                 p.GEOM_MESH, vertices=mesh.vertices.tolist(), indices=mesh.indices.ravel().tolist(),
-                normals=mesh.normals.tolist(), meshScale=[r, r, h], rgbaColor=list(self.appearance.leaf_rgba(key)),
+                normals=mesh.normals.tolist(), meshScale=[r, r, h], rgbaColor=list(rgba),
                 specularColor=[0.05, 0.05, 0.05], physicsClientId=self.client,
             )
             self._visual[key] = vs

@@ -41,7 +41,7 @@ def build_sim(scenario: Scenario, field_spec: FieldSpec, *, seed: int | None = N
     # Children in a fixed order: adding a stream at the end leaves the earlier ones (and their results) unchanged.
     field_rng, camera_rng, hal_rng, fleet_rng = root.spawn(4)
     field_model = build_field(field_spec, rng=field_rng, seed=seed)
-    look = draw_appearance(scenario.appearance, seed)
+    look = None if scenario.appearance is None else draw_appearance(scenario.appearance, seed)
     world = World(field_model, scenario.lighting, params=WorldParams(gui=gui), appearance=look)
     setup = SimSetup(scenario=scenario, field=field_model, world=world, fleet_rng=fleet_rng)
     cam_spec = scenario.camera
@@ -60,7 +60,11 @@ def build_sim(scenario: Scenario, field_spec: FieldSpec, *, seed: int | None = N
 
 
 def camera_params_for(look, *, noise_std: float | None = None, auto_exposure: bool = True) -> CameraParams:
-    """The camera of a world with appearance `look`: its noise, exposure target and effects."""
+    """The camera of a world with appearance `look`: its noise, exposure target and effects; for the classic
+    look (None) the plain camera main had before issue 16."""
+    if look is None:
+        return CameraParams(auto_exposure=auto_exposure,
+                            **({} if noise_std is None else {"noise_std": noise_std}))
     return CameraParams(noise_std=look.read_noise_std if noise_std is None else noise_std,
                         auto_exposure=auto_exposure, exposure_target_luma=look.exposure_target_luma,
                         effects=effects_from_appearance(look))

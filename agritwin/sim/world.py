@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from agritwin.sim._pybullet import p
 
-from agritwin.sim.appearance import Appearance, AppearanceSpec, draw_appearance
+from agritwin.sim.appearance import Appearance
 from agritwin.sim.field import FieldModel
 from agritwin.sim.ground import GroundParams, GroundRenderer
 from agritwin.sim.lighting import LightingSpec
@@ -31,8 +31,9 @@ class World:
                  ground: GroundParams = GroundParams(), appearance: Appearance | None = None) -> None:
         self.field = field
         self.lighting = lighting
-        # Without one given, the field's seed draws a realistic look (domain randomisation).
-        self.appearance = appearance if appearance is not None else draw_appearance(AppearanceSpec(), field.seed)
+        # None: the classic look (flat-coloured plants, main's soil and camera before issue 16), which the
+        # closed-loop baselines were measured on; an Appearance: the realistic look (agritwin.sim.appearance).
+        self.appearance = appearance
         self.params = params
         self.client = p.connect(p.GUI if params.gui else p.DIRECT)
         p.setGravity(0, 0, -params.gravity_mps2, physicsClientId=self.client)

@@ -94,10 +94,28 @@ def test_render_sets_are_deterministic_and_spread_along_the_rows(tmp_path):
     for k in range(2):
         out = tmp_path / f"set{k}"
         run(argparse.Namespace(scenario="scenarios/quickstart.yaml", robot=None, out=out, frames=3,
-                               camera="oblique", seed=None))
+                               camera="oblique", seed=None, look=None))
         dirs.append(sorted(out.iterdir()))
     assert len(dirs[0]) == 3
     frames = [[cv2.imread(str(p)) for p in d] for d in dirs]
     for a, b in zip(*frames):
         assert np.array_equal(a, b)
     assert not np.array_equal(frames[0][0], frames[0][1])
+
+
+def test_the_realistic_look_is_opt_in(tmp_path):
+    """Without an appearance section a scenario keeps the classic look (the closed-loop baselines'); --look
+    realistic (the default of --frames sets) turns the seeded realistic look on."""
+    from agritwin.commands.render import run
+    from agritwin.scenario import load_scenario
+
+    scenario, _ = load_scenario("scenarios/quickstart.yaml")
+    assert scenario.appearance is None
+    frames = {}
+    for look in ("scenario", "realistic"):
+        out = tmp_path / f"{look}.png"
+        run(argparse.Namespace(scenario="scenarios/quickstart.yaml", robot=None, out=out, frames=None,
+                               camera="scenario", seed=None, look=look))
+        frames[look] = cv2.imread(str(out))
+    assert frames["scenario"].shape == frames["realistic"].shape
+    assert np.abs(frames["scenario"].astype(int) - frames["realistic"].astype(int)).mean() > 5
