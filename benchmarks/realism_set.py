@@ -5,7 +5,8 @@ rendered with `agritwin render --frames K --camera oblique`, into one folder for
     python ../shared/tools/realism.py --real ../shared/datasets/crdld-photos --rendered /tmp/realism
 
 The scenario variations are drawn from a fixed generator (--seed), so the set is reproducible. Nothing here sets
-an appearance knob: what the frames look like is what a scenario that names none gets from its seed.
+an appearance knob: each scenario has an empty `appearance: {}` (the realistic look, opt-in since the classic look
+stays the default for closed-loop runs), so what the frames look like is what that look draws from the seed.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ def scenario_variants(n: int, seed: int) -> list[dict]:
             }},
             "lighting": {"sun_elevation_deg": round(float(rng.uniform(15, 75)), 1),
                          "sun_azimuth_deg": round(float(rng.uniform(0, 359)), 1)},
+            "appearance": {},
             "robots": [{"id": "r1", "start_row": int(rng.integers(1, 5))}],
         })
     return out
