@@ -26,20 +26,20 @@ KNOBS: dict[str, tuple[float, float, tuple[float, float], str]] = {
     "soil_grain_std": (0, 60, (16, 34), "fine soil grain (crumbs, pores), standard deviation in 0-255 units"),
     "soil_moisture": (0, 1, (0.0, 0.7), "darker, less saturated moist patches: share of full strength"),
     "clod_density_per_m2": (0, 5000, (50, 400), "soil clods per square metre"),
-    "stone_density_per_m2": (0, 500, (0, 40), "small stones per square metre"),
+    "stone_density_per_m2": (0, 500, (0, 120), "small stones per square metre"),
     "residue_value": (40, 255, (120, 200), "straw brightness, 0-255 (weathered straw is grey, fresh straw pale)"),
-    "residue_warmth": (0, 1, (0.1, 0.8), "straw colour: 0 grey, 1 yellow"),
+    "residue_warmth": (0, 1, (0.0, 0.6), "straw colour: 0 grey, 1 yellow"),
     "plant_hue_deg": (30, 150, (70, 104), "mean leaf hue in degrees (60 yellow, 120 green)"),
     "plant_saturation": (0, 1, (0.14, 0.40), "mean leaf saturation (HSV)"),
     "plant_value": (0.1, 1, (0.40, 0.62), "mean leaf brightness (HSV value, 0-1)"),
     "plant_colour_variation": (0, 1, (0.02, 0.06), "spread of leaf colour between plants (HSV units)"),
-    "leaf_texture": (0, 80, (8, 22), "leaf surface texture (veins, speckle, gloss), contrast in 0-255 units"),
+    "leaf_texture": (0, 80, (6, 16), "leaf surface texture (veins, speckle, gloss), contrast in 0-255 units"),
     "yellowed_fraction": (0, 1, (0.0, 0.15), "share of plants with yellowed or damaged leaves"),
     "cloud_cover": (0, 1, (0.0, 1.0), "share of the sky under cloud"),
     "exposure_target_luma": (40, 220, (105, 150), "auto-exposure's target mean brightness, 0-255"),
     "read_noise_std": (0, 30, (1.5, 4.0), "sensor read noise, standard deviation in 0-255 units"),
     "shot_noise_gain": (0, 5, (0.05, 0.40), "sensor shot noise: variance per unit of signal (0-255 units)"),
-    "defocus_sigma_px": (0, 5, (0.0, 0.3), "lens blur, Gaussian sigma in pixels"),
+    "defocus_sigma_px": (0, 5, (0.1, 0.6), "lens blur, Gaussian sigma in pixels"),
     "exposure_time_ms": (0, 100, (2.0, 12.0), "shutter time: motion blur is speed x time"),
     "vignetting": (0, 0.9, (0.05, 0.35), "brightness lost in the image corners, share"),
     "jpeg_quality": (10, 100, (70, 95), "JPEG quality of the camera's stream (100: no compression)"),
@@ -112,7 +112,8 @@ class Appearance:
     # Chromaticity of soil (channel / mean) at the two ends of soil_warmth, from the photos' soil medians: grey
     # loam with red and blue equal, and warm brown. Fields are mostly one or the other, so the warmth is eased
     # towards the ends (smoothstep) and the in-between browns-greys are rarer.
-    _GREY_SOIL = (1.025, 0.965, 1.01)
+    # Iteration 2 (i16b): the grey end a shade bluer, as straw and clods warm a grey field's pixels.
+    _GREY_SOIL = (1.02, 0.96, 1.02)
     _BROWN_SOIL = (1.12, 1.045, 0.835)
 
     @property

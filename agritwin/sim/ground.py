@@ -186,12 +186,12 @@ class GroundRenderer:
         sy = oy * p.tile_m + rng.uniform(0, p.tile_m, n_stones)
         sr = rng.uniform(*p.stone_radius_m, n_stones)
         s_ang = rng.uniform(0, 180, n_stones)
-        s_grey = rng.uniform(110, 200, n_stones)
+        s_grey = rng.uniform(130, 230, n_stones)  # flint and limestone: pale and neutral, as in crdld's fields
         near = self._near_tile(sx, sy, x0, y0, p.stone_radius_m[1])
         for x, y, r, a, g in zip(sx[near], sy[near], sr[near], s_ang[near], s_grey[near]):
             c = (int((x - x0) * scale), int((y - y0) * scale))
             axes = (max(1, int(r * scale)), max(1, int(r * scale * 0.65)))
-            cv2.ellipse(img, c, axes, float(a), 0, 360, (g * 1.02, g, g * 0.95), -1, cv2.LINE_AA)
+            cv2.ellipse(img, c, axes, float(a), 0, 360, (g, g * 0.98, g), -1, cv2.LINE_AA)
         self._draw_residue(img, rng, ox, oy, x0, y0)
 
     def _draw_residue(self, img: np.ndarray, rng: np.random.Generator, ox: int, oy: int, x0: float, y0: float) -> None:
