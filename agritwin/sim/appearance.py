@@ -21,7 +21,7 @@ from agritwin.strict_model import StrictModel
 # knob -> (hard lower bound, hard upper bound, default range drawn by the seed, description)
 KNOBS: dict[str, tuple[float, float, tuple[float, float], str]] = {
     "soil_value": (20, 240, (95, 150), "soil brightness before light, 0-255"),
-    "soil_warmth": (-0.5, 1.5, (-0.1, 1.1), "soil colour: 0 grey loam, 1 warm brown (beyond: greyer, browner)"),
+    "soil_warmth": (-0.5, 1.5, (-0.3, 1.1), "soil colour: 0 grey loam, 1 warm brown (beyond: greyer, browner)"),
     "soil_texture": (0, 1, (0.05, 0.25), "contrast of coarse soil shading (value noise amplitude)"),
     "soil_grain_std": (0, 60, (16, 34), "fine soil grain (crumbs, pores), standard deviation in 0-255 units"),
     "soil_moisture": (0, 1, (0.0, 0.7), "darker, less saturated moist patches: share of full strength"),
@@ -37,7 +37,7 @@ KNOBS: dict[str, tuple[float, float, tuple[float, float], str]] = {
     "yellowed_fraction": (0, 1, (0.0, 0.15), "share of plants with yellowed or damaged leaves"),
     "cloud_cover": (0, 1, (0.0, 1.0), "share of the sky under cloud"),
     "exposure_target_luma": (40, 220, (105, 150), "auto-exposure's target mean brightness, 0-255"),
-    "read_noise_std": (0, 30, (1.5, 4.0), "sensor read noise, standard deviation in 0-255 units"),
+    "read_noise_std": (0, 30, (3.0, 6.0), "sensor read noise, standard deviation in 0-255 units"),
     "shot_noise_gain": (0, 5, (0.05, 0.40), "sensor shot noise: variance per unit of signal (0-255 units)"),
     "defocus_sigma_px": (0, 5, (0.1, 0.6), "lens blur, Gaussian sigma in pixels"),
     "exposure_time_ms": (0, 100, (2.0, 12.0), "shutter time: motion blur is speed x time"),
