@@ -16,6 +16,7 @@ from agritwin.errors import ScenarioError, excerpt
 from agritwin.field_size import check_field_size
 from agritwin.sim.field import rows_outside_perimeter
 from agritwin.sim.field_spec import FieldSpec
+from agritwin.sim.appearance import AppearanceSpec
 from agritwin.sim.lighting import LightingSpec
 
 
@@ -32,13 +33,18 @@ class CameraSpec(StrictModel):
     height_m: float = Field(1.10, gt=0.2, le=5)
     tilt_from_vertical_deg: float = Field(30.0, ge=0, lt=80)
     forward_m: float = Field(0.30, ge=-1, le=2)
-    noise_std: float = Field(2.0, ge=0, le=50)
+    noise_std: Optional[float] = Field(None, ge=0, le=50,
+                                       description="sensor read noise (0-255 units); default: appearance.read_noise_std "
+                                                   "with an appearance section, else 2.0")
     auto_exposure: bool = True
+    distortion_k1: float = Field(0.0, ge=-1, le=1, description="radial lens distortion k1 (OpenCV model)")
+    distortion_k2: float = Field(0.0, ge=-1, le=1, description="radial lens distortion k2 (OpenCV model)")
 
     def model(self) -> CameraModel:
         return CameraModel(
             width_px=self.width_px, height_px=self.height_px, vfov_deg=self.vfov_deg, height_m=self.height_m,
             tilt_from_vertical_deg=self.tilt_from_vertical_deg, forward_m=self.forward_m, fps=self.fps,
+            distortion_k1=self.distortion_k1, distortion_k2=self.distortion_k2,
         )
 
 
@@ -84,6 +90,11 @@ class Scenario(StrictModel):
     field: FieldRef
     lighting: LightingSpec = LightingSpec()
     camera: CameraSpec = CameraSpec()
+    appearance: Optional[AppearanceSpec] = Field(None, description=(
+        "the realistic look (issue 16): how the field and the camera look. Left out: the classic look (flat-coloured "
+        "plants, plain soil and camera), which the closed-loop baselines were measured on. Given, even as "
+        "'appearance: {}', it turns the realistic look on: every knob left out is drawn by the seed from a "
+        "realistic range (domain randomisation)"))
     robots: list[RobotSpec] = Field(min_length=1)
     control: dict[str, Any] = Field(default_factory=dict, description="overrides of agritwin.robot ControlParams")
     outputs: OutputsSpec = OutputsSpec()

@@ -100,8 +100,15 @@ def _blade(angle: float, length: float, rise: float, width: float, segs: int, dr
         tris.append((b, c, d))
 
 
-def plant_mesh(kind: int, variant: int, *, crop: str = "maize", params: MeshParams = MeshParams()) -> Mesh:
-    """The unit-size mesh of one (kind, variant) prototype; deterministic in its arguments."""
+def plant_mesh(kind: int, variant: int, *, crop: str = "maize", stage: float | None = None,
+               params: MeshParams = MeshParams()) -> Mesh:
+    """The unit-size mesh of one (kind, variant) prototype; deterministic in its arguments. With a growth stage
+    (0..1, the realistic look) crop plants come from agritwin.sim.crop_models, species by species; without one
+    (the classic look) they are the simple shapes below."""
+    if kind == KIND_CROP and stage is not None:
+        from agritwin.sim.crop_models import crop_mesh
+
+        return crop_mesh(crop, variant, stage=stage, params=params)
     rng = np.random.default_rng([kind, variant, sum(map(ord, crop))])
     verts: list = []
     tris: list = []
