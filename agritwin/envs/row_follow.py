@@ -25,7 +25,7 @@ from agritwin.robot.vision import camera_guidance
 from agritwin.runner.onboard import drive_geometry
 from agritwin.runner.simrun import build_missions
 from agritwin.scenario import Scenario, control_params, load_scenario
-from agritwin.sim.setup import build_sim
+from agritwin.sim.setup import believed_start_pose, build_sim
 from agritwin.sim.world import robot_ground_transform
 from agritwin.types import Frame, Pose2D, RowGuidance
 
@@ -79,7 +79,8 @@ class RowFollowEnv(gym.Env):
     draws scenario variety (`VarietyParams`): sine rows in half the episodes (amplitude 0.1–0.3 m, period 10–20 m,
     any phase), the gap fraction (0–0.25), the weed density (0–4 /m²) and the sun (elevation 25–80°, any azimuth);
     `env.episode_variety` says what was drawn. So driving straight does not solve the task. `variety=None` and
-    both ranges 0 give the scenario as it is (as `agritwin run` drives it).
+    both ranges 0 give the scenario as it is (as `agritwin run` drives it). `env.start_pose` is the pose the
+    on-board side believes at the start (the planned row's start with the scenario's nominal offsets), not the truth.
 
     ## Episode End
     Terminated when the robot leaves its row band: more than half a row spacing (0.375 m) from the centre-line, so
@@ -172,7 +173,9 @@ class RowFollowEnv(gym.Env):
         s = self._setup
         self._robot = s.robots[self.robot_id]
         self._camera = s.cameras[self.robot_id]
-        self.start_pose = s.start_poses[self.robot_id]
+        # What the on-board side (odometry, the baseline's loop) believes: the planned row's start with the
+        # scenario's nominal offsets; the random start draw and the sowing error are the world's, unknown to it.
+        self.start_pose = believed_start_pose(s.field, self.scenario.robots[0])
         self.mission = build_missions(scenario, s.field)[self.robot_id]
         leg = self.mission.legs[0]
         # The band scores against the row as planted (the truth); the mission's leg is the farm's map of it.

@@ -220,7 +220,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     for spec in scenario.robots:
         rid = spec.id
         harnesses[rid] = OnboardHarness(
-            setup.robots[rid], missions[rid], setup.start_poses[rid], frame_source=frame_source(rid), clock=clock,
+            setup.robots[rid], missions[rid], setup.believed_start_poses[rid], frame_source=frame_source(rid), clock=clock,
             camera=setup.cameras[rid].model, hal_config=robot_hal_config(scenario, field_spec, spec),
             transport=scenario.transport, rng=setup.hal_rngs[rid], spraying=scenario.spraying, control=params,
             dispatched=plan is not None, turn_zone_m=fleet.layout.turn_zone_m if fleet is not None else None)

@@ -23,12 +23,21 @@ class SimSetup:
     world: World
     robots: dict = field(default_factory=dict)
     cameras: dict = field(default_factory=dict)
-    start_poses: dict[str, Pose2D] = field(default_factory=dict)
+    start_poses: dict[str, Pose2D] = field(default_factory=dict)  # the truth: where the world places each robot
+    # What each robot's on-board code believes at the start: its planned row's start with the nominal offsets.
+    believed_start_poses: dict[str, Pose2D] = field(default_factory=dict)
     hal_rngs: dict[str, np.random.Generator] = field(default_factory=dict)
     fleet_rng: np.random.Generator | None = None
 
     def close(self) -> None:
         self.world.close()
+
+
+def believed_start_pose(field_model: FieldModel, spec) -> Pose2D:
+    """The start pose a real robot would believe: the operator places it at the scenario's offsets from its row's
+    start, and all it knows of that row is the farm's map (the planned row), not where the row was planted."""
+    return row_pose(field_model.planned_rows[spec.start_row], spec.start_along_m, offset_m=spec.start_offset_m,
+                    heading_offset_rad=math.radians(spec.start_heading_deg))
 
 
 def build_sim(scenario: Scenario, field_spec: FieldSpec, *, seed: int | None = None, gui: bool = False,
@@ -50,6 +59,7 @@ def build_sim(scenario: Scenario, field_spec: FieldSpec, *, seed: int | None = N
         pose = row_pose(field_model.rows[spec.start_row], spec.start_along_m, offset_m=spec.start_offset_m,
                         heading_offset_rad=math.radians(spec.start_heading_deg))
         setup.start_poses[spec.id] = pose
+        setup.believed_start_poses[spec.id] = believed_start_pose(field_model, spec)
         setup.robots[spec.id] = world.add_robot(spec.id, pose, params=robot_params)
         setup.cameras[spec.id] = SimCamera(world, cam_spec.model(), params=cam_params, rng=rng)
     world.step(settle_steps)  # let the robots settle on their wheels before anything is measured

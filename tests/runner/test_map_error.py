@@ -50,3 +50,19 @@ def test_every_shipped_scenario_has_its_map_off_its_field(path):
     for row in rows:
         on_row = [(0.0, "r1", x, y) + (None,) * 7 + (row, 0.0, 0.0) for x, y in fm.rows[row].centerline[5:-5]]
         assert 0.002 < map_error_rms(fm, on_row) < 0.15, (path.stem, row)
+
+
+def test_on_board_start_pose_is_the_planned_row_start_not_the_planted_one(straight):
+    from agritwin.sim.field import row_pose
+    from agritwin.sim.setup import believed_start_pose
+
+    scenario, fm = straight
+    spec = scenario.robots[0]
+    believed = believed_start_pose(fm, spec)
+    on_map = row_pose(fm.planned_rows[spec.start_row], spec.start_along_m, offset_m=spec.start_offset_m,
+                      heading_offset_rad=np.radians(spec.start_heading_deg))
+    truth = row_pose(fm.rows[spec.start_row], spec.start_along_m, offset_m=spec.start_offset_m,
+                     heading_offset_rad=np.radians(spec.start_heading_deg))
+    assert believed == on_map
+    # The sowing error separates what the robot believes from where the world places it.
+    assert np.hypot(believed.x_m - truth.x_m, believed.y_m - truth.y_m) > 1e-3
