@@ -6,14 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class Pose2D:
-    """A pose on the field plane: x/y in local metres, yaw counter-clockwise from +x."""
-
-    x_m: float
-    y_m: float
-    yaw_rad: float
+# The pose lives in the model layer; re-exported here because some 30 modules and tests import it from types.
+from agritwin.model.pose import Pose2D  # noqa: F401
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import Mapping, Optional, Sequence
 
 from agritwin.errors import ProtocolError, bounded_reason, excerpt
-from agritwin.fleet.messages import Ack, Hello, Message, Mission, Reassign, Release, RowSpec, Telemetry
+from agritwin.fleet.messages import Ack, Assignment, Hello, Message, Reassign, Release, RowSpec, Telemetry
 
 STATUSES = ("online", "stale", "lost")
 
@@ -112,7 +112,7 @@ class CentralUnit:
         for rec in self.robots.values():
             rec.released = {r: now + self.params.release_horizon_s for r in self._unfinished(rec)
                             [:self.params.release_ahead_rows]}
-            msg = Mission(robot_id=rec.robot_id, seq=self._take_seq(rec), rows=tuple(self.rows[r] for r in rec.order),
+            msg = Assignment(robot_id=rec.robot_id, seq=self._take_seq(rec), rows=tuple(self.rows[r] for r in rec.order),
                           released=tuple(Release(r, t) for r, t in rec.released.items()), speed_mps=self.speed_mps,
                           headland_width_m=self.headland_width_m, offline_after_s=self.params.offline_after_s,
                           telemetry_rate_hz=self.params.telemetry_rate_hz)

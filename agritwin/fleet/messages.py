@@ -5,7 +5,7 @@ everything (size, JSON, version, type, the exact set of fields, each field's typ
 `ProtocolError` naming the field; a malformed message never raises anything else.
 
 Sequence numbers: each direction of each robot's link has its own sequence space. A robot numbers its Hello and
-Telemetry messages; the central unit numbers its Mission and Reassign messages to that robot. An Ack travels the
+Telemetry messages; the central unit numbers its Assignment and Reassign messages to that robot. An Ack travels the
 other way and names the sequence number it acknowledges; acks themselves are not acknowledged.
 """
 
@@ -98,8 +98,9 @@ class Telemetry:
 
 
 @dataclass(frozen=True)
-class Mission:
-    """A robot's whole assignment (a snapshot: it replaces any earlier one)."""
+class Assignment:
+    """A robot's whole assignment (a snapshot: it replaces any earlier one). On the wire its type is still
+    "mission"; the one Mission class is the on-board one (robot.mission.Mission) the robot builds from this."""
 
     robot_id: str
     seq: int
@@ -133,8 +134,8 @@ class Ack:
     sync_seq: int
 
 
-Message = Union[Hello, Telemetry, Mission, Reassign, Ack]
-_TYPES: dict[str, type] = {"hello": Hello, "telemetry": Telemetry, "mission": Mission, "reassign": Reassign,
+Message = Union[Hello, Telemetry, Assignment, Reassign, Ack]
+_TYPES: dict[str, type] = {"hello": Hello, "telemetry": Telemetry, "mission": Assignment, "reassign": Reassign,
                            "ack": Ack}
 _NAMES = {cls: name for name, cls in _TYPES.items()}
 
@@ -217,7 +218,7 @@ _SCHEMAS: dict[type, dict[str, Callable[[Any, str], Any]]] = {
                 "mode": _choice(MODES), "tank_broad_l": _float(lo=0.0), "tank_narrow_l": _float(lo=0.0),
                 "battery_pct": _float(lo=0.0, hi=100.0), "completed_rows": _list(_ROW),
                 "spray_events": _list(_object(SprayEvent))},
-    Mission: {"robot_id": _robot_id, "seq": _int(), "rows": _list(_object(RowSpec)),
+    Assignment: {"robot_id": _robot_id, "seq": _int(), "rows": _list(_object(RowSpec)),
               "released": _list(_object(Release)), "speed_mps": _float(lo=1e-9),
               "headland_width_m": _float(lo=0.0), "offline_after_s": _float(lo=0.0),
               "telemetry_rate_hz": _float(lo=1e-9)},

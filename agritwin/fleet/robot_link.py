@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from typing import Optional
 
 from agritwin.errors import ProtocolError
-from agritwin.fleet.messages import Ack, Hello, Message, Mission, Reassign, RowSpec, SprayEvent, Telemetry
+from agritwin.fleet.messages import Ack, Assignment, Hello, Message, Reassign, RowSpec, SprayEvent, Telemetry
 
 OFFLINE_POLICIES = ("hold", "continue_released")
 
@@ -55,7 +55,7 @@ class RobotLinkAgent:
     def __init__(self, robot_id: str, *, params: RobotLinkParams = RobotLinkParams()):
         self.robot_id = robot_id
         self.params = params
-        self.mission: Optional[Mission] = None
+        self.mission: Optional[Assignment] = None
         self.rows: dict[int, RowSpec] = {}
         self.order: list[int] = []
         self.released: dict[int, float] = {}
@@ -122,19 +122,19 @@ class RobotLinkAgent:
             self._ack_sent_s = msg.sent_s if self._ack_sent_s is None else max(self._ack_sent_s, msg.sent_s)
             self._sync_seq = max(self._sync_seq, msg.sync_seq)
             return
-        if not isinstance(msg, (Mission, Reassign)):
+        if not isinstance(msg, (Assignment, Reassign)):
             raise ProtocolError(f"type: a robot does not accept {type(msg).__name__} messages")
         self._acks.append(Ack(robot_id=self.robot_id, seq=msg.seq, sent_s=now, sync_seq=-1))
         if msg.seq <= self.applied_seq:
             return  # a duplicate: acknowledged again (our first ack may have been lost), not applied again
-        if isinstance(msg, Mission):
+        if isinstance(msg, Assignment):
             self._apply_mission(msg)
         else:
             self._pending[msg.seq] = msg
         while self.applied_seq + 1 in self._pending:
             self._apply_reassign(self._pending.pop(self.applied_seq + 1))
 
-    def _apply_mission(self, msg: Mission) -> None:
+    def _apply_mission(self, msg: Assignment) -> None:
         self.mission = msg
         self.rows = {r.row_id: r for r in msg.rows}
         self.order = [r.row_id for r in msg.rows]

@@ -9,7 +9,7 @@ from agritwin.fleet.central import CentralParams, CentralUnit, rows_from_plan
 from agritwin.fleet.fleet_metrics import fleet_metrics
 from agritwin.fleet.fleet_sim import FleetSimParams, simulate_fleet
 from agritwin.fleet.link import LinkParams
-from agritwin.fleet.messages import Ack, Hello, Mission, RowSpec
+from agritwin.fleet.messages import Ack, Assignment, Hello, RowSpec
 from agritwin.fleet.robot_link import RobotLinkParams
 
 ROBOTS = ("r1", "r2", "r3")
@@ -201,11 +201,11 @@ def test_central_refuses_unknown_robots_and_wrong_direction():
     c = CentralUnit(_assignments(), speed_mps=0.5, headland_width_m=3.0)
     c.start(0.0)
     c.receive(Hello(robot_id="r9", seq=0, stamp_s=0.0, applied_seq=-1), 1.0)
-    c.receive(Mission(robot_id="r1", seq=0, rows=(), released=(), speed_mps=1.0, headland_width_m=1.0,
+    c.receive(Assignment(robot_id="r1", seq=0, rows=(), released=(), speed_mps=1.0, headland_width_m=1.0,
                       offline_after_s=1.0, telemetry_rate_hz=1.0), 1.0)
     assert c.rejected == 2 and c.rejections[0].startswith("robot_id:") and c.rejections[1].startswith("type:")
     out = c.step(1.0)
-    assert sorted(m.robot_id for m in out if isinstance(m, Mission)) == list(ROBOTS)
+    assert sorted(m.robot_id for m in out if isinstance(m, Assignment)) == list(ROBOTS)
 
 
 def test_statuses_and_acks_carry_sync():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from agritwin.errors import ProtocolError
-from agritwin.fleet.messages import (Ack, Hello, Mission, Reassign, Release, RowSpec, SprayEvent, Telemetry,
+from agritwin.fleet.messages import (Ack, Assignment, Hello, Reassign, Release, RowSpec, SprayEvent, Telemetry,
                                      decode, encode)
 
 ROW = RowSpec(row_id=3, waypoints=((0.0, 0.75), (20.0, 0.75)))
@@ -15,7 +15,7 @@ MESSAGES = [
     Telemetry(robot_id="r1", seq=7, stamp_s=12.5, x_m=1.5, y_m=-2.0, heading_rad=0.1, row_id=3, progress_pct=42.0,
               mode="row", tank_broad_l=9.5, tank_narrow_l=8.0, battery_pct=77.0, completed_rows=(1, 2),
               spray_events=(SprayEvent(stamp_s=12.0, x_m=1.4, y_m=-2.0, tank="broad", volume_l=0.002),)),
-    Mission(robot_id="r1", seq=0, rows=(ROW,), released=(Release(3, 120.0),), speed_mps=0.5, headland_width_m=3.0,
+    Assignment(robot_id="r1", seq=0, rows=(ROW,), released=(Release(3, 120.0),), speed_mps=0.5, headland_width_m=3.0,
             offline_after_s=10.0, telemetry_rate_hz=1.0),
     Reassign(robot_id="r2", seq=4, add=(ROW,), revoke=(5, 6), released=()),
     Ack(robot_id="r1", seq=7, sent_s=12.6, sync_seq=0),

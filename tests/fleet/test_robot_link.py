@@ -3,7 +3,7 @@
 import pytest
 
 from agritwin.errors import ProtocolError
-from agritwin.fleet.messages import Ack, Mission, Reassign, Release, RowSpec, Telemetry
+from agritwin.fleet.messages import Ack, Assignment, Reassign, Release, RowSpec, Telemetry
 from agritwin.fleet.robot_link import RobotLinkAgent, RobotLinkParams
 
 
@@ -11,7 +11,7 @@ def _row(i):
     return RowSpec(row_id=i, waypoints=((0.0, 0.75 * i), (20.0, 0.75 * i)))
 
 
-MISSION = Mission(robot_id="r1", seq=0, rows=(_row(1), _row(2), _row(3)), released=(Release(2, 100.0),),
+MISSION = Assignment(robot_id="r1", seq=0, rows=(_row(1), _row(2), _row(3)), released=(Release(2, 100.0),),
                   speed_mps=0.5, headland_width_m=3.0, offline_after_s=10.0, telemetry_rate_hz=1.0)
 
 

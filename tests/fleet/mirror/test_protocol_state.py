@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from agritwin.errors import ProtocolError
-from agritwin.fleet.messages import Hello, Mission, SprayEvent, Telemetry, encode as encode_fleet
+from agritwin.fleet.messages import Assignment, Hello, SprayEvent, Telemetry, encode as encode_fleet
 from agritwin.fleet.mirror.field_layout import FieldLayout, RowLine
 from agritwin.fleet.mirror.protocol import CameraFrame, WorkReport, decode, encode
 from agritwin.fleet.mirror.state import MirrorState, StateParams
@@ -72,8 +72,8 @@ def test_malformed_messages_are_refused(raw, field):
 
 
 def test_the_mirror_takes_no_missions():
-    mission = Mission("r1", 0, (), (), 0.5, 3.0, 10.0, 1.0)
-    with pytest.raises(ProtocolError, match="Mission"):
+    mission = Assignment("r1", 0, (), (), 0.5, 3.0, 10.0, 1.0)
+    with pytest.raises(ProtocolError, match="Assignment"):
         decode(encode_fleet(mission))
 
 

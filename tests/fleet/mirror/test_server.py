@@ -7,7 +7,7 @@ import pytest
 from websockets.asyncio.client import connect
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 
-from agritwin.fleet.messages import Hello, Mission, encode as encode_fleet
+from agritwin.fleet.messages import Assignment, Hello, encode as encode_fleet
 from agritwin.fleet.mirror.protocol import CameraFrame, encode
 from agritwin.fleet.mirror.server import ServerParams
 
@@ -78,7 +78,7 @@ def test_bad_clients_are_refused_while_a_good_robot_reaches_the_browser(server):
             await ws.send(encode(telemetry("bad", seq=1)))  # before its hello
             await ws.send(encode(Hello("bad", 0, 0.0, -1)))
             await ws.send(encode(telemetry("good", seq=99)))  # in another robot's name
-            await ws.send(encode_fleet(Mission("bad", 1, (), (), 0.5, 3.0, 10.0, 1.0)))
+            await ws.send(encode_fleet(Assignment("bad", 1, (), (), 0.5, 3.0, 10.0, 1.0)))
             await ws.send(b"\xff\xfe binary junk")
             await ws.send(json.dumps({"v": 1, "type": "frame", "robot_id": "bad", "seq": 2, "stamp_s": 0.0,
                                       "jpeg_b64": "AAAA"}))
