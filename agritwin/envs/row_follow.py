@@ -23,6 +23,7 @@ from agritwin.robot.mission import Mission
 from agritwin.robot.odometry import WheelOdometer
 from agritwin.robot.vision import camera_guidance
 from agritwin.runner.onboard import drive_geometry
+from agritwin.runner.schedule import TickSchedule
 from agritwin.runner.simrun import build_missions
 from agritwin.scenario import Scenario, control_params, load_scenario
 from agritwin.sim.setup import believed_start_pose, build_sim
@@ -30,8 +31,6 @@ from agritwin.sim.world import robot_ground_transform
 from agritwin.types import Frame, Pose2D, RowGuidance
 
 DEFAULT_SCENARIO = "straight"
-# Clock ticks are compared with this slack, as the runner compares them (physics time is a sum of 1/240 s steps).
-_TICK_EPS_S = 1e-9
 N_FEATURES = 5
 
 
@@ -187,7 +186,8 @@ class RowFollowEnv(gym.Env):
         # The wheel encoders as the runner's HAL has them (50 Hz counts), integrated as the on-board robot does.
         self._encoders = DirectEncoders(SimEncoderParams(wheel_radius_m=self._robot.params.wheel_radius_m))
         self._odometer = WheelOdometer(drive_geometry(self._robot), self.start_pose)
-        self._next_cam, self._next_ctl = 0.0, 0.0
+        self._schedule = TickSchedule.from_rates(camera_fps=self.scenario.camera.fps,
+                                                 control_rate_hz=self.control_params.rate_hz)
         self._frame: Frame | None = None
         self._guidance: tuple[float, RowGuidance] | None = None
         self.episode += 1
@@ -260,18 +260,14 @@ class RowFollowEnv(gym.Env):
                   - self.dt_s * (rp.cross_track_per_m_s * abs(st.cte_m) + rp.heading_per_rad_s * abs(st.heading_error_rad))
                   - rp.per_damaged_plant * new_damage)
         terminated = self.band.left_sideways(st) or self.band.past_end(st)
-        truncated = self._t >= self.scenario.duration_s - _TICK_EPS_S
+        truncated = self._schedule.ended(self._t, self.scenario.duration_s)
         return self._observation(), float(reward), bool(terminated), bool(truncated), self._info(new_damage)
 
     def _tick(self) -> bool:
-        """The camera's and the loop's clocks at the current time, in the runner's order; True on a control tick."""
-        if self._t >= self._next_cam - _TICK_EPS_S:
+        """The camera's and the loop's ticks at the current time, on the runner's schedule; True on a control tick."""
+        if self._schedule.camera_due(self._t):
             self._cam_tick = (self._t, robot_ground_transform(self._setup.world, self._robot))
-            self._next_cam += 1.0 / self.scenario.camera.fps
-        if self._t >= self._next_ctl - _TICK_EPS_S:
-            self._next_ctl += self.dt_s
-            return True
-        return False
+        return self._schedule.control_due(self._t)
 
     # --- what the agent gets ------------------------------------------------------------------------------------
 

@@ -20,6 +20,7 @@ from agritwin.fleet.robot_link import RobotLinkParams
 from agritwin.hal.interfaces import ManualClock
 from agritwin.runner.fleet_run import FleetHarness, fleet_plan
 from agritwin.runner.onboard import OnboardHarness
+from agritwin.runner.schedule import TickSchedule
 from agritwin.robot.mission import Mission, RowLeg
 from agritwin.model.angles import wrap_angle
 from agritwin.model.trajectory import ROW_DONE_MARGIN_M, TRAJECTORY_COLUMNS, rows_done  # noqa: F401 (re-exported)
@@ -184,9 +185,8 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     records = {rid: RobotRecord(rid, CropDamage(fm, r.wheel_contact_points())) for rid, r in setup.robots.items()}
     row_lines = {r.index: r.centerline for r in fm.rows}
     t0_sim = world.time_s
-    cam_period = 1.0 / scenario.camera.fps
     ctl_period = 1.0 / params.rate_hz
-    next_cam, next_ctl = 0.0, 0.0
+    schedule = TickSchedule.from_rates(camera_fps=scenario.camera.fps, control_rate_hz=params.rate_hz)
     tick_pose: dict[str, tuple[float, np.ndarray]] = {}
     rendered: dict[str, Frame] = {}
     clock = ManualClock(0.0)
@@ -231,17 +231,16 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     interrupted = False
     t = 0.0
     try:
-        while t < duration - 1e-9:
-            if t >= next_cam - 1e-9:
+        while not schedule.ended(t, duration):
+            if schedule.camera_due(t):
                 for rid, robot in setup.robots.items():
                     tick_pose[rid] = (t, robot_ground_transform(world, robot))
-                next_cam += cam_period
-                if pool is not None and next_ctl < next_cam - 1e-9:
+                if pool is not None and schedule.control_takes_next_frame():
                     # The next control tick takes this frame: render it in the workers while physics steps on.
                     for rid in setup.robots:
                         if fleet is None or not fleet.failed(rid, t):
                             submit(rid)
-            if t >= next_ctl - 1e-9:
+            if schedule.control_due(t):
                 for rid, robot in setup.robots.items():
                     if fleet is not None:
                         fleet.robot_step(rid, t, loops[rid], harnesses[rid].estimated_pose(), truth=robot.pose())
@@ -255,7 +254,6 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                 clearance.update(setup.robots)
                 if observer is not None:
                     observer(t, view)
-                next_ctl += ctl_period
                 alive = [rid for rid in loops if fleet is None or not fleet.failed(rid, t)]
                 if all(loops[rid].done for rid in alive):
                     break
