@@ -37,7 +37,7 @@ from agritwin.scenario import load_field_spec  # noqa: E402
 from agritwin.sim.camera import SimCamera, look_transform  # noqa: E402
 from agritwin.sim.field import KIND_BROAD, KIND_CROP, KIND_NARROW, build_field  # noqa: E402
 from agritwin.sim.lighting import LightingSpec  # noqa: E402
-from agritwin.sim.spray_scoring import ScoringParams, Trajectory, score_spraying  # noqa: E402
+from agritwin.scoring.spray import ScoringParams, Trajectory, score_spraying  # noqa: E402
 from agritwin.sim.world import World  # noqa: E402
 from agritwin.types import Pose2D  # noqa: E402
 

@@ -27,7 +27,7 @@ from agritwin.model.trajectory import ROW_DONE_MARGIN_M, TRAJECTORY_COLUMNS, row
 from agritwin.runner.metrics import follow_stats, project_onto_polyline
 from agritwin.scenario import Scenario, control_params, robot_hal_config
 from agritwin.sim.crop_damage import CropDamage
-from agritwin.sim.spray_scoring import ScoringParams, Trajectory, score_spraying
+from agritwin.scoring.spray import ScoringParams, Trajectory, score_spraying
 from agritwin.sim.field import FieldModel
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.setup import build_sim

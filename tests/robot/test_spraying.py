@@ -15,7 +15,7 @@ from agritwin.robot.sprayer import NozzleParams, ScheduleParams, SpotSprayer, to
 from agritwin.robot.weed_tracker import TrackerParams, WeedTracker, detections_to_ground
 from agritwin.scenario import load_field_spec
 from agritwin.sim.field import KIND_BROAD, KIND_NARROW, build_field
-from agritwin.sim.spray_scoring import ScoringParams, Trajectory, score_spraying
+from agritwin.scoring.spray import ScoringParams, Trajectory, score_spraying
 from agritwin.types import Pose2D
 
 DEMO = "assets/fields/demo-6rows.yaml"

@@ -7,7 +7,7 @@ import pytest
 
 from agritwin.robot.sprayer import NozzleParams, SprayInterval
 from agritwin.sim.field import KIND_BROAD, KIND_CROP, KIND_NARROW, Plants
-from agritwin.sim.spray_scoring import ScoringParams, Trajectory, resample, score_spraying
+from agritwin.scoring.spray import ScoringParams, Trajectory, resample, score_spraying
 from agritwin.types import Pose2D
 
 # The four-section boom these cases were laid out on (the default boom has ten narrower sections).
