@@ -30,8 +30,12 @@ FOUR_SECTIONS = dict(section_lateral_m=(-0.32625, -0.22875, 0.22875, 0.32625), f
 
 
 def weedy_field(seed: int, density: float = 5.0):
+    # Rows planted as planned: these runs drive a scripted straight path along the row's start line, not the
+    # closed loop that follows the planted row (a sowing wobble would move the crop under the boom's band).
     spec = load_field_spec(DEMO, {"rows": {"length_m": 15.0}, "weeds": {"density_per_m2": density,
-                                                                          "patch_fraction": 0.5}})
+                                                                          "patch_fraction": 0.5},
+                                  "sowing": {"pass_offset_sd_m": 0, "pass_heading_sd_deg": 0,
+                                             "wobble_amplitude_m": 0}})
     return build_field(spec, rng=np.random.default_rng(seed), seed=seed)
 
 
