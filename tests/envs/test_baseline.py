@@ -1,3 +1,4 @@
+import pytest
 import gymnasium as gym
 import numpy as np
 
@@ -40,8 +41,12 @@ def test_baseline_follows_the_row_to_its_end_in_both_observation_modes(short_row
     image, features = results["image"], results["features"]
     assert image.row_completed and image.terminated and 55 <= image.steps <= 75
     assert image.cte_mean_abs_m < 0.03 and image.plants_damaged == 0
-    # The features mode hands the loop the navigation unit's result on the same frame: the same episode.
-    assert features == image
+    # The features mode hands the loop the navigation unit's result on the same frame, for the detection's centre
+    # row; in image mode the loop's prior may pick another detected row (5 of 61 frames here, near the row's end,
+    # where the detection holds spurious rows; the loop's jump gate then ignores them): nearly the same episode.
+    assert (features.steps, features.row_completed, features.terminated) == (image.steps, True, True)
+    assert features.episode_return == pytest.approx(image.episode_return, rel=0.01)
+    assert abs(features.cte_mean_abs_m - image.cte_mean_abs_m) < 0.0005 and features.plants_damaged == 0
 
 
 def test_baseline_policy_needs_a_rowfollow_env():
