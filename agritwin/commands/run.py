@@ -82,7 +82,7 @@ def run(args) -> int:
         result = None
         try:
             result = run_scenario(scenario, field_spec, seed=args.seed, duration_s=args.duration, progress=bar,
-                                  observer=observe if observers else None)
+                                  observer=observe if observers else None, winding_down=signals.wind_down)
         except KeyboardInterrupt:
             pass  # stopped before the run loop began: nothing recorded, said so in metrics.json below
         except BaseException:

@@ -152,7 +152,11 @@ def build_missions(scenario: Scenario, fm: FieldModel) -> dict[str, Mission]:
 def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[int] = None,
                  duration_s: Optional[float] = None,
                  progress: Optional[Callable[[float, float, float], None]] = None,
-                 observer: Optional[Callable[[float, RunView], None]] = None) -> RunResult:
+                 observer: Optional[Callable[[float, RunView], None]] = None,
+                 winding_down: Optional[Callable[[], None]] = None) -> RunResult:
+    """winding_down: called once the run loop has ended (normally or by KeyboardInterrupt), before the teardown and
+    the scoring; the CLI shields itself from further signals there, so a signal arriving then can no longer cut the
+    run's results short."""
     seed = scenario.seed if seed is None else seed
     duration = scenario.duration_s if duration_s is None else duration_s
     params = control_params(scenario)
@@ -267,6 +271,8 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        if winding_down is not None:
+            winding_down()
         wall = time.perf_counter() - wall0
         for h in harnesses.values():
             h.close()

@@ -36,10 +36,14 @@ class StopSignals:
         print(f"agritwin: {signal.Signals(signum).name} again: still writing the results, please wait",
               file=sys.stderr, flush=True)
 
+    def wind_down(self) -> None:
+        """From here on a signal no longer interrupts (the run is being torn down and its results put together)."""
+        self.shielded = True
+
     @contextmanager
     def shield(self):
         """From here on a signal no longer interrupts (the results are being put together and written)."""
-        self.shielded = True
+        self.wind_down()
         yield self
 
 

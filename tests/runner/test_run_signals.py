@@ -89,3 +89,23 @@ def test_kill_9_leaves_whole_lines_written_as_the_run_went(tmp_path):
     # A line cut in half by the kill is possible only at the very end.
     assert all(len(r) == len(TRAJECTORY_COLUMNS) for r in rows[:-1])
     assert not (out / "metrics.json").exists()  # no result claims to be complete
+
+
+def test_a_signal_while_the_run_winds_down_keeps_its_results(tmp_path):
+    """A Ctrl-C in the teardown after a normal finish (closing render workers, scoring) is noted, not raised: the
+    run's figures are kept and it is not marked interrupted."""
+    from agritwin.runner.simrun import run_scenario
+    from agritwin.runner.stop import stop_signals
+    from agritwin.scenario import load_scenario
+
+    path = tmp_path / "s.yaml"
+    path.write_text(SCENARIO)
+    scenario, field = load_scenario(path)
+    with stop_signals() as signals:
+        def wind_down():
+            signals.wind_down()
+            os.kill(os.getpid(), signal.SIGINT)
+
+        result = run_scenario(scenario, field, duration_s=1.0, winding_down=wind_down)
+    assert signals.received == 1 and not result.interrupted
+    assert result.metrics()["robots"]["r1"]["distance_m"] > 0
