@@ -125,10 +125,16 @@ def test_a_bad_trajectory_file_is_one_clear_error(tmp_path, capsys):
 
 
 def _one_error_line(capsys, argv) -> str:
-    assert main(argv) == 2
+    try:
+        status = main(argv)
+    except SystemExit as exc:  # the argument parser's own usage errors exit from inside main
+        status = exc.code
+    assert status == 2
     captured = capsys.readouterr()
     err = captured.err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("agritwin: error: ") and "Traceback" not in captured.err, err
+    # A usage mistake caught by the argument parser names the sub-command too ("agritwin mirror: error: ...").
+    assert len(err) == 1 and err[0].startswith(("agritwin: error: ", "agritwin mirror: error: ")) \
+        and "Traceback" not in captured.err, err
     return err[0]
 
 
@@ -157,8 +163,8 @@ def test_bad_replay_files_and_options_are_one_clear_error(live_run, tmp_path, ca
         (odd / "metrics.json").write_text(text)
         assert says in _one_error_line(capsys, base + ["--replay", str(odd / "trajectory.csv")])
     assert "--replay-speed" in _one_error_line(capsys, base + ["--replay-speed", "nan"])
-    assert "--seed: must be >= 0" in _one_error_line(capsys, base + ["--seed", "-1"])
-    assert "port must be in 0..65535" in _one_error_line(capsys, ["mirror", "--port", "99999", "--no-twin"])
+    assert "--seed: a seed must be in 0..2^63-1" in _one_error_line(capsys, base + ["--seed", "-1"])
+    assert "--port: a TCP port is 0..65535" in _one_error_line(capsys, ["mirror", "--port", "99999", "--no-twin"])
     assert "not found" in _one_error_line(capsys, ["mirror", "--field", str(tmp_path / "missing.yaml")])
 
 
