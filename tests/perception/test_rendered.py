@@ -37,7 +37,9 @@ def errors(request):
     from agritwin.sim.world import World
 
     elevation, density = request.param
-    spec = load_field_spec("assets/fields/demo-6rows.yaml", {"weeds": {"density_per_m2": density}})
+    # Planted as planned: the truth here is the row's nominal line y = ROW_Y_M.
+    spec = load_field_spec("assets/fields/demo-6rows.yaml", {"weeds": {"density_per_m2": density}, "sowing": {
+        "pass_offset_sd_m": 0, "pass_heading_sd_deg": 0, "wobble_amplitude_m": 0}})
     field = build_field(spec, rng=np.random.default_rng(0), seed=0)
     world = World(field, LightingSpec(sun_elevation_deg=elevation))
     model = CameraModel()
