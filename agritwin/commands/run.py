@@ -112,7 +112,8 @@ def run(args) -> int:
     print(summary(metrics, out))
     if recorder is not None:
         size = args.record.stat().st_size
-        print(f"recording: {args.record} ({size / 1e6:.2f} MB, {recorder.images} camera frames)")
+        fleet = f", {recorder.fleet_messages} fleet messages" if recorder.fleet_messages else ""
+        print(f"recording: {args.record} ({size / 1e6:.2f} MB, {recorder.images} camera frames{fleet})")
     if client is not None:
         print(f"mirror: {client.sent} messages sent, {client.dropped} dropped" +
               (f" ({client.error})" if client.error else ""))

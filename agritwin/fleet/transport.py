@@ -9,6 +9,8 @@ the WebSocket transport lives in agritwin.fleet.ws_transport.
 
 from __future__ import annotations
 
+from collections import deque
+from dataclasses import dataclass
 from typing import Mapping, Protocol
 
 from agritwin.errors import ProtocolError, bounded_reason
@@ -17,6 +19,18 @@ from agritwin.fleet.messages import Message, decode, encode
 
 # Rejection reasons kept for inspection; the count goes on past this.
 MAX_REJECTION_LOG = 100
+# The newest messages an endpoint sent and received, for an observer reading them at every control tick (the
+# run's recorder): hundreds of ticks' worth of traffic, and bounded, so a long run without one holds no growing log.
+JOURNAL_LENGTH = 4096
+
+
+@dataclass(frozen=True)
+class Traffic:
+    """One message through an endpoint: when, which way ("sent" or "received"), and its bytes on the wire."""
+
+    stamp_s: float
+    direction: str
+    wire: str
 
 
 class Transport(Protocol):
@@ -31,19 +45,32 @@ class _Endpoint:
     def __init__(self) -> None:
         self.rejected = 0
         self.rejections: list[str] = []
+        self.journal: deque[Traffic] = deque(maxlen=JOURNAL_LENGTH)
+        self.journaled = 0  # messages ever journaled: a reader keeps its count to take only the new ones
+
+    def _note(self, now: float, direction: str, wire) -> None:
+        self.journal.append(Traffic(now, direction, wire if isinstance(wire, str) else bytes(wire).decode()))
+        self.journaled += 1
+
+    def traffic_since(self, count: int) -> list[Traffic]:
+        """The messages journaled after the first `count` (those still held: at most JOURNAL_LENGTH)."""
+        new = min(self.journaled - count, len(self.journal))
+        return list(self.journal)[len(self.journal) - new:] if new > 0 else []
 
     def _reject(self, reason: str) -> None:
         self.rejected += 1
         if len(self.rejections) < MAX_REJECTION_LOG:
             self.rejections.append(bounded_reason(reason))
 
-    def _decode_all(self, payloads: list) -> list[Message]:
+    def _decode_all(self, payloads: list, now: float) -> list[Message]:
         out = []
         for payload in payloads:
             try:
                 out.append(decode(payload))
             except ProtocolError as exc:
                 self._reject(str(exc))
+                continue
+            self._note(now, "received", payload)
         return out
 
 
@@ -56,10 +83,12 @@ class RobotEndpoint(_Endpoint):
         self.link = link
 
     def send(self, msg: Message, now: float) -> None:
-        self.link.uplink.send(encode(msg), now)
+        wire = encode(msg)
+        self._note(now, "sent", wire)
+        self.link.uplink.send(wire, now)
 
     def poll(self, now: float) -> list[Message]:
-        return self._decode_all(self.link.downlink.poll(now))
+        return self._decode_all(self.link.downlink.poll(now), now)
 
 
 class CentralEndpoint(_Endpoint):
@@ -73,8 +102,11 @@ class CentralEndpoint(_Endpoint):
         link = self.links.get(msg.robot_id)
         if link is None:
             raise ProtocolError(f"robot_id: no link to robot {msg.robot_id!r}")
-        link.downlink.send(encode(msg), now)
+        wire = encode(msg)
+        self._note(now, "sent", wire)
+        link.downlink.send(wire, now)
 
     def poll(self, now: float) -> list[Message]:
-        return self._decode_all([p for robot_id in sorted(self.links) for p in self.links[robot_id].uplink.poll(now)])
+        return self._decode_all([p for robot_id in sorted(self.links) for p in self.links[robot_id].uplink.poll(now)],
+                                now)
 

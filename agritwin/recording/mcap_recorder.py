@@ -11,11 +11,16 @@ Frames: `map` is the field frame (x along the rows, metres), `<robot>/base_link`
   imu, gps/fix             sensor_msgs/Imu, NavSatFix   the HAL's samples (robots with a `hal:` only)
   rows_detected            visualization_msgs/MarkerArray  the row the navigation unit reported (base_link)
   sprays                   visualization_msgs/MarkerArray  each spray's ground footprint, coloured by tank
-and `/tf` (map → every robot), `/planted_rows` (the rows as planted, once at the start, map frame).
+  weeds_detected           visualization_msgs/MarkerArray  the robot's weed tracks at each frame (map frame, where
+                                                           the robot believes they are), namespace = tank(s)
+  fleet/sent, fleet/received  agritwin_msgs/FleetMessage   fleet runs: every protocol message the robot sent
+                                                           (retransmissions too) and received, JSON as on the wire
+and `/tf` (map → every robot), `/planted_rows` and `/planted_weeds` (the truth, once at the start, map frame).
 """
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from typing import Optional
@@ -28,8 +33,13 @@ from agritwin.recording.ros2_msgs import definition
 JPEG_QUALITY = 85
 DETECTED_ROW_SPAN_M = (-0.5, 2.0)  # drawn along the reported row, behind and ahead of the robot
 ROW_LINE_WIDTH_M = 0.03
-TANK_COLOURS = {"herbicide": (1.0, 0.3, 0.1, 0.7), "fungicide": (0.2, 0.4, 1.0, 0.7)}
+# The tanks are named for the weed class they treat (robot/sprayer.py NozzleParams.tanks, weed_tracker.KINDS).
+TANK_COLOURS = {"broad": (1.0, 0.3, 0.1, 0.7), "narrow": (0.2, 0.4, 1.0, 0.7)}
 OTHER_TANK_COLOUR = (0.8, 0.8, 0.1, 0.7)
+MIXED_TRACK_COLOUR = (0.8, 0.2, 0.9, 0.7)  # a track given both herbicides
+UNCONFIRMED_ALPHA = 0.3  # a track not yet handed to the sprayer (too few hits) is drawn faint
+WEED_MARKER_HEIGHT_M = 0.02
+PLANTED_WEED_KINDS = {1: "broad", 2: "narrow"}  # sim.field KIND_BROAD, KIND_NARROW
 NS_PER_S = 1_000_000_000
 
 
@@ -70,7 +80,8 @@ def _marker(t: float, frame: str, ns: str, mid: int, kind: int, *, points=(), po
     }
 
 
-LINE_STRIP, CUBE = 4, 1
+LINE_STRIP, CUBE, CYLINDER = 4, 1, 3
+DELETEALL = 3
 _T, _X, _Y, _YAW, _OFFSET, _HEADING, _SPEED, _YAW_RATE = 0, 2, 3, 4, 5, 6, 8, 9
 
 
@@ -93,8 +104,11 @@ class McapRecorder:
         self._sprays_done: dict[str, int] = {}
         self._imu_done: dict[str, float] = {}
         self._fix_done: dict[str, float] = {}
+        self._weeds_shown: dict[str, int] = {}  # how many tracks the last weeds_detected message held
+        self._traffic_seen: dict[str, int] = {}
         self._started = False
         self.images = 0
+        self.fleet_messages = 0
 
     def _write(self, topic: str, datatype: str, msg: dict, t: float) -> None:
         schema = self._schemas.get(datatype)
@@ -129,11 +143,14 @@ class McapRecorder:
                           "covariance": [0.0] * 36}}, t)
             self._write(f"/{rid}/cmd_vel", "geometry_msgs/Twist",
                         {"linear": _vec(s[_SPEED]), "angular": _vec(z=s[_YAW_RATE])}, t)
-            self._frame(rid, view.frames.get(rid))
+            if self._frame(rid, view.frames.get(rid)):
+                self._weed_tracks(t, rid, harness)
             if s[_OFFSET] is not None:
                 self._detected_row(t, rid, s[_OFFSET], s[_HEADING])
             self._hal_samples(rid, harness)
             self._sprays(t, rid, harness)
+        if view.fleet is not None:
+            self._fleet_traffic(view.fleet)
         if transforms:
             self._write("/tf", "tf2_msgs/TFMessage", {"transforms": transforms}, t)
 
@@ -142,19 +159,63 @@ class McapRecorder:
                            points=[(float(x), float(y), 0.0) for x, y in row.centerline],
                            scale=(ROW_LINE_WIDTH_M, 0, 0)) for row in field.rows]
         self._write("/planted_rows", "visualization_msgs/MarkerArray", {"markers": markers}, t)
+        p = field.plants
+        weeds = [_marker(t, "map", PLANTED_WEED_KINDS[int(k)], i, CYLINDER,
+                         pose=_pose(float(p.xy[i, 0]), float(p.xy[i, 1]), 0.0, WEED_MARKER_HEIGHT_M / 2),
+                         scale=(2 * float(p.radius_m[i]), 2 * float(p.radius_m[i]), WEED_MARKER_HEIGHT_M),
+                         colour=TANK_COLOURS[PLANTED_WEED_KINDS[int(k)]])
+                 for i, k in enumerate(p.kind) if int(k) in PLANTED_WEED_KINDS]
+        if weeds:
+            self._write("/planted_weeds", "visualization_msgs/MarkerArray", {"markers": weeds}, t)
 
-    def _frame(self, rid: str, frame) -> None:
+    def _frame(self, rid: str, frame) -> bool:
+        """Record the robot's newest frame if it is new; True when it was."""
         if frame is None or self._last_frame.get(rid) == frame.stamp_s:
-            return
+            return False
         self._last_frame[rid] = frame.stamp_s
         ok, jpeg = cv2.imencode(".jpg", cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR),
                                 [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
-        if not ok:
+        if ok:
+            self._write(f"/{rid}/camera/image/compressed", "sensor_msgs/CompressedImage",
+                        {"header": _header(frame.stamp_s, f"{rid}/camera"), "format": "jpeg", "data": jpeg.tobytes()},
+                        frame.stamp_s)
+            self.images += 1
+        return True
+
+    def _weed_tracks(self, t: float, rid: str, harness) -> None:
+        """The weed tracks after the robot's tracker took this frame, replacing the previous set (DELETEALL first):
+        namespace and colour by the tank(s) the sprayer would use, faint until confirmed."""
+        if harness.spray is None:
             return
-        self._write(f"/{rid}/camera/image/compressed", "sensor_msgs/CompressedImage",
-                    {"header": _header(frame.stamp_s, f"{rid}/camera"), "format": "jpeg", "data": jpeg.tobytes()},
-                    frame.stamp_s)
-        self.images += 1
+        tracker = harness.spray.tracker
+        tracks = tracker.tracks
+        if not tracks and not self._weeds_shown.get(rid):
+            return
+        markers = [{**_marker(t, "map", "", 0, 0), "action": DELETEALL}]
+        for tr in tracks:
+            tanks = tr.kinds
+            colour = TANK_COLOURS.get(tanks[0], OTHER_TANK_COLOUR) if len(tanks) == 1 else MIXED_TRACK_COLOUR
+            if tr.hits < tracker.params.min_hits:
+                colour = colour[:3] + (UNCONFIRMED_ALPHA,)
+            d = 2 * tr.radius_m
+            markers.append({**_marker(t, "map", "+".join(tanks), tr.id, CYLINDER,
+                                      pose=_pose(float(tr.xy[0]), float(tr.xy[1]), 0.0, WEED_MARKER_HEIGHT_M / 2),
+                                      scale=(d, d, WEED_MARKER_HEIGHT_M), colour=colour),
+                            "text": f"{tr.kind} ({tr.hits} hits)"})
+        self._weeds_shown[rid] = len(tracks)
+        self._write(f"/{rid}/weeds_detected", "visualization_msgs/MarkerArray", {"markers": markers}, t)
+
+    def _fleet_traffic(self, fleet) -> None:
+        """Every message each robot's endpoint sent or received since the last tick, at the time it did."""
+        for rid, endpoint in fleet.endpoints.items():
+            seen = self._traffic_seen.get(rid, 0)
+            for tr in endpoint.traffic_since(seen):
+                body = json.loads(tr.wire)
+                self._write(f"/{rid}/fleet/{tr.direction}", "agritwin_msgs/FleetMessage",
+                            {"header": _header(tr.stamp_s, rid), "type": str(body.get("type", "")),
+                             "seq": int(body.get("seq", -1)), "json": tr.wire}, tr.stamp_s)
+                self.fleet_messages += 1
+            self._traffic_seen[rid] = endpoint.journaled
 
     def _detected_row(self, t: float, rid: str, offset: float, heading: float) -> None:
         # The row passes through (0, offset) in the robot's frame, pointing `heading` to the left of its x axis.
@@ -164,8 +225,11 @@ class McapRecorder:
                     colour=(1.0, 0.9, 0.0, 1.0))]}, t)
 
     def _hal_samples(self, rid: str, harness) -> None:
-        imu: Optional[object] = getattr(harness, "last_imu", None)
-        if imu is not None and self._imu_done.get(rid) != imu.stamp_s:
+        """The IMU samples and GPS fixes the HAL gave the robot this tick (a list each: every sample since the last
+        read), each at its own stamp."""
+        for imu in getattr(harness, "last_imu", None) or ():
+            if imu.stamp_s <= self._imu_done.get(rid, -math.inf):
+                continue
             self._imu_done[rid] = imu.stamp_s
             unknown = [-1.0] + [0.0] * 8  # no orientation estimate (REP 145)
             self._write(f"/{rid}/imu", "sensor_msgs/Imu", {
@@ -173,8 +237,9 @@ class McapRecorder:
                 "orientation_covariance": unknown, "angular_velocity": _vec(*imu.gyro_radps),
                 "angular_velocity_covariance": [0.0] * 9, "linear_acceleration": _vec(*imu.accel_mps2),
                 "linear_acceleration_covariance": [0.0] * 9}, imu.stamp_s)
-        fix = getattr(harness, "last_fix", None)
-        if fix is not None and self._fix_done.get(rid) != fix.stamp_s:
+        for fix in getattr(harness, "last_fix", None) or ():
+            if fix.stamp_s <= self._fix_done.get(rid, -math.inf):
+                continue
             self._fix_done[rid] = fix.stamp_s
             self._write(f"/{rid}/gps/fix", "sensor_msgs/NavSatFix", {
                 "header": _header(fix.stamp_s, f"{rid}/gps"),

@@ -63,6 +63,16 @@ _MSGS: dict[str, tuple[str, tuple[str, ...]]] = {
          "builtin_interfaces/Duration", "geometry_msgs/Point", "sensor_msgs/CompressedImage",
          "visualization_msgs/UVCoordinate", "visualization_msgs/MeshFile")),
     "visualization_msgs/MarkerArray": ("visualization_msgs/Marker[] markers\n", ("visualization_msgs/Marker",)),
+    # Ours: one fleet-protocol message (docs/fleet.md) as a robot sent or received it. The type and seq are copied
+    # out of the JSON so Foxglove can filter and plot on them (`/r1/fleet/sent{type=="telemetry"}.seq`).
+    "agritwin_msgs/FleetMessage": (
+        "# stamp: simulated time the robot sent or received it; frame_id: the robot's id\n"
+        "std_msgs/Header header\n"
+        "# hello, telemetry, mission, reassign or ack\n"
+        "string type\n"
+        "int64 seq\n"
+        "# the message exactly as it was on the wire (JSON, protocol version in \"v\")\n"
+        "string json\n", ("std_msgs/Header",)),
 }
 
 
