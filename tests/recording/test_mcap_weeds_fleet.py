@@ -2,6 +2,7 @@
 the fleet messages the robots sent and received."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -16,6 +17,19 @@ from agritwin.runner.simrun import run_scenario
 from agritwin.scenario import load_scenario
 
 TANK_NAMESPACES = {"broad", "narrow", "broad+narrow"}
+LAYOUT = Path(__file__).resolve().parents[2] / "examples" / "foxglove" / "agritwin-r1.json"
+
+
+def _layout_topics() -> set[str]:
+    """Every topic the Foxglove layout shows (3D panel topics, the image, plot paths, raw messages)."""
+    panels = json.loads(LAYOUT.read_text())["configById"]
+    topics = set()
+    for pid, cfg in panels.items():
+        topics |= set(cfg.get("topics", {}))
+        topics |= {cfg[k] for k in ("topicPath",) if k in cfg}
+        topics |= {cfg.get("imageMode", {}).get("imageTopic")} - {None}
+        topics |= {p["value"].split(".")[0] for p in cfg.get("paths", [])}
+    return topics
 
 
 def _record(tmp_path, name: str, duration_s: float, **changes) -> dict[str, list]:
@@ -53,6 +67,8 @@ def test_weedy_run_records_planted_and_detected_weeds_by_tank(tmp_path):
     assert all(d.markers[0].action == DELETEALL for _, _, d in detected)
     assert tracks and all(m.type == CYLINDER and m.ns in TANK_NAMESPACES for m in tracks)
     assert all(m.text.split(" ")[0] in ("broad", "narrow") for m in tracks)
+    fleet_topics = {t for t in _layout_topics() if "/fleet/" in t}
+    assert fleet_topics and _layout_topics() - fleet_topics <= set(topics)
     # Tracks seen twice are confirmed (opaque) and handed to the sprayer; the last frames hold some.
     assert any(m.color.a == pytest.approx(TANK_COLOURS["broad"][3]) for m in detected[-1][2].markers[1:])
 
@@ -79,3 +95,4 @@ def test_fleet_run_records_each_robots_messages_as_on_the_wire(tmp_path):
         # These robots dead-reckon on a gyro through their HAL: every IMU sample is recorded once, in order.
         imu = [d.header.stamp.sec + d.header.stamp.nanosec * 1e-9 for _, _, d in topics[f"/{rid}/imu"]]
         assert len(imu) > 10 and imu == sorted(set(imu))
+    assert {t for t in _layout_topics() if "/fleet/" in t} <= set(topics)
