@@ -28,7 +28,12 @@ def fleet_metrics(central: CentralUnit, *, links: Optional[Mapping[str, DuplexLi
                   "lost": sent - len(rec.seen_seqs)}
         for k, v in counts.items():
             totals[k] += v
+        # Handovers: rows the central unit took from this robot for another, and rows it gave this robot.
+        handed = sum(1 for e in central.events if e.kind == "revoke" and e.robot_id == robot_id
+                     and e.detail.startswith("to "))
+        taken = sum(1 for e in central.events if e.kind == "reassign" and e.robot_id == robot_id)
         robots[robot_id] = {"status": rec.status, "rows_completed": len(rec.completed), "rows_assigned": len(rec.order),
+                            "rows_handed_over": handed, "rows_taken_over": taken,
                             "idle_s": round(_idle_s(rec.telemetry, fleet_end), 3), "messages": counts}
     completions = central.completed_by
     done = [r for r in central.rows if completions.get(r)]

@@ -129,7 +129,9 @@ def summary(metrics: dict, out_dir: Path) -> str:
 
 
 def fleet_summary(metrics: dict) -> list[str]:
-    """The fleet block of the console summary: rows, coverage, messages, and the robots the central unit lost."""
+    """The fleet block of the console summary: rows, coverage, messages; per robot its status (as the central unit
+    last judged it), the rows it reported done of those it was given and the handovers; and the robots the central
+    unit lost (silent past lost_after_s: their rows go to the others) apart from those only stale (silent a while)."""
     fleet = metrics.get("fleet")
     if fleet is None:
         return []
@@ -140,7 +142,14 @@ def fleet_summary(metrics: dict) -> list[str]:
              f"{fleet['coverage_fraction'] * 100:.0f} %, makespan {makespan}; messages {msgs['sent']} sent, "
              f"{msgs['lost']} lost, {fleet.get('rejected', 0)} rejected"]
     robots = fleet.get("robots", {})
-    lost = [f"{rid} ({r['status']}, {r['rows_completed']}/{r['rows_assigned']} rows)"
-            for rid, r in robots.items() if r.get("status") != "online"]
-    lines.append("lost robots: " + (", ".join(lost) if lost else "none"))
+    for rid, r in robots.items():
+        moves = [f"{r[k]} {label}" for k, label in (("rows_taken_over", "taken over"),
+                                                    ("rows_handed_over", "handed to others")) if r.get(k)]
+        lines.append(f"  {rid:<6} {r['status']:<7} {r['rows_completed']}/{r['rows_assigned']} rows reported done"
+                     + (f" ({', '.join(moves)})" if moves else "") + f", idle {r.get('idle_s', 0.0):.0f} s")
+    lost = [f"{rid} ({r['rows_completed']}/{r['rows_assigned']} rows)"
+            for rid, r in robots.items() if r.get("status") == "lost"]
+    stale = [rid for rid, r in robots.items() if r.get("status") == "stale"]
+    lines.append("lost robots: " + (", ".join(lost) if lost else "none")
+                 + (f"; silent but not lost: {', '.join(stale)}" if stale else ""))
     return lines

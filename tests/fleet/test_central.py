@@ -173,6 +173,9 @@ def test_robot_that_never_returns_is_lost_and_others_finish_its_rows():
     m = fleet_metrics(c)
     assert m["rows"]["completed"] == m["rows"]["total"] == 12 and m["rows"]["reassigned"] == 3
     assert m["robots"]["r2"]["status"] == "lost"
+    # Per robot: r2's three rows handed over, and taken over by the others.
+    assert m["robots"]["r2"]["rows_handed_over"] == 3 and m["robots"]["r2"]["rows_taken_over"] == 0
+    assert sum(m["robots"][r]["rows_taken_over"] for r in ("r1", "r3")) == 3
 
 
 def test_deterministic_from_the_seed():

@@ -31,13 +31,20 @@ def test_scale_bar_is_a_round_fifth_of_the_map():
     assert _scale_bar_m(17.0) == 2.0 and _scale_bar_m(120.0) == 20.0 and _scale_bar_m(4.0) == 0.5
 
 
-def test_fleet_block_names_the_lost_robots():
+def test_fleet_block_gives_each_robots_rows_and_handovers_and_names_the_lost_robots():
     metrics = {"fleet": {"rows": {"total": 12, "completed": 9, "driven": 9, "driven_twice": 1, "reassigned": 2},
                          "messages": {"sent": 100, "lost": 30}, "coverage_fraction": 0.75, "makespan_s": None,
                          "rejected": 0,
-                         "robots": {"r1": {"status": "online", "rows_completed": 5, "rows_assigned": 5},
-                                    "r2": {"status": "lost", "rows_completed": 1, "rows_assigned": 3}}}}
+                         "robots": {"r1": {"status": "online", "rows_completed": 5, "rows_assigned": 5,
+                                           "rows_handed_over": 0, "rows_taken_over": 2, "idle_s": 12.4},
+                                    "r2": {"status": "lost", "rows_completed": 1, "rows_assigned": 1,
+                                           "rows_handed_over": 2, "rows_taken_over": 0, "idle_s": 0.0},
+                                    "r3": {"status": "stale", "rows_completed": 3, "rows_assigned": 3,
+                                           "rows_handed_over": 0, "rows_taken_over": 0, "idle_s": 3.0}}}}
     block = fleet_summary(metrics)
     assert block[0].startswith("fleet: 9/12 rows reported done (9 driven, 1 twice, 2 handed over), coverage 75 %")
-    assert block[1] == "lost robots: r2 (lost, 1/3 rows)"
+    assert block[1] == "  r1     online  5/5 rows reported done (2 taken over), idle 12 s"
+    assert block[2] == "  r2     lost    1/1 rows reported done (2 handed to others), idle 0 s"
+    assert block[3] == "  r3     stale   3/3 rows reported done, idle 3 s"
+    assert block[4] == "lost robots: r2 (1/1 rows); silent but not lost: r3"
     assert fleet_summary({}) == []
