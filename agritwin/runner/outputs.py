@@ -139,8 +139,13 @@ def fleet_summary(metrics: dict) -> list[str]:
     makespan = f"{fleet['makespan_s']:.0f} s" if fleet.get("makespan_s") is not None else "not finished"
     lines = [f"fleet: {rows['completed']}/{rows['total']} rows reported done ({rows.get('driven', '?')} driven, "
              f"{rows.get('driven_twice', 0)} twice, {rows['reassigned']} handed over), coverage "
-             f"{fleet['coverage_fraction'] * 100:.0f} %, makespan {makespan}; messages {msgs['sent']} sent, "
-             f"{msgs['lost']} lost, {fleet.get('rejected', 0)} rejected"]
+             f"{fleet['coverage_fraction'] * 100:.0f} %, makespan {makespan}; robots' messages {msgs['sent']} sent, "
+             f"{msgs['lost']} never arrived, {fleet.get('rejected', 0)} rejected"]
+    link = fleet.get("link")
+    if link:
+        # The robots' count is of distinct messages (retransmitted until acknowledged); the link's of transmissions.
+        up, down = link["uplink"], link["downlink"]
+        lines[0] += (f"; link lost {up['lost']}/{up['sent']} transmissions up, {down['lost']}/{down['sent']} down")
     robots = fleet.get("robots", {})
     for rid, r in robots.items():
         moves = [f"{r[k]} {label}" for k, label in (("rows_taken_over", "taken over"),

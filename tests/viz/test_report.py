@@ -43,8 +43,12 @@ def test_fleet_block_gives_each_robots_rows_and_handovers_and_names_the_lost_rob
                                            "rows_handed_over": 0, "rows_taken_over": 0, "idle_s": 3.0}}}}
     block = fleet_summary(metrics)
     assert block[0].startswith("fleet: 9/12 rows reported done (9 driven, 1 twice, 2 handed over), coverage 75 %")
+    assert "robots' messages 100 sent, 30 never arrived, 0 rejected" in block[0] and "link" not in block[0]
     assert block[1] == "  r1     online  5/5 rows reported done (2 taken over), idle 12 s"
     assert block[2] == "  r2     lost    1/1 rows reported done (2 handed to others), idle 0 s"
     assert block[3] == "  r3     stale   3/3 rows reported done, idle 3 s"
     assert block[4] == "lost robots: r2 (1/1 rows); silent but not lost: r3"
+    link = {"uplink": {"sent": 642, "lost": 56}, "downlink": {"sent": 588, "lost": 49}}
+    metrics["fleet"]["link"] = link
+    assert fleet_summary(metrics)[0].endswith("; link lost 56/642 transmissions up, 49/588 down")
     assert fleet_summary({}) == []
