@@ -10,16 +10,25 @@ centre row: the strips pipeline and the pencil fail in different ways, so agreem
 centre row's lean (|dx/dy| over the lower part of the frame: a robot driving along its row sees its own row nearly
 upright, so a strongly leaning one is more often a wrong row or a wrong direction), and the rows' convergence (the
 frame height over the height of their vanishing point, from how the rows' slopes change across the frame: a
-camera looking ahead over a field sees rows converge; parallel or diverging rows are more often a false lattice).
+camera looking ahead over a field sees rows converge; parallel or diverging rows are more often a false lattice),
+and (issue 14, round 3) the centre row's stability: the share of re-detections on perturbed inputs (another
+vegetation index, another row band, the paper's pipeline, ...; `row_fallback.py`) that find the same row.
+
+The field weights live in `confidence_field.json` next to this module, written by
+`benchmarks/nav_confidence_cv.py --write-weights` (re-run it after any change to the detector).
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off", "agreement", "lean", "converge")
+FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off", "agreement", "lean", "converge",
+                 "stability")
+FIELD_WEIGHTS_PATH = Path(__file__).with_name("confidence_field.json")
 MAX_ROWS_FEATURE = 6.0
 MAX_LEAN = 2.0  # |dx/dy|; beyond it a row lies closer to horizontal than to upright
 CONVERGE_RANGE = (-1.0, 2.0)  # frame heights over vanishing-point height; clipped so a stray row cannot dominate
@@ -30,10 +39,16 @@ NEWTON_STEPS = 50
 
 @dataclass(frozen=True)
 class ConfidenceParams:
-    """bias and weights (order of FEATURE_NAMES) of the logistic model; chosen by `benchmarks/nav_cv.py`."""
+    """bias and weights (order of FEATURE_NAMES) of the logistic model; chosen by `benchmarks/nav_confidence_cv.py`.
+    perturbations: the names (`row_fallback.PERTURBATIONS`) of the re-detections whose agreement with the centre
+    row is the stability feature; none: stability 0 and no extra cost. grid: the model of the strips/grid
+    detector's confidence, used by method "auto" to choose between the detectors (None: auto keeps the pencil's
+    contrast rule)."""
 
     bias: float = 0.0
     weights: tuple[float, ...] = (0.0,) * len(FEATURE_NAMES)
+    perturbations: tuple[str, ...] = ()
+    grid: ConfidenceParams | None = None
 
     def __post_init__(self):
         # Weights stored for an older feature list would silently pair with the wrong features.
@@ -42,10 +57,32 @@ class ConfidenceParams:
                              f"got {len(self.weights)}")
 
 
-def confidence_features(det) -> np.ndarray:
-    """The features of a RowDetection (a fixed-length float vector, FEATURE_NAMES order)."""
+def load_confidence(path: Path = FIELD_WEIGHTS_PATH) -> ConfidenceParams:
+    """The ConfidenceParams stored as JSON ({"bias", "weights", "perturbations", "grid": {...} | null})."""
+    try:
+        data = json.loads(Path(path).read_text())
+        return _from_dict(data)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"confidence weights {path}: {exc}") from None
+
+
+def _from_dict(d: dict) -> ConfidenceParams:
+    return ConfidenceParams(bias=float(d["bias"]), weights=tuple(float(v) for v in d["weights"]),
+                            perturbations=tuple(str(v) for v in d.get("perturbations", ())),
+                            grid=_from_dict(d["grid"]) if d.get("grid") else None)
+
+
+def confidence_dict(p: ConfidenceParams) -> dict:
+    """The JSON form `load_confidence` reads."""
+    return {"bias": round(p.bias, 6), "weights": [round(v, 6) for v in p.weights],
+            "perturbations": list(p.perturbations), "grid": confidence_dict(p.grid) if p.grid else None}
+
+
+def confidence_features(det, *, stability: float = 0.0) -> np.ndarray:
+    """The features of a RowDetection (a fixed-length float vector, FEATURE_NAMES order); stability from
+    `row_fallback.stability` (0 when not measured)."""
     if det.center is None:
-        return np.array([0.0, 0.0, det.cover, 0.0, 1.0, 0.0, 0.0, 0.0])
+        return np.array([0.0, 0.0, det.cover, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
     y_bottom = det.height_px - 1.0
     y_up = (1.0 - LEAN_REGION_FRAC) * y_bottom
     x_bottom = np.array([r.x_at(y_bottom) for r in det.rows])
@@ -60,7 +97,7 @@ def confidence_features(det) -> np.ndarray:
         converge = float(np.polyfit(x_bottom, slopes, 1)[0]) * det.height_px
     return np.array([det.support, det.contrast, det.cover, min(len(det.rows), MAX_ROWS_FEATURE) / MAX_ROWS_FEATURE,
                      min(off, 1.0), det.agreement, min(abs(float(slopes[c])), MAX_LEAN),
-                     float(np.clip(converge, *CONVERGE_RANGE))])
+                     float(np.clip(converge, *CONVERGE_RANGE)), float(stability)])
 
 
 def calibrated(features: np.ndarray, params: ConfidenceParams) -> float:

@@ -13,8 +13,8 @@ import cv2
 import numpy as np
 from numba import njit
 
-from agritwin.perception.confidence import (ConfidenceParams, calibrated, center_agreement, confidence_features,
-                                            row_contrast)
+from agritwin.perception import row_fallback
+from agritwin.perception.confidence import ConfidenceParams, center_agreement, load_confidence, row_contrast
 from agritwin.perception.greenness import GreennessParams, binarize, excess_green
 from agritwin.perception.hough import HoughParams, hough_lines
 from agritwin.perception.pencil import PencilParams, RowPrior, detect_pencil, row_polynomial
@@ -29,8 +29,8 @@ class RowParams:
     """All parameters of the row detector, one dataclass per stage (the paper's k, G_T, D_T, strip count and Hough
     angle range live in `greenness`, `strips` and `hough`).
 
-    method: "auto" runs "grid" and "pencil" and keeps the pencil's rows when their contrast beats the grid's by
-    auto_margin; "pencil" the perspective detector (`pencil.py`); "grid" the strips → Hough → row grid pipeline;
+    method: "auto" runs "grid" and "pencil" and keeps the more confident one when `confidence.grid` holds the grid's
+    model (`row_fallback.choose`), else the pencil's rows when their contrast beats the grid's by auto_margin; "pencil" the perspective detector (`pencil.py`); "grid" the strips → Hough → row grid pipeline;
     "paper" the paper's pipeline alone (strips → Hough, one straight row per line). confidence: the calibrated
     model that turns a detection's features into its confidence (all weights 0: the share of strips / height
     bands where the centre row was seen, uncalibrated)."""
@@ -131,8 +131,7 @@ FIELD_PARAMS = RowParams(
     method="pencil",
     pencil=PencilParams(index="exg", threshold="otsu", band_frac=0.2, converge_max=1.1, own_depth_power=3.0,
                         lattice_depth_power=1.0, slant_penalty=1.0, own_prior_weight=0.03),
-    confidence=ConfidenceParams(bias=-0.4655, weights=(1.6669, -0.4173, -2.1621, -0.1059, -2.2063, 0.0, -2.6304,
-                                                       0.7388)))
+    confidence=load_confidence())  # confidence_field.json, from benchmarks/nav_confidence_cv.py --write-weights
 
 
 def _check_rgb(rgb) -> np.ndarray:
@@ -160,12 +159,15 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
         # Both detectors; the pencil's answer when its lattice holds clearly more contrast on its own mask.
         exg = excess_green(rgb)
         grid, pencil = _strip_rows(rgb, p, exg=exg), _pencil_rows(rgb, p, prior, exg=exg)
+        if p.confidence.grid is not None:
+            # Each detection by its own calibrated confidence (row_fallback.py).
+            return row_fallback.choose(rgb, pencil, grid, p, detect_rows)
         det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
         det = replace(det, agreement=center_agreement(grid, pencil))
     else:
         raise ValueError(f"RowParams.method must be 'auto', 'pencil', 'grid' or 'paper', got {p.method!r}")
     if any(p.confidence.weights):
-        det = replace(det, confidence=calibrated(confidence_features(det), p.confidence))
+        det = row_fallback.scored(rgb, det, p, detect_rows, p.confidence)
     return det
 
 
