@@ -160,7 +160,8 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
         exg = excess_green(rgb)
         grid, pencil = _strip_rows(rgb, p, exg=exg), _pencil_rows(rgb, p, prior, exg=exg)
         if p.confidence.grid is not None:
-            # Each detection by its own calibrated confidence (row_fallback.py).
+            # Each detection by its own calibrated confidence (row_fallback.py), the grid as method "grid" has it.
+            grid = _strip_rows(rgb, replace(p, method="grid"), exg=exg)
             return row_fallback.choose(rgb, pencil, grid, p, detect_rows)
         det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
         det = replace(det, agreement=center_agreement(grid, pencil))
