@@ -1,10 +1,12 @@
 """The field setting's confidence on the shared CRDLD photos (skipped without the data sets).
 
-The issue's rule (of the detections with confidence ≥ 0.5, ≥ 95 % own-row hits) is not reached: no confidence
-built from these features ranks well enough (held out: docs/navigation.md). What is guarded here is what holds:
-the confidence is a calibrated probability of an own-row hit (its mean matches the hit rate) and it ranks hits
-above misses (AUC), and the confident detections are right more often than the rest. The weights come from
-benchmarks/nav_cv.py --fit-confidence on these photos, so this guards the stored constants and the detector.
+The issue's rule (of the detections with confidence ≥ 0.5, ≥ 95 % own-row hits) is not reached: held out, 68.3 %
+of the confident detections are own-row hits (docs/navigation.md, "Confidence"). What is guarded here is what
+holds: the confidence is a calibrated probability of an own-row hit (its mean matches the hit rate), it ranks hits
+above misses (AUC), and the confident detections are right more often than the rest and at least PRECISION_FLOOR
+of the time. The weights come from benchmarks/nav_confidence_cv.py --write-weights on these photos, so this
+guards the stored weights and the detector (in sample). Every second photo (sorted by number) keeps it short: each
+frame costs the detection and its stability re-detections.
 """
 
 import importlib.util
@@ -20,7 +22,9 @@ DATASETS = Path(os.environ.get("AGRITWIN_DATASETS", REPO.parent / "shared" / "da
 CRDLD = DATASETS / "crdld-shared"
 TOOLS = DATASETS.parent / "tools"
 CALIBRATION_TOLERANCE = 0.05
-AUC_FLOOR = 0.65  # measured 0.683 (this photo set, FIELD_PARAMS of round 2; 0.70 in round 1)
+AUC_FLOOR = 0.70  # measured 0.730 on every second photo (FIELD_PARAMS with stability; 0.766 on all 250)
+PRECISION_FLOOR = 0.68  # measured 0.708 of 89 confident photos (0.727 of 165 on all 250)
+PHOTO_STEP = 2
 
 pytestmark = pytest.mark.skipif(not (CRDLD / "label").is_dir() or not (TOOLS / "crdld.py").is_file(),
                                 reason=f"no CRDLD photos at {CRDLD}")
@@ -42,7 +46,7 @@ def test_confidence_is_calibrated_on_crdld_shared():
     nav = _module("nav_cv", REPO / "benchmarks" / "nav_cv.py")
     truth = _module("crdld_tool", TOOLS / "crdld.py").truth
     conf, hits = [], []
-    for path in sorted((CRDLD / "label").glob("*.jpg")):
+    for path in sorted((CRDLD / "label").glob("*.jpg"), key=lambda f: int(f.stem))[::PHOTO_STEP]:
         gt = truth(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE))
         if gt is None:
             continue
@@ -57,3 +61,4 @@ def test_confidence_is_calibrated_on_crdld_shared():
     assert auc >= AUC_FLOOR
     confident = conf >= 0.5
     assert hits[confident].mean() > hits[~confident].mean()
+    assert hits[confident].mean() >= PRECISION_FLOOR
