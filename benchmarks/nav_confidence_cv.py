@@ -215,10 +215,18 @@ def main() -> int:
         return 2
     cv2.setNumThreads(1)
     if args.cache is not None and args.cache.is_file():
-        with np.load(args.cache) as z:
-            data = {k: z[k] for k in z.files}
-        data["names"] = [str(n) for n in data["names"]]
-        if str(data.pop("truth")) != args.truth:
+        try:
+            with np.load(args.cache) as z:
+                data = {k: z[k] for k in z.files}
+            data["names"] = [str(n) for n in data["names"]]
+            cached_truth = str(data.pop("truth"))
+        except (OSError, ValueError, KeyError) as exc:
+            print(f"nav_confidence_cv: cannot read cache {args.cache}: {exc}", file=sys.stderr)
+            return 2
+        if data["names"] != list(PERTURBATIONS):
+            print(f"nav_confidence_cv: {args.cache} holds other perturbations; delete it", file=sys.stderr)
+            return 2
+        if cached_truth != args.truth:
             print(f"nav_confidence_cv: {args.cache} holds another --truth", file=sys.stderr)
             return 2
     else:
@@ -254,7 +262,11 @@ def main() -> int:
         grid_params = ConfidenceParams(bias=float(gw[0]), weights=tuple(float(v) for v in gw[1:]))
         params = ConfidenceParams(bias=float(w[0]), weights=tuple(float(v) for v in w[1:]),
                                   perturbations=tuple(data["names"][c] for c in chosen), grid=grid_params)
-        args.write_weights.write_text(json.dumps(confidence_dict(params), indent=1) + "\n")
+        try:
+            args.write_weights.write_text(json.dumps(confidence_dict(params), indent=1) + "\n")
+        except OSError as exc:
+            print(f"nav_confidence_cv: cannot write {args.write_weights}: {exc}", file=sys.stderr)
+            return 2
         print(f"wrote {args.write_weights} ({args.ship} fit on all {len(y)} photos; perturbations "
               f"{', '.join(params.perturbations) or 'none'})")
     if args.speed:

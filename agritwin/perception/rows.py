@@ -30,7 +30,8 @@ class RowParams:
     angle range live in `greenness`, `strips` and `hough`).
 
     method: "auto" runs "grid" and "pencil" and keeps the more confident one when `confidence.grid` holds the grid's
-    model (`row_fallback.choose`), else the pencil's rows when their contrast beats the grid's by auto_margin; "pencil" the perspective detector (`pencil.py`); "grid" the strips → Hough → row grid pipeline;
+    model (`row_fallback.choose`), else the pencil's rows when their contrast beats the grid's by auto_margin;
+    "pencil" the perspective detector (`pencil.py`); "grid" the strips → Hough → row grid pipeline;
     "paper" the paper's pipeline alone (strips → Hough, one straight row per line). confidence: the calibrated
     model that turns a detection's features into its confidence (all weights 0: the share of strips / height
     bands where the centre row was seen, uncalibrated)."""
@@ -158,11 +159,12 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
     elif p.method == "auto":
         # Both detectors; the pencil's answer when its lattice holds clearly more contrast on its own mask.
         exg = excess_green(rgb)
-        grid, pencil = _strip_rows(rgb, p, exg=exg), _pencil_rows(rgb, p, prior, exg=exg)
+        pencil = _pencil_rows(rgb, p, prior, exg=exg)
         if p.confidence.grid is not None:
             # Each detection by its own calibrated confidence (row_fallback.py), the grid as method "grid" has it.
-            grid = _strip_rows(rgb, replace(p, method="grid"), exg=exg)
-            return row_fallback.choose(rgb, pencil, grid, p, detect_rows)
+            return row_fallback.choose(rgb, pencil, _strip_rows(rgb, replace(p, method="grid"), exg=exg), p,
+                                       detect_rows)
+        grid = _strip_rows(rgb, p, exg=exg)
         det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
         det = replace(det, agreement=center_agreement(grid, pencil))
     else:
