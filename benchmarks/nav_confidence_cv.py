@@ -2,7 +2,7 @@
 
 Usage: .venv/bin/python benchmarks/nav_confidence_cv.py [--datasets DIR] [--folds 5] [--fold-seed 14]
        [--max-perturbations 4] [--truth scorer|start0.9] [--write-weights [PATH]] [--ship probability|precision]
-       [--cache FILE.npz] [--speed]
+       [--cache FILE.npz] [--speed] [--stumps ROUNDS ...]
 For every CRDLD photo the field detector (`FIELD_PARAMS`, its confidence switched off) runs once, the grid
 detector once, and once more on each perturbation of `row_fallback.PERTURBATIONS`; a perturbation "votes" when
 its re-detection has a row on the centre row. The label is the own-row hit of `nav_cv.py` (the detected centre row
@@ -66,7 +66,8 @@ def harvest(root: Path, truth_kind: str) -> dict:
     grid_p = replace(base, method="grid")
     names = list(PERTURBATIONS)
     sp = StabilityParams()
-    out = {"names": names, "feat": [], "own": [], "grid_feat": [], "grid_own": [], "votes": []}
+    out = {"names": names, "feat": [], "own": [], "grid_feat": [], "grid_own": [], "votes": [], "own_scorer": [],
+           "offset_frac": []}
     for i in sorted(int(f.stem) for f in (folder / "label").glob("*.jpg")):
         label = cv2.imread(str(folder / "label" / f"{i}.jpg"), cv2.IMREAD_GRAYSCALE)
         gt, gt_scorer = _truth_from(label, crdld_truth, truth_kind), crdld_truth(label)
@@ -85,7 +86,17 @@ def harvest(root: Path, truth_kind: str) -> dict:
         out["grid_feat"].append(confidence_features(grid))
         out["grid_own"].append(grid.center is not None and nav_cv._crdld_hit(grid.center, gt))
         out["votes"].append(votes)
+        out["own_scorer"].append(det.center is not None and nav_cv._crdld_hit(det.center, gt_scorer))
+        out["offset_frac"].append(_offset_frac(det, gt))
     return {k: (np.array(v, float) if k != "names" else v) for k, v in out.items()}
+
+
+def _offset_frac(det, gt) -> float:
+    """Mean |x| offset of the centre row from the true one along the traced part, in the truth's row spacings."""
+    if det.center is None:
+        return float("inf")
+    pts, _, _, spacing = gt
+    return float(np.mean(np.abs(np.asarray(det.center.x_at(pts[:, 0].astype(float))) - pts[:, 1]))) / spacing
 
 
 def auc(score, y) -> float:
@@ -159,6 +170,43 @@ def nested(data: dict, *, k: int, seed: int, max_n: int) -> dict:
     return {"held": held, "picks": picks}
 
 
+STUMP_QUANTILES = np.linspace(0.05, 0.95, 15)
+STUMP_SHRINKAGE = 0.1
+
+
+def fit_stumps(x: np.ndarray, y: np.ndarray, *, rounds: int) -> tuple[float, list]:
+    """Gradient-boosted stumps (logistic loss, Newton steps, candidate cuts at feature quantiles): a small
+    non-linear rival to the logistic model, tried and not kept (docs/navigation.md)."""
+    rate = float(np.clip(y.mean(), 1e-3, 1 - 1e-3))
+    f0 = float(np.log(rate / (1 - rate)))
+    score = np.full(len(y), f0)
+    cuts = [np.unique(np.quantile(x[:, j], STUMP_QUANTILES)) for j in range(x.shape[1])]
+    stumps = []
+    for _ in range(rounds):
+        p = 1.0 / (1.0 + np.exp(-score))
+        g, h = y - p, p * (1 - p)
+        best = None
+        for j in range(x.shape[1]):
+            for t in cuts[j]:
+                left = x[:, j] <= t
+                gl, hl, gr, hr = g[left].sum(), h[left].sum() + 1.0, g[~left].sum(), h[~left].sum() + 1.0
+                gain = gl * gl / hl + gr * gr / hr
+                if best is None or gain > best[0]:
+                    best = (gain, j, t, STUMP_SHRINKAGE * gl / hl, STUMP_SHRINKAGE * gr / hr)
+        _, j, t, vl, vr = best
+        score += np.where(x[:, j] <= t, vl, vr)
+        stumps.append((j, t, vl, vr))
+    return f0, stumps
+
+
+def stumps_prob(model, x: np.ndarray) -> np.ndarray:
+    f0, stumps = model
+    score = np.full(len(x), f0)
+    for j, t, vl, vr in stumps:
+        score += np.where(x[:, j] <= t, vl, vr)
+    return 1.0 / (1.0 + np.exp(-score))
+
+
 def report(conf: np.ndarray, y: np.ndarray, name: str) -> str:
     sure = conf >= CONFIDENT
     prec = float(np.mean(y[sure])) if sure.any() else float("nan")
@@ -205,6 +253,8 @@ def main() -> int:
     parser.add_argument("--ship", choices=("probability", "precision"), default="probability",
                         help="which fit --write-weights stores")
     parser.add_argument("--speed", action="store_true", help="also time the stability re-detections")
+    parser.add_argument("--stumps", type=int, nargs="*", default=[],
+                        help="also score boosted stumps on all votes with these round counts (outer folds only)")
     args = parser.parse_args()
     root = args.datasets or nav_cv.datasets_root()
     if not (root / "crdld-shared" / "label").is_dir():
@@ -236,6 +286,13 @@ def main() -> int:
     y, gy = data["own"].astype(bool), data["grid_own"].astype(bool)
     print(f"{len(y)} CRDLD photos (truth: {args.truth}); own-row hits: pencil {y.mean():.3f}, grid {gy.mean():.3f}, "
           f"either {np.mean(y | gy):.3f}; {args.folds} outer folds by photo, seed {args.fold_seed}")
+    miss = ~y
+    print(f"  misses a whole row off (centre row more than half a spacing from the true one): "
+          f"{int(np.sum(miss & (data['offset_frac'] > 0.5)))} of {int(miss.sum())}")
+    if args.truth != "scorer":
+        ys = data["own_scorer"].astype(bool)
+        print(f"  against the scorer's truth: own-row hits {ys.mean():.3f}; scorer misses that are hits here "
+              f"{int(np.sum(~ys & y))}, scorer hits that are misses here {int(np.sum(ys & ~y))}")
     for j, name in enumerate(data["names"]):
         v = data["votes"][:, j].astype(bool)
         print(f"  vote {name:10s} share {v.mean():.2f}, hits when it agrees {y[v].mean() if v.any() else 0:.3f}, "
@@ -254,6 +311,13 @@ def main() -> int:
         print(f"  auto ({kind} models): own-row hit {auto_hit.mean():.3f} (pencil alone {y.mean():.3f}, grid alone "
               f"{gy.mean():.3f}), grid chosen on {pick_grid.mean():.2f} of photos")
         print("  " + report(auto_conf, auto_hit.astype(bool), f"auto ({kind})"))
+    for rounds in args.stumps:
+        x = np.column_stack([data["feat"], data["votes"], data["votes"].mean(axis=1)])
+        f = folds(len(y), k=args.folds, seed=args.fold_seed)
+        conf = np.zeros(len(y))
+        for j in range(args.folds):
+            conf[f == j] = stumps_prob(fit_stumps(x[f != j], y[f != j], rounds=rounds), x[f == j])
+        print(report(conf, y, f"stumps, {rounds} rounds, all votes"))
     if args.write_weights is not None:
         chosen = choose_perturbations(data["feat"], data["votes"], y, max_n=args.max_perturbations,
                                       seed=args.fold_seed)
