@@ -163,7 +163,7 @@ def open_sim_hal(config: HalConfig, *, transport: Transport, rng: np.random.Gene
                         on_spray=lambda mask, open_ms: on_spray_s(mask, open_ms / MS_PER_S))
     imu_rng, gps_rng = rng.spawn(2)
     if transport == "firmware":
-        from .sim_firmware import EncoderParams, open_firmware_hal   # starts a process: only when asked for
+        from .sim_firmware import open_firmware_hal   # starts a process: only when asked for
 
         scale = max_wheel_speed_mps / PERMILLE
         gps = (SimGps(sim_gps_params(config.spec("gps")), origin=config.origin_wgs84.origin(), rng=gps_rng)
@@ -171,7 +171,7 @@ def open_sim_hal(config: HalConfig, *, transport: Transport, rng: np.random.Gene
         feed, devices, closers = open_firmware_hal(
             imu=sim_imu_params(config.spec("imu")), gps=gps, rng=imu_rng, clock=clock,
             on_drive=lambda left, right: on_drive_mps(left * scale, right * scale), on_spray_s=on_spray_s,
-            encoders=EncoderParams(wheel_radius_m=wheel_radius_m, ticks_per_rev=encoders.ticks_per_rev),
+            encoders=SimEncoderParams(wheel_radius_m=wheel_radius_m, ticks_per_rev=encoders.ticks_per_rev),
             max_wheel_speed_mps=max_wheel_speed_mps)
         return Hal(camera=SourceCamera(frame_source), sim_feeds=[feed], closers=closers, **devices)
     imu = DirectImu(sim_imu_params(config.spec("imu")), rng=imu_rng) if has_imu else None

@@ -2,7 +2,8 @@
 
 The world side is `feed(truth)`, as for the Python `SimBoard`: the truth becomes what the chips physically sense
 (the same bias and white noise as the Python IMU model, not quantised: the chips' register models quantise),
-the wheel encoders' cumulative ticks, and the GPS receiver's NMEA bytes onto the board's Serial1; the harness
+the wheel encoders' cumulative ticks (counted from the wheels' true rotation, slip included, as `sim_encoders`
+counts them for the other transports), and the GPS receiver's NMEA bytes onto the board's Serial1; the harness
 then runs the AVR up to the truth's time and the wheel PWM it reads back is handed to the world's `on_drive`.
 The robot side is the usual host driver (`ArduinoBoard` and its views) on the harness's pseudo-terminal.
 """
@@ -10,12 +11,9 @@ The robot side is the usual host driver (`ArduinoBoard` and its views) on the ha
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Callable, Optional
 
 import numpy as np
-
-from agritwin.types import Frame
 
 from .board import (STANDARD_GRAVITY_MPS2, ArduinoBoard, BoardDrive, BoardEncoders, BoardGps, BoardImu, BoardSprayer,
                     DriveParams)
@@ -23,24 +21,14 @@ from .protocol import SPRAY_MAX_MS
 from .firmware_board import FirmwareBoard, FirmwareParams, SensorInput
 from .port import ReconnectingPort
 from .samples import TruthState
+from .sim_encoders import SimEncoderParams, encoder_counts
 from .sim_gps import SimGps
 from .sim_imu import SimImuParams
 
-ENCODER_TICKS_PER_REV = 1024      # protocol v3: a 256-line encoder read x4
 # The harness is stepped once this much world time has gathered (each step is a round trip through two processes
 # and a pty, which costs more than the physics step): the board's 100 Hz IMU period, so every IMU sample still sees
 # fresh truth; a DRIVE frame waits at most this long before the board reads it (a USB serial link's latency).
 FIRMWARE_STEP_S = 0.01
-
-
-@dataclass(frozen=True)
-class EncoderParams:
-    """Wheel geometry for the encoder ticks (the simulated agribot's defaults: agritwin.sim.robot.RobotParams)."""
-
-    wheel_radius_m: float = 0.15
-    # Skid steering: the wheels turn as if the track were 0.75 m x 1.07 (RobotParams.effective_track_m).
-    effective_track_m: float = 0.8025
-    ticks_per_rev: int = ENCODER_TICKS_PER_REV
 
 
 def sensed(truth: TruthState, *, params: SimImuParams, rng: np.random.Generator) -> SensorInput:
@@ -58,7 +46,7 @@ def sensed(truth: TruthState, *, params: SimImuParams, rng: np.random.Generator)
 
 class FirmwareSimBoard:
     def __init__(self, board: FirmwareBoard, *, imu: SimImuParams, rng: np.random.Generator,
-                 gps: Optional[SimGps] = None, encoders: EncoderParams = EncoderParams(),
+                 gps: Optional[SimGps] = None, encoders: SimEncoderParams = SimEncoderParams(),
                  on_drive: Optional[Callable[[int, int], None]] = None,
                  on_spray_s: Optional[Callable[[int, float], None]] = None, step_s: float = FIRMWARE_STEP_S) -> None:
         self.board = board
@@ -70,27 +58,20 @@ class FirmwareSimBoard:
         self.on_spray_s = on_spray_s
         self.step_s = step_s
         self._t_s = 0.0
-        self._t_wheels_s = 0.0
-        self._wheel_m = [0.0, 0.0]
         self._drive = (0, 0)
         self._valves = 0
 
     def feed(self, truth: TruthState) -> None:
-        dt_s = truth.stamp_s - self._t_wheels_s
-        if dt_s <= 0:
-            return
-        half = self.encoders.effective_track_m / 2.0
-        for i, side in enumerate((-1.0, 1.0)):
-            self._wheel_m[i] += (truth.speed_mps + side * truth.yaw_rate_radps * half) * dt_s
-        self._t_wheels_s = truth.stamp_s
         dt_s = truth.stamp_s - self._t_s
         if dt_s < self.step_s - 1e-9:
             return
-        per_m = self.encoders.ticks_per_rev / (2.0 * math.pi * self.encoders.wheel_radius_m)
         if self.gps is not None:
             self.board.send_gps(self.gps.feed(truth))
-        pins = self.board.step(dt_s, sensed(truth, params=self.imu, rng=self.rng),
-                               left_ticks=round(self._wheel_m[0] * per_m), right_ticks=round(self._wheel_m[1] * per_m))
+        # The encoders count the wheels' own rotation, as the world rolled them (with the skid-steer slip), not the
+        # body's motion: a count made up from speed and yaw rate through the nominal track would be exactly the
+        # odometry model the robot dead-reckons with, and the board's odometry better than any real robot's.
+        left, right = encoder_counts(truth, params=self.encoders)
+        pins = self.board.step(dt_s, sensed(truth, params=self.imu, rng=self.rng), left_ticks=left, right_ticks=right)
         self._t_s = truth.stamp_s
         drive = (pins.left_permille, pins.right_permille)
         if drive != self._drive:
@@ -119,7 +100,7 @@ class FirmwareSimBoard:
 def open_firmware_hal(*, imu: SimImuParams, gps: Optional[SimGps], rng: np.random.Generator,
                       clock: Callable[[], float], on_drive: Callable[[int, int], None],
                       on_spray_s: Callable[[int, float], None], max_wheel_speed_mps: float,
-                      encoders: EncoderParams = EncoderParams(), params: FirmwareParams = FirmwareParams()):
+                      encoders: SimEncoderParams = SimEncoderParams(), params: FirmwareParams = FirmwareParams()):
     """(sim_feed, devices, closers) for a robot whose board runs the firmware: the world feeds sim_feed, the
     on-board code holds the host driver's views (devices: imu, gps, encoders, drive, sprayer)."""
     board = FirmwareBoard(params)
@@ -132,4 +113,4 @@ def open_firmware_hal(*, imu: SimImuParams, gps: Optional[SimGps], rng: np.rando
     return sim, devices, [host, sim]
 
 
-__all__ = ["EncoderParams", "FirmwareSimBoard", "open_firmware_hal", "sensed"]
+__all__ = ["FirmwareSimBoard", "open_firmware_hal", "sensed"]
