@@ -62,18 +62,52 @@ class Rig:
         self.fw.close()
 
 
-@pytest.fixture
-def rig(firmware_built):
-    r = Rig(firmware_built)
-    yield r
-    r.close()
+@pytest.fixture(scope="module")
+def session(firmware_built):
+    """One board, booted once, through every scene in turn; each test checks what its scene recorded. The held bus
+    comes last (it resets the board). Returns {scene: what it saw}."""
+    rig = Rig(firmware_built)
+    seen = {}
+    try:
+        rig.advance(0.3)                     # boot and sensor set-up
+        rig.imu.read()
+        rig.encoder_frames.clear()
+        # IMU at rest on the bench while the wheels turn: 700 ticks/s forward on the left, 300 back on the right
+        rig.advance(1.0, ticks_per_step=(7, -3))
+        seen["imu"] = (rig.imu.read(), rig.host.status)
+        frames = list(rig.encoder_frames)
+        fed = rig.ticks
+        rig.advance(0.1, ticks_per_step=(-7, 3))       # reversing counts back down
+        seen["encoders"] = (frames, fed, rig.encoder_frames[-1])
+
+        frame = bytearray(encode_frame(MsgType.DRIVE, 0, DRIVE_STRUCT.pack(700, 700)))
+        frame[-1] ^= 0xFF                    # CRC broken
+        rig.host.port.write(bytes(frame))
+        ignored = rig.advance(1.0)
+        status = rig.host.status
+        obeyed = rig.advance(0.2, drive=(700, -700))   # the same command, intact, is obeyed
+        seen["corrupted"] = (ignored, status, obeyed[-1][1])
+
+        driven = rig.advance(0.5, drive=(500, -300))
+        last_drive_s = rig.t_s - 0.1 + STEP_S          # the last DRIVE went out one period before the end
+        silent = rig.advance(0.7, step_s=0.002)
+        seen["watchdog"] = (driven[-1][1], last_drive_s, silent)
+
+        rig.advance(0.3, drive=(600, 600))
+        rig.imu.read()
+        hold_s = rig.t_s
+        first = rig.advance(1.0, drive=(600, 600), bus_held=True)
+        second = rig.advance(0.8, drive=(600, 600), bus_held=True)
+        held_imu, held_status = rig.imu.read(), rig.host.status
+        rig.advance(0.5, drive=(600, 600))                 # released
+        seen["held_bus"] = (hold_s, first, second, held_imu, held_status, rig.imu.read(), rig.fw.pins)
+    finally:
+        rig.close()
+    return seen
 
 
-def test_imu_frames_at_100_hz_within_one_lsb_of_the_truth(rig):
-    rig.advance(0.3)                     # boot and sensor set-up
-    rig.imu.read()
-    rig.advance(1.0)
-    samples = rig.imu.read()
+def test_imu_frames_at_100_hz_within_one_lsb_of_the_truth(session):
+    samples, status = session["imu"]
     assert 99 <= len(samples) <= 101
     periods = [b.board_time_us - a.board_time_us for a, b in zip(samples, samples[1:])]
     assert abs(statistics.mean(periods) - 10_000) < 50 and max(periods) - min(periods) < 1_000
@@ -83,99 +117,79 @@ def test_imu_frames_at_100_hz_within_one_lsb_of_the_truth(rig):
         for got, want_g in zip(s.accel_mps2, TRUTH.specific_force_g):
             assert abs(got - want_g * STANDARD_GRAVITY_MPS2) <= ACCEL_LSB_MPS2
         assert abs(s.temperature_c - TRUTH.temperature_c) <= 1.0 / 280.0
-    assert rig.host.status is not None and rig.host.status.imu_ok
+    assert status is not None and status.imu_ok
 
 
-def test_a_corrupted_drive_frame_is_counted_not_obeyed(rig):
-    rig.advance(0.3)
-    frame = bytearray(encode_frame(MsgType.DRIVE, 0, DRIVE_STRUCT.pack(700, 700)))
-    frame[-1] ^= 0xFF                    # CRC broken
-    rig.host.port.write(bytes(frame))
-    steps = rig.advance(1.0)
-    assert all(p.left_permille == 0 and p.right_permille == 0 for _, p in steps)
-    assert rig.host.status.rx_bad_frames == 1 and rig.host.status.watchdog_stopped
-    steps = rig.advance(0.2, drive=(700, -700))   # the same command, intact, is obeyed
-    pins = steps[-1][1]
+def test_a_corrupted_drive_frame_is_counted_not_obeyed(session):
+    ignored, status, pins = session["corrupted"]
+    assert all(p.left_permille == 0 and p.right_permille == 0 for _, p in ignored)
+    assert status.rx_bad_frames == 1 and status.watchdog_stopped
     assert abs(pins.left_permille - 700) <= 4 and abs(pins.right_permille + 700) <= 4
 
 
-def test_the_drive_watchdog_stops_the_motors_within_500_ms_of_silence(rig):
-    rig.advance(0.3)
-    steps = rig.advance(0.5, drive=(500, -300))
-    last_drive_s = rig.t_s - 0.1 + STEP_S          # the last DRIVE went out one period before the end
-    assert abs(steps[-1][1].left_permille - 500) <= 4 and abs(steps[-1][1].right_permille + 300) <= 4
-    steps = rig.advance(0.7, step_s=0.002)
-    stopped = [t for t, p in steps if p.left_permille == 0 and p.right_permille == 0]
+def test_the_drive_watchdog_stops_the_motors_within_500_ms_of_silence(session):
+    driven, last_drive_s, silent = session["watchdog"]
+    assert abs(driven.left_permille - 500) <= 4 and abs(driven.right_permille + 300) <= 4
+    stopped = [t for t, p in silent if p.left_permille == 0 and p.right_permille == 0]
     assert stopped, "motors never stopped"
     assert stopped[0] - last_drive_s <= 0.500 + 0.002   # + the frame's 1 ms on the wire and one step
     assert stopped[0] - last_drive_s > 0.4              # and not early: the host was only 100 ms late
 
 
-def test_a_held_i2c_bus_resets_the_board_stops_the_motors_and_imu_frames_resume(rig):
-    rig.advance(0.3, drive=(600, 600))
-    rig.imu.read()
-    hold_s = rig.t_s
-    steps = rig.advance(1.0, drive=(600, 600), bus_held=True)
-    resets = [t for t, p in steps if p.resets > 0]
+def test_a_held_i2c_bus_resets_the_board_stops_the_motors_and_imu_frames_resume(session):
+    hold_s, first, second, held_imu, held_status, resumed, pins = session["held_bus"]
+    resets = [t for t, p in first if p.resets > 0]
     assert resets and resets[0] - hold_s <= 1.0
-    stopped = [t for t, p in steps if p.left_permille == 0 and p.right_permille == 0]
+    stopped = [t for t, p in first if p.left_permille == 0 and p.right_permille == 0]
     assert stopped and stopped[0] - hold_s <= 1.0
-    steps = rig.advance(0.8, drive=(600, 600), bus_held=True)
-    assert not rig.imu.read() and not rig.host.status.imu_ok
-    assert steps[-1][1].resets == 1                    # one reset per held bus, not a reset loop
+    assert not held_imu and not held_status.imu_ok
+    assert second[-1][1].resets == 1                   # one reset per held bus, not a reset loop
     # after the reset the host's commands are obeyed (the host decides; it sees imu_ok false), and a DRIVE frame
     # arriving during a slow I2C retry is not undone by the drive watchdog
-    assert all(abs(p.left_permille - 600) <= 4 for _, p in steps[-40:])
-    rig.advance(0.5, drive=(600, 600))                 # released
-    resumed = rig.imu.read()
-    assert len(resumed) >= 30
-    last = resumed[-1]
-    assert abs(last.gyro_radps[2] - math.radians(TRUTH.rate_dps[2])) <= GYRO_LSB_RADPS
-    pins = rig.fw.pins
+    assert all(abs(p.left_permille - 600) <= 4 for _, p in second[-40:])
+    assert len(resumed) >= 30                          # released: IMU frames again
+    assert abs(resumed[-1].gyro_radps[2] - math.radians(TRUTH.rate_dps[2])) <= GYRO_LSB_RADPS
     assert abs(pins.left_permille - 600) <= 4          # the host's commands are obeyed again
 
 
-def test_wheel_encoders_counted_on_interrupts_sent_at_50_hz(rig):
-    rig.advance(0.2)
-    rig.encoder_frames.clear()
-    rig.advance(1.0, ticks_per_step=(7, -3))       # 700 ticks/s forward on the left, 300 back on the right
-    frames = rig.encoder_frames
+def test_wheel_encoders_counted_on_interrupts_sent_at_50_hz(session):
+    frames, fed, after_reverse = session["encoders"]
     assert 49 <= len(frames) <= 51
     periods = [b[0] - a[0] for a, b in zip(frames, frames[1:])]
     assert abs(statistics.mean(periods) - 20_000) < 100
     lefts, rights = [f[1] for f in frames], [f[2] for f in frames]
     assert lefts == sorted(lefts) and rights == sorted(rights, reverse=True)
     # the last frame is sent inside the last two steps: within their ticks of what was fed
-    assert rig.ticks[0] - 14 <= lefts[-1] <= rig.ticks[0] and rig.ticks[1] <= rights[-1] <= rig.ticks[1] + 6
-    rig.advance(0.1, ticks_per_step=(-7, 3))       # reversing counts back down
-    assert rig.encoder_frames[-1][1] < lefts[-1] and rig.encoder_frames[-1][2] > rights[-1]
+    assert fed[0] - 14 <= lefts[-1] <= fed[0] and fed[1] <= rights[-1] <= fed[1] + 6
+    assert after_reverse[1] < lefts[-1] and after_reverse[2] > rights[-1]
 
 
-def test_a_gyro_strapped_to_0x69_is_found(firmware_built):
-    rig = Rig(firmware_built, FirmwareParams(gyro_address=0x69))
-    try:
-        rig.advance(0.5)
-        samples = rig.imu.read()
-        assert len(samples) >= 15
-        assert abs(samples[-1].gyro_radps[1] - math.radians(TRUTH.rate_dps[1])) <= GYRO_LSB_RADPS
-    finally:
-        rig.close()
-
-
-def test_the_lockstep_is_deterministic(firmware_built):
-    """Two runs with the same inputs see the same frames and pins, whatever the machine's load."""
+@pytest.fixture(scope="module")
+def strapped_twice(firmware_built):
+    """Two boards with the gyro strapped to 0x69 given the same inputs: (frames, pins, IMU samples) of each."""
 
     def one_run():
-        rig = Rig(firmware_built)
+        rig = Rig(firmware_built, FirmwareParams(gyro_address=0x69))
         frames = []
         dispatch = rig.host._dispatch
         rig.host._dispatch = lambda t, seq, payload, now: (frames.append((t, seq, payload, now)),
                                                            dispatch(t, seq, payload, now))
         try:
             pins = [p for _, p in rig.run(0.6, drive=(250, -400), ticks_per_step=(5, -2))]
+            return frames, pins, rig.imu.read()
         finally:
             rig.close()
-        return frames, pins
 
-    first, second = one_run(), one_run()
-    assert len(first[0]) > 60 and first == second
+    return one_run(), one_run()
+
+
+def test_a_gyro_strapped_to_0x69_is_found(strapped_twice):
+    samples = strapped_twice[0][2]
+    assert len(samples) >= 15
+    assert abs(samples[-1].gyro_radps[1] - math.radians(TRUTH.rate_dps[1])) <= GYRO_LSB_RADPS
+
+
+def test_the_lockstep_is_deterministic(strapped_twice):
+    """Two runs with the same inputs see the same frames and pins, whatever the machine's load."""
+    first, second = strapped_twice
+    assert len(first[0]) > 60 and first[:2] == second[:2]
