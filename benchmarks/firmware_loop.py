@@ -1,5 +1,6 @@
 """gnss-ekf with each transport, back to back: cross-track error, pose estimate and CPU time (Python and the
 firmware harness process apart), e.g. `PYTHONPATH=. python benchmarks/firmware_loop.py 80 direct firmware`.
+`--seed N` runs another seed, `--rows straight` the same robot on straight rows (a second scenario).
 Needs `make firmware` for the firmware transport. CPU times, not wall-clock, compare on a shared machine."""
 
 import argparse
@@ -22,14 +23,22 @@ def main() -> None:
     parser.add_argument("duration_s", type=float)
     parser.add_argument("transports", nargs="+", choices=("direct", "wire", "firmware"))
     parser.add_argument("--scenario", default="scenarios/gnss-ekf.yaml")
+    parser.add_argument("--seed", type=int, default=None, help="the scenario's own seed unless given")
+    parser.add_argument("--rows", choices=("scenario", "straight"), default="scenario",
+                        help="straight: the field's rows straight (the scenario's row length kept)")
     args = parser.parse_args()
     scenario, field = load_scenario(args.scenario)
+    if args.rows == "straight":
+        field = field.model_copy(update={"rows": field.rows.model_copy(update={"shape": "straight"})})
+    update = {} if args.seed is None else {"seed": args.seed}
     for transport in args.transports:
         t0, (py0, ch0) = time.time(), cpu_s()
-        m = run_scenario(scenario.model_copy(update={"transport": transport}), field,
-                         duration_s=args.duration_s).metrics()["robots"]["r1"]
+        result = run_scenario(scenario.model_copy(update={**update, "transport": transport}), field,
+                              duration_s=args.duration_s)
+        m = result.metrics()["robots"]["r1"]
         wall, (py1, ch1) = time.time() - t0, cpu_s()
-        print(f"{transport}: wall {wall:.1f} s, cpu python {py1 - py0:.1f} s + harness {ch1 - ch0:.1f} s",
+        print(f"{transport} (seed {result.seed}, rows {field.rows.shape}): sim {result.sim_time_s:.1f} s, "
+              f"wall {wall:.1f} s, cpu python {py1 - py0:.1f} s + harness {ch1 - ch0:.1f} s",
               {k: m[k] for k in KEYS if k in m}, flush=True)
 
 
