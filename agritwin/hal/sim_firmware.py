@@ -26,8 +26,10 @@ from .sim_gps import SimGps
 from .sim_imu import SimImuParams
 
 # The harness is stepped once this much world time has gathered (each step is a round trip through two processes
-# and a pty, which costs more than the physics step): the board's 100 Hz IMU period, so every IMU sample still sees
-# fresh truth; a DRIVE frame waits at most this long before the board reads it (a USB serial link's latency).
+# and a pty, which costs more than the physics step). With the world's 240 Hz physics that is every third step
+# (12.5 ms, 80 Hz): a quarter of the board's 100 Hz IMU samples read the chips' input of the step before (one noise
+# draw per step; the gyro's white noise is 0.19 °/s, too small for that to show in the pose), and a DRIVE frame
+# waits at most 12.5 ms before the board reads it (about a USB serial link's latency).
 FIRMWARE_STEP_S = 0.01
 
 
