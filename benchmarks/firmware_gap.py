@@ -6,7 +6,9 @@ direct backend and one of the firmware path's models put into it at a time, e.g.
   the firmware path made them before issue 20's fix (slip-free: exactly the robot's own odometry model), instead of
   the wheels' true rotation;
 - `pwm`: wheel commands through the board's integer path (‰ of full PWM, then the sketch's 0..255 duty, truncated,
-  read back as ‰), instead of exact floats.
+  read back as ‰), instead of exact floats;
+- `latency`: a wheel command takes effect at the next harness step (`sim_firmware.FIRMWARE_STEP_S` of world time
+  gathered: every third 240 Hz physics step), as the firmware path's board reads it, instead of at once.
 """
 
 import argparse
@@ -18,6 +20,7 @@ import agritwin.runner.onboard as onboard
 from agritwin.hal.board import _permille
 from agritwin.hal.firmware_board import PWM_FULL_DUTY, duty_to_permille
 from agritwin.hal.protocol import DRIVE_FULL_SCALE_PERMILLE
+from agritwin.hal.sim_firmware import FIRMWARE_STEP_S
 from agritwin.runner.simrun import run_scenario
 from agritwin.scenario import load_scenario
 
@@ -42,22 +45,48 @@ class BodyMotionEncoders(sim_direct.DirectEncoders):
         super().feed(replace(truth, left_wheel_m=self._wheel_m[0], right_wheel_m=self._wheel_m[1]))
 
 
-def pwm_drive(open_sim_hal):
+class HarnessStepLatch:
+    """Holds the last wheel command until the world time a firmware harness step would pass it to the wheels."""
+
+    def __init__(self, on_drive_mps) -> None:
+        self.on_drive_mps, self.pending, self._t_s = on_drive_mps, None, 0.0
+
+    def command(self, left_mps: float, right_mps: float) -> None:
+        self.pending = (left_mps, right_mps)
+
+    def feed(self, truth) -> None:
+        if truth.stamp_s - self._t_s < FIRMWARE_STEP_S - 1e-9:
+            return
+        self._t_s = truth.stamp_s
+        if self.pending is not None:
+            self.on_drive_mps(*self.pending)
+            self.pending = None
+
+
+def board_drive(open_sim_hal, *, pwm: bool, latency: bool):
     def opened(config, *, on_drive_mps, max_wheel_speed_mps, **kwargs):
         def through_pwm(speed_mps: float) -> float:
             permille = _permille(speed_mps, max_wheel_speed_mps)
             duty = abs(permille) * PWM_FULL_DUTY // DRIVE_FULL_SCALE_PERMILLE
             return duty_to_permille(duty, permille >= 0) * max_wheel_speed_mps / DRIVE_FULL_SCALE_PERMILLE
 
-        return open_sim_hal(config, on_drive_mps=lambda left, right: on_drive_mps(through_pwm(left), through_pwm(right)),
-                            max_wheel_speed_mps=max_wheel_speed_mps, **kwargs)
+        wheels = on_drive_mps
+        if pwm:
+            wheels = lambda left, right: on_drive_mps(through_pwm(left), through_pwm(right))   # noqa: E731
+        latch = HarnessStepLatch(wheels) if latency else None
+        hal = open_sim_hal(config, on_drive_mps=latch.command if latch else wheels,
+                           max_wheel_speed_mps=max_wheel_speed_mps, **kwargs)
+        if latch is not None:
+            hal.sim_feeds.append(latch)
+        return hal
     return opened
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("duration_s", type=float)
-    parser.add_argument("variants", nargs="+", choices=("none", "body", "pwm", "body+pwm"))
+    parser.add_argument("variants", nargs="+", choices=("none", "body", "pwm", "latency", "body+pwm",
+                                                            "pwm+latency"))
     parser.add_argument("--scenario", default="scenarios/gnss-ekf.yaml")
     args = parser.parse_args()
     scenario, field = load_scenario(args.scenario)
@@ -65,7 +94,7 @@ def main() -> None:
     for variant in args.variants:
         parts = variant.split("+")
         sim_direct.DirectEncoders = BodyMotionEncoders if "body" in parts else encoders
-        onboard.open_sim_hal = pwm_drive(opener) if "pwm" in parts else opener
+        onboard.open_sim_hal = board_drive(opener, pwm="pwm" in parts, latency="latency" in parts)
         cpu0 = resource.getrusage(resource.RUSAGE_SELF).ru_utime
         m = run_scenario(scenario.model_copy(update={"transport": "direct"}), field,
                          duration_s=args.duration_s).metrics()["robots"]["r1"]
