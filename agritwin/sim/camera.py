@@ -47,6 +47,7 @@ class SimCamera:
         self._effects = EffectsState(model, params.effects, self.rng)
         self._last_eye: np.ndarray | None = None
         self._leaf_bank: np.ndarray | None = None
+        self._fill: np.ndarray | None = None
         proj = list(p.computeProjectionMatrixFOV(model.vfov_deg, model.width_px / model.height_px,
                                                  model.near_m, model.far_m))
         # TinyRenderer puts NDC (0, 0) at pixel (W/2, H/2 - 1) + ½; shift half a pixel so rendered images
@@ -144,8 +145,7 @@ class SimCamera:
         seg = np.asarray(seg).reshape(m.height_px, m.width_px)
         fp, sees_sky = self.footprint_world(eye, r_wc)
         # Every pixel gets a defined value even if no tile reaches it: frames must be a function of the pose only.
-        out = np.empty((m.height_px, m.width_px, 3), dtype=np.uint8)
-        out[:] = world.ground.soil_rgb
+        out = self._soil_fill().copy()
         look = world.appearance
         if sees_sky and look is None:  # the classic look: a flat sky colour beyond max range
             out[self._beyond_range(eye, r_wc)[1]] = world.ground.params.sky_rgb
@@ -156,14 +156,23 @@ class SimCamera:
             draw_beyond(out, beyond, rays, eye, look=world.appearance, lighting=world.lighting,
                         soil_rgb=world.ground.soil_rgb, crop_cover=cover, max_range_m=self.params.max_ground_range_m)
         world.ground.draw(out, self.ground_homography(eye, r_wc), fp)
-        objects = np.ascontiguousarray(rgba[..., :3])
+        # OpenCV's channel drop and masked copy: the same bytes as numpy's, without its slow 3-wide inner loops.
+        objects = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)
         if look is not None and look.leaf_texture > 0:
             # Leaves are not flat colour: veins, speckle and gloss give their pixels fine contrast.
             objects = cv2.add(objects, self._leaf_texture(), dtype=cv2.CV_8U)
-        np.copyto(out, objects, where=(seg >= 0)[..., None])
+        cv2.copyTo(objects, (seg >= 0).view(np.uint8), out)
         if look is None:
             return self._expose_classic(out)
         return self._expose(out, self._image_speed_px(eye, r_wc))
+
+    def _soil_fill(self) -> np.ndarray:
+        """An image of the plain soil colour (cast to uint8 as numpy casts it), made once per camera."""
+        if self._fill is None:
+            m = self.model
+            self._fill = np.empty((m.height_px, m.width_px, 3), dtype=np.uint8)
+            self._fill[:] = self.world.ground.soil_rgb
+        return self._fill
 
     def _leaf_texture(self) -> np.ndarray:
         """H×W×3 float32 zero-mean texture for object pixels, a fresh window of a fixed bank each frame."""
@@ -205,7 +214,11 @@ class SimCamera:
     def _expose_classic(self, img: np.ndarray) -> np.ndarray:
         """Exposure, colour cast and Gaussian noise as main had them before issue 16 (the classic look)."""
         prm = self.params
-        f = img.astype(np.float32) * self.world.lighting.gain_rgb()
+        h, w = img.shape[:2]
+        # The per-channel gain as one image row (W×3 wide): numpy's products are the same, its inner loop a
+        # whole row long instead of 3 wide (the broadcast over the channel axis cost as much as the rest).
+        gain_row = np.tile(np.asarray(self.world.lighting.gain_rgb(), dtype=np.float32), w)
+        f = (img.reshape(h, w * 3).astype(np.float32) * gain_row).reshape(h, w, 3)
         if prm.auto_exposure:
             luma = float(f.mean()) + 1e-3
             lo, hi = prm.exposure_gain_range
