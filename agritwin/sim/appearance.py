@@ -43,6 +43,13 @@ KNOBS: dict[str, tuple[float, float, tuple[float, float], str]] = {
     "exposure_time_ms": (0, 100, (2.0, 12.0), "shutter time: motion blur is speed x time"),
     "vignetting": (0, 0.9, (0.05, 0.35), "brightness lost in the image corners, share"),
     "jpeg_quality": (10, 100, (70, 95), "JPEG quality of the camera's stream (100: no compression)"),
+    # Added by i16c, after the others so that their draws for a seed stay what they were.
+    "overcast": (0, 1, (0.0, 1.0), "share of the sun's direct light the clouds hold back (1: diffuse light, "
+                                   "no shadows); the sky shows at least this much cloud"),
+    "tyre_tracks": (0, 1, (0.0, 1.0), "strength of earlier passes' wheel marks along the rows (compacted, "
+                                      "smoother, darker soil with tread marks); 0: none"),
+    "rolling_shutter_ms": (0, 60, (0.0, 30.0), "sensor readout time top to bottom (rolling shutter skews "
+                                               "moving scenes); 0: global shutter"),
 }
 
 
@@ -72,6 +79,9 @@ class AppearanceSpec(StrictModel):
     exposure_time_ms: float | None = None
     vignetting: float | None = None
     jpeg_quality: float | None = None
+    overcast: float | None = None
+    tyre_tracks: float | None = None
+    rolling_shutter_ms: float | None = None
 
 
 # Bounds and descriptions live once, in KNOBS; pydantic gets them field by field here.
@@ -107,6 +117,9 @@ class Appearance:
     exposure_time_ms: float
     vignetting: float
     jpeg_quality: float
+    overcast: float
+    tyre_tracks: float
+    rolling_shutter_ms: float
     seed: int = 0
 
     # Chromaticity of soil (channel / mean) at the two ends of soil_warmth, from the photos' soil medians: grey

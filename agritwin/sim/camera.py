@@ -14,6 +14,7 @@ from agritwin.sim._pybullet import p
 
 from agritwin.camera_model import CameraModel
 from agritwin.sim.camera_effects import CameraEffects, EffectsState
+from agritwin.sim.sun_shadows import SunShadowParams, render_sun_view, shade_frame, sun_light_share, sun_view
 from agritwin.sim.surroundings import draw_beyond
 from agritwin.sim.world import World
 
@@ -32,6 +33,9 @@ class CameraParams:
     # Beyond this the ground is drawn as sky: a tilted-up view would otherwise generate dozens of soil tiles a frame.
     max_ground_range_m: float = 8.0
     tiny_shadows: bool = False
+    # The realistic look's shadows of the actual plant and robot shapes (agritwin.sim.sun_shadows).
+    sun_shadows: SunShadowParams = SunShadowParams()
+    min_sun_share: float = 0.03  # below this share of direct light (overcast) shadows are not worth drawing
     # Camera effects; the defaults are an ideal camera (scenarios get realistic ones from their appearance).
     effects: CameraEffects = CameraEffects()
 
@@ -134,7 +138,7 @@ class SimCamera:
         world.plants.show(self.visible_plants(t_world_robot, eye, r_wc))
         view = p.computeViewMatrix(eye.tolist(), (eye + r_wc[:, 2]).tolist(), (-r_wc[:, 1]).tolist())
         lt = world.lighting
-        _, _, rgba, _, seg = p.getCameraImage(
+        _, _, rgba, depth, seg = p.getCameraImage(
             m.width_px, m.height_px, viewMatrix=view, projectionMatrix=self._proj,
             lightDirection=(lt.sun_vector() * 100.0).tolist(), lightColor=[1, 1, 1], lightDistance=100.0,
             shadow=1 if (prm.tiny_shadows and lt.shadows) else 0, lightAmbientCoeff=lt.ambient,
@@ -161,10 +165,24 @@ class SimCamera:
         if look is not None and look.leaf_texture > 0:
             # Leaves are not flat colour: veins, speckle and gloss give their pixels fine contrast.
             objects = cv2.add(objects, self._leaf_texture(), dtype=cv2.CV_8U)
-        cv2.copyTo(objects, (seg >= 0).view(np.uint8), out)
+        objects_mask = seg >= 0
+        cv2.copyTo(objects, objects_mask.view(np.uint8), out)
         if look is None:
             return self._expose_classic(out)
+        if lt.shadows and sun_light_share(lt) >= prm.min_sun_share:
+            self._cast_shadows(out, objects_mask, depth, eye, r_wc, fp)
         return self._expose(out, self._image_speed_px(eye, r_wc))
+
+    def _cast_shadows(self, out: np.ndarray, objects_mask: np.ndarray, depth, eye: np.ndarray, r_wc: np.ndarray,
+                      footprint_xy: np.ndarray) -> None:
+        m, sp, world = self.model, self.params.sun_shadows, self.world
+        sv = sun_view(world.lighting, footprint_xy, params=sp)
+        sun_mask, sun_depth = render_sun_view(world.client, sv, params=sp)
+        d = np.asarray(depth, dtype=np.float32).reshape(m.height_px, m.width_px)
+        z = m.far_m * m.near_m / (m.far_m - (m.far_m - m.near_m) * d)
+        img_to_ground = np.linalg.inv(self.ground_homography(eye, r_wc))
+        shade_frame(out, objects_mask, z, self._pixel_rays_cam, eye, r_wc, img_to_ground, sv, sun_mask, sun_depth,
+                    lighting=world.lighting, params=sp)
 
     def _soil_fill(self) -> np.ndarray:
         """An image of the plain soil colour (cast to uint8 as numpy casts it), made once per camera."""

@@ -289,7 +289,8 @@ class GroundRenderer:
         lt, p, n = self.lighting, self.params, self._n_px
         direct = lt.direct_fraction()
         light = np.full((n, n), lt.ambient + direct, dtype=np.float32)
-        if not lt.shadows or direct <= 0:
+        # The realistic look casts the actual plant shapes' shadows per frame (agritwin.sim.sun_shadows).
+        if not lt.shadows or direct <= 0 or self.appearance is not None:
             return light
         field = self.field
         m = p.shadow_margin_m

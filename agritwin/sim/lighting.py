@@ -37,3 +37,10 @@ class LightingSpec(StrictModel):
 
     def gain_rgb(self) -> np.ndarray:
         return self.intensity * np.asarray(self.colour_cast_rgb, dtype=np.float32)
+
+    def under_clouds(self, overcast: float, *, diffuse_limit: float = 0.85) -> "LightingSpec":
+        """The same sun behind clouds: a share `overcast` (0-1) of its direct light becomes diffuse sky light, so
+        shadows fade and plants shade more softly. `diffuse_limit` keeps a trace of direction under full cloud
+        (an overcast sky is brighter towards the sun)."""
+        a = self.ambient
+        return self.model_copy(update={"ambient": a + (1.0 - a) * overcast * diffuse_limit})

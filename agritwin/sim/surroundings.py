@@ -55,6 +55,7 @@ def draw_beyond(out: np.ndarray, mask: np.ndarray, rays: np.ndarray, eye: np.nda
     col = np.empty((len(r), 3), dtype=np.float32)
     horizon = np.asarray(pr.horizon_rgb)
     light = lighting.ambient + lighting.direct_fraction()
+    sky_cover = max(look.cloud_cover, look.overcast)  # clouds that hold the sun back show in the sky
     if down.any():
         rd = r[down]
         dist = eye[2] / -rd[:, 2] * np.linalg.norm(rd[:, :2], axis=1)
@@ -72,7 +73,7 @@ def draw_beyond(out: np.ndarray, mask: np.ndarray, rays: np.ndarray, eye: np.nda
         slope = ru[:, :2] / np.maximum(ru[:, 2:3], 0.03) * pr.cloud_scale
         n = 0.65 * _noise2(look.seed, slope[:, 0], slope[:, 1], 11) + 0.35 * _noise2(
             look.seed, slope[:, 0] * 3.1, slope[:, 1] * 3.1, 12)
-        cloud = np.clip((n - (1 - look.cloud_cover)) * 4.0 + look.cloud_cover ** 3, 0, 1)[:, None]
-        cloud_col = np.asarray(pr.cloud_rgb) + (np.asarray(pr.overcast_rgb) - pr.cloud_rgb) * look.cloud_cover
+        cloud = np.clip((n - (1 - sky_cover)) * 4.0 + sky_cover ** 3, 0, 1)[:, None]
+        cloud_col = np.asarray(pr.cloud_rgb) + (np.asarray(pr.overcast_rgb) - pr.cloud_rgb) * sky_cover
         col[up] = sky * (1 - cloud) + cloud_col[None, :] * cloud
     out[mask] = np.clip(col, 0, 255).astype(np.uint8)

@@ -34,6 +34,8 @@ class World:
         # None: the classic look (flat-coloured plants, main's soil and camera before issue 16), which the
         # closed-loop baselines were measured on; an Appearance: the realistic look (agritwin.sim.appearance).
         self.appearance = appearance
+        if appearance is not None:  # the realistic look's sky decides how much of the sun gets through
+            self.lighting = lighting = lighting.under_clouds(appearance.overcast)
         self.params = params
         self.client = p.connect(p.GUI if params.gui else p.DIRECT)
         p.setGravity(0, 0, -params.gravity_mps2, physicsClientId=self.client)
