@@ -29,6 +29,7 @@ class CameraEffects:
     exposure_time_ms: float = 0.0  # motion blur = image speed × exposure time
     vignetting: float = 0.0  # share of brightness lost in the corners (cos⁴-like radial fall-off)
     jpeg_quality: int = 100  # 100: no compression
+    rolling_shutter_ms: float = 0.0  # readout time, top row to bottom row; 0: global shutter
     # A pose change faster than this between frames is a jump (a new scene), not motion.
     max_speed_mps: float = 3.0
     min_blur_px: float = 0.5  # motion shorter than this is not worth a filter pass
@@ -37,7 +38,7 @@ class CameraEffects:
 def effects_from_appearance(look) -> CameraEffects:
     return CameraEffects(shot_noise_gain=look.shot_noise_gain, defocus_sigma_px=look.defocus_sigma_px,
                          exposure_time_ms=look.exposure_time_ms, vignetting=look.vignetting,
-                         jpeg_quality=int(round(look.jpeg_quality)))
+                         jpeg_quality=int(round(look.jpeg_quality)), rolling_shutter_ms=look.rolling_shutter_ms)
 
 
 def vignetting_map(model: CameraModel, strength: float) -> np.ndarray:
@@ -97,6 +98,8 @@ class EffectsState:
             out = cv2.multiply(out, self._vig, dtype=cv2.CV_8U)
         if self._maps is not None:
             out = cv2.remap(out, self._maps[0], self._maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        if e.rolling_shutter_ms > 0:
+            out = self._rolling_shutter(out, np.asarray(motion_px, dtype=float))
         blur = np.asarray(motion_px, dtype=float) * e.exposure_time_ms * 1e-3 * self.model.fps
         if float(np.hypot(*blur)) >= e.min_blur_px:
             out = cv2.filter2D(out, -1, _line_kernel(blur))
@@ -119,6 +122,21 @@ class EffectsState:
             if ok:
                 out = cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
         return out
+
+
+    def _rolling_shutter(self, img: np.ndarray, motion_px: np.ndarray) -> np.ndarray:
+        """Rows are read one after another: row v sees the scene (v/(H-1) - ½) x readout later than the middle
+        row, by when it has moved that share of the frame's image motion. A skew of under min_blur_px is skipped."""
+        e, h, w = self.effects, img.shape[0], img.shape[1]
+        shift = motion_px * e.rolling_shutter_ms * 1e-3 * self.model.fps  # px over the whole readout
+        if float(np.hypot(*shift)) < e.min_blur_px:
+            return img
+        t = (np.arange(h, dtype=np.float32) / max(h - 1, 1) - 0.5)[:, None]
+        map_x = np.arange(w, dtype=np.float32)[None, :] - np.float32(shift[0]) * t
+        map_y = np.arange(h, dtype=np.float32)[:, None] - np.float32(shift[1]) * t
+        map_x, map_y = np.broadcast_to(map_x, (h, w)), np.broadcast_to(map_y, (h, w))
+        return cv2.remap(img, np.ascontiguousarray(map_x), np.ascontiguousarray(map_y), cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE)
 
 
 def _line_kernel(blur_px: np.ndarray) -> np.ndarray:

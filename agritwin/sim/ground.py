@@ -18,6 +18,7 @@ import numpy as np
 from agritwin.sim.appearance import Appearance
 from agritwin.sim.field import FieldModel
 from agritwin.sim.lighting import LightingSpec
+from agritwin.sim.tyre_tracks import plan_tracks, draw_tracks
 
 TILE_PAD_PX = 1
 
@@ -44,6 +45,7 @@ class GroundParams:
     classic_residue_length_m: tuple[float, float] = (0.04, 0.22)
     classic_residue_width_px: tuple[int, int] = (1, 3)
     sky_rgb: tuple[int, int, int] = (170, 190, 215)
+    min_tyre_tracks: float = 0.05  # fainter wheel marks are not drawn
 
 
 # The classic look's soil when the field file names none (SoilSpec's defaults before issue 16).
@@ -113,6 +115,9 @@ class GroundRenderer:
         # One pixel of overlap on each side: without it BORDER_TRANSPARENT leaves a seam between tiles.
         self._n_px = int(round(params.tile_m / params.resolution_m_per_px)) + 2 * TILE_PAD_PX
         self._cache: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
+        self._tracks = None
+        if look is not None and look.tyre_tracks > params.min_tyre_tracks:
+            self._tracks = plan_tracks(field.rows, field.spec.rows.spacing_m, look.tyre_tracks, look.seed)
 
     # --- tiles -----------------------------------------------------------------------------------------
     def tile(self, tx: int, ty: int) -> np.ndarray:
@@ -155,6 +160,8 @@ class GroundRenderer:
         for dx in (-1, 0, 1):
             for dy in (-1, 0, 1):
                 self._draw_objects(img, tx + dx, ty + dy, x0, y0)
+        if self._tracks is not None:
+            draw_tracks(img, self._tracks, x0, y0, res, self.soil_rgb)
         light = self._light_map(x0, y0)
         img *= light[:, :, None]
         return np.clip(img, 0, 255).astype(np.uint8)
