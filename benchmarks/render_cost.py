@@ -4,7 +4,10 @@ for comparing two checkouts back to back:
     for t in /work/main /work/i16; do (cd $t && PYTHONPATH=$t python /work/i16/benchmarks/render_cost.py); done
 
 Renders the demo field along row 2 at 0.5 m/s and 15 fps with the camera a scenario gets by default (with the
-appearance's camera effects where the checkout has them).
+appearance's camera effects where the checkout has them). `--look realistic --seed S` renders the realistic look
+of seed S (its soil, plants, shadows and camera effects) for comparing it with the classic look:
+
+    for l in classic realistic; do PYTHONPATH=$PWD python benchmarks/render_cost.py --look $l; done
 """
 
 from __future__ import annotations
@@ -19,6 +22,9 @@ import numpy as np
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=120)
+    ap.add_argument("--look", choices=("classic", "realistic"), default="classic",
+                    help="realistic: the world gets appearance: {} drawn by seed --seed (where the checkout has it)")
+    ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     cv2.setNumThreads(1)
     from agritwin.camera_model import CameraModel
@@ -30,11 +36,16 @@ def main(argv=None) -> int:
 
     spec = load_field_spec("assets/fields/demo-6rows.yaml")
     field = build_field(spec, rng=np.random.default_rng(0), seed=0)
-    world = World(field, LightingSpec())
+    if args.look == "realistic":
+        from agritwin.sim.appearance import AppearanceSpec, draw_appearance
+
+        world = World(field, LightingSpec(), appearance=draw_appearance(AppearanceSpec(), args.seed))
+    else:
+        world = World(field, LightingSpec())
     try:
         from agritwin.sim.setup import camera_params_for
 
-        params, label = camera_params_for(world.appearance), "appearance camera"
+        params, label = camera_params_for(world.appearance), f"{args.look} look"
     except ImportError:
         params, label = CameraParams(), "default camera"
     cam = SimCamera(world, CameraModel(), params=params)

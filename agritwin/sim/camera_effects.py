@@ -131,12 +131,11 @@ class EffectsState:
         shift = motion_px * e.rolling_shutter_ms * 1e-3 * self.model.fps  # px over the whole readout
         if float(np.hypot(*shift)) < e.min_blur_px:
             return img
-        t = (np.arange(h, dtype=np.float32) / max(h - 1, 1) - 0.5)[:, None]
-        map_x = np.arange(w, dtype=np.float32)[None, :] - np.float32(shift[0]) * t
-        map_y = np.arange(h, dtype=np.float32)[:, None] - np.float32(shift[1]) * t
-        map_x, map_y = np.broadcast_to(map_x, (h, w)), np.broadcast_to(map_y, (h, w))
-        return cv2.remap(img, np.ascontiguousarray(map_x), np.ascontiguousarray(map_y), cv2.INTER_LINEAR,
-                         borderMode=cv2.BORDER_REPLICATE)
+        # The skew is linear in the row: one affine warp (a shear), far cheaper than a per-pixel remap.
+        k = 1.0 / max(h - 1, 1)
+        src_from_dst = np.array([[1.0, -shift[0] * k, shift[0] / 2.0], [0.0, 1.0 - shift[1] * k, shift[1] / 2.0]])
+        return cv2.warpAffine(img, src_from_dst, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                              borderMode=cv2.BORDER_REPLICATE)
 
 
 def _line_kernel(blur_px: np.ndarray) -> np.ndarray:

@@ -31,6 +31,7 @@ class SunShadowParams:
     blocked_share: float = 0.75  # share of the direct light a plant or robot blocks (leaves let some through)
     penumbra_sigma_px: float = 1.2  # softening of the shadow edge in the frame
     depth_bias_m: float = 0.04  # a surface does not shadow itself within this depth
+    object_test_stride_px: int = 2
 
 
 @dataclass(frozen=True)
@@ -103,19 +104,29 @@ def shade_frame(out: np.ndarray, objects_mask: np.ndarray, frame_depth_m: np.nda
                                  flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                  borderMode=cv2.BORDER_CONSTANT, borderValue=0)
     ground[objects_mask] = 0
-    # Objects: the shadow-map test on their own surface points.
-    vv, uu = np.nonzero(objects_mask)
+    # Objects: the shadow-map test on their own surface points, on every other pixel (the sun's view is coarser
+    # than that, and the penumbra blur fills the gaps).
+    st = params.object_test_stride_px
+    sub = objects_mask[::st, ::st]
+    vv, uu = np.nonzero(sub)
     if len(vv):
+        vv, uu = vv * st, uu * st
         pts = eye[None, :] + (rays_cam[vv, uu] @ r_world_cam.T) * frame_depth_m[vv, uu, None]
-        clip = np.concatenate([pts, np.ones((len(pts), 1))], axis=1) @ sv.world_to_clip.T
+        clip = pts @ sv.world_to_clip[:, :3].T + sv.world_to_clip[:, 3]
         cw = clip[:, 3]
-        su = np.clip(((clip[:, 0] / cw + 1.0) * n / 2.0).astype(int), 0, n - 1)
-        sv_ = np.clip(((1.0 - clip[:, 1] / cw) * n / 2.0).astype(int), 0, n - 1)
+        su = np.clip(((clip[:, 0] / cw + 1.0) * n / 2.0).astype(np.int32), 0, n - 1)
+        sv_ = np.clip(((1.0 - clip[:, 1] / cw) * n / 2.0).astype(np.int32), 0, n - 1)
         # Depth along the sun's ray: clip w is the view-space distance for a perspective projection.
         shadowed = sun_depth_m[sv_, su] < cw - params.depth_bias_m
-        ground[vv[shadowed], uu[shadowed]] = 255
+        if shadowed.any():
+            hit = np.zeros(sub.shape, np.uint8)
+            hit[vv[shadowed] // st, uu[shadowed] // st] = 255
+            hit = cv2.dilate(hit, np.ones((2, 2), np.uint8))
+            big = cv2.resize(hit, (w, h), interpolation=cv2.INTER_NEAREST)
+            cv2.bitwise_or(ground, big, dst=ground, mask=objects_mask.view(np.uint8))
     if not ground.any():
         return
     soft = cv2.GaussianBlur(ground, (0, 0), params.penumbra_sigma_px)
-    factor = 1.0 - soft.astype(np.float32) * (share / 255.0)
-    out[:] = cv2.multiply(out, np.repeat(factor[:, :, None], 3, axis=2), dtype=cv2.CV_8U)
+    # Light kept per pixel as 0-255, applied to the three channels in one saturating uint8 multiply.
+    kept = cv2.convertScaleAbs(soft, alpha=-share, beta=255.0)
+    out[:] = cv2.multiply(out, cv2.merge([kept, kept, kept]), scale=1.0 / 255.0)
