@@ -15,6 +15,7 @@ from agritwin.sim._pybullet import p
 from agritwin.camera_model import CameraModel
 from agritwin.sim.camera_effects import CameraEffects, EffectsState
 from agritwin.sim.surroundings import draw_beyond
+from agritwin.sim.terrain_view import Plane, plane_height, plane_homography, ray_distance, view_plane
 from agritwin.sim.world import World
 
 BORDER_SAMPLES = 24
@@ -70,13 +71,18 @@ class SimCamera:
             np.stack([s[::-1] * w, np.full_like(s, h)], 1), np.stack([np.zeros_like(s), s[::-1] * h], 1),
         ])
 
-    def footprint_world(self, eye: np.ndarray, r_world_cam: np.ndarray) -> tuple[np.ndarray, bool]:
+    def footprint_world(self, eye: np.ndarray, r_world_cam: np.ndarray, *,
+                        plane: Plane | None = None) -> tuple[np.ndarray, bool]:
         """Ground points (N×2, world) seen along the image border, cut at max range; and whether any border ray
-        misses the ground within that range (then part of the image is sky)."""
+        misses the ground within that range (then part of the image is sky). plane: the ground's plane on
+        terrain (agritwin.sim.terrain_view), None for the flat field z = 0."""
         rays = self._border_rays_cam @ r_world_cam.T
         far = self.params.max_ground_range_m
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s = np.where(rays[:, 2] < -1e-9, -eye[2] / rays[:, 2], np.inf)
+        if plane is not None:
+            s = ray_distance(eye, rays, plane)
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                s = np.where(rays[:, 2] < -1e-9, -eye[2] / rays[:, 2], np.inf)
         horiz = np.linalg.norm(rays[:, :2], axis=1)
         reach = s * horiz
         miss = ~np.isfinite(reach) | (reach > far)
@@ -84,11 +90,15 @@ class SimCamera:
         dist = np.where(miss, far, reach)
         return eye[:2] + dirs * dist[:, None], bool(miss.any())
 
-    def _beyond_range(self, eye: np.ndarray, r_world_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _beyond_range(self, eye: np.ndarray, r_world_cam: np.ndarray, *,
+                      plane: Plane | None = None) -> tuple[np.ndarray, np.ndarray]:
         """World rays of every pixel, and which pixels see no ground within max range (far field or sky)."""
         rays = self._pixel_rays_cam @ r_world_cam.T
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s = np.where(rays[..., 2] < -1e-9, -eye[2] / rays[..., 2], np.inf)
+        if plane is not None:
+            s = ray_distance(eye, rays, plane)
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                s = np.where(rays[..., 2] < -1e-9, -eye[2] / rays[..., 2], np.inf)
         reach = s * np.linalg.norm(rays[..., :2], axis=-1)
         return rays, ~np.isfinite(reach) | (reach > self.params.max_ground_range_m)
 
@@ -98,23 +108,28 @@ class SimCamera:
         eye = t_world_robot[:3, :3] @ self.model.position_robot + t_world_robot[:3, 3]
         return eye, r @ self.model.rotation_cam_to_robot
 
-    def ground_homography(self, eye: np.ndarray, r_world_cam: np.ndarray) -> np.ndarray:
+    def ground_homography(self, eye: np.ndarray, r_world_cam: np.ndarray, *, plane: Plane | None = None) -> np.ndarray:
+        if plane is not None:
+            return plane_homography(self.model.K, eye, r_world_cam, plane)
         r_cam_world = r_world_cam.T
         t = -r_cam_world @ eye
         h = self.model.K @ np.stack([r_cam_world[:, 0], r_cam_world[:, 1], t], axis=1)
         return h / h[2, 2]
 
-    def visible_plants(self, t_world_robot: np.ndarray, eye: np.ndarray, r_world_cam: np.ndarray) -> np.ndarray:
+    def visible_plants(self, t_world_robot: np.ndarray, eye: np.ndarray, r_world_cam: np.ndarray, *,
+                       plane: Plane | None = None) -> np.ndarray:
         prm, m = self.params, self.model
-        fp, _ = self.footprint_world(eye, r_world_cam)
+        fp, _ = self.footprint_world(eye, r_world_cam, plane=plane)
         field = self.world.field
         cand = field.index.query_box(fp.min(0) - prm.cull_margin_m, fp.max(0) + prm.cull_margin_m)
         if len(cand) == 0:
             return cand
         pl = field.plants
-        pts = np.concatenate([pl.xy[cand], np.zeros((len(cand), 1))], axis=1)
+        terrain = field.terrain
+        base_z = np.zeros(len(cand)) if terrain is None else terrain.height_at(pl.xy[cand])
+        pts = np.concatenate([pl.xy[cand], base_z[:, None]], axis=1)
         tops = pts.copy()
-        tops[:, 2] = pl.height_m[cand]
+        tops[:, 2] = base_z + pl.height_m[cand]
         keep = np.zeros(len(cand), dtype=bool)
         for q in (pts, tops):
             cam = (q - eye) @ r_world_cam
@@ -130,7 +145,11 @@ class SimCamera:
         """One H×W×3 uint8 RGB frame for the robot ground-frame transform `t_world_robot` (4×4)."""
         m, prm, world = self.model, self.params, self.world
         eye, r_wc = self.pose_world(t_world_robot)
-        world.plants.show(self.visible_plants(t_world_robot, eye, r_wc))
+        plane = None
+        if world.field.terrain is not None:
+            plane = view_plane(world.field.terrain, eye, self._border_rays_cam @ r_wc.T,
+                               max_range_m=prm.max_ground_range_m)
+        world.plants.show(self.visible_plants(t_world_robot, eye, r_wc, plane=plane))
         view = p.computeViewMatrix(eye.tolist(), (eye + r_wc[:, 2]).tolist(), (-r_wc[:, 1]).tolist())
         lt = world.lighting
         _, _, rgba, _, seg = p.getCameraImage(
@@ -142,20 +161,22 @@ class SimCamera:
         )
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(m.height_px, m.width_px, 4)
         seg = np.asarray(seg).reshape(m.height_px, m.width_px)
-        fp, sees_sky = self.footprint_world(eye, r_wc)
+        fp, sees_sky = self.footprint_world(eye, r_wc, plane=plane)
         # Every pixel gets a defined value even if no tile reaches it: frames must be a function of the pose only.
         out = np.empty((m.height_px, m.width_px, 3), dtype=np.uint8)
         out[:] = world.ground.soil_rgb
         look = world.appearance
         if sees_sky and look is None:  # the classic look: a flat sky colour beyond max range
-            out[self._beyond_range(eye, r_wc)[1]] = world.ground.params.sky_rgb
+            out[self._beyond_range(eye, r_wc, plane=plane)[1]] = world.ground.params.sky_rgb
         elif sees_sky:
-            rays, beyond = self._beyond_range(eye, r_wc)
+            rays, beyond = self._beyond_range(eye, r_wc, plane=plane)
             spec = world.field.spec
             cover = min(1.0, 2 * spec.plants.radius_m / spec.rows.spacing_m)
-            draw_beyond(out, beyond, rays, eye, look=world.appearance, lighting=world.lighting,
+            # The far field is drawn as level ground at the eye's height above the view plane.
+            far_eye = eye if plane is None else np.array([eye[0], eye[1], eye[2] - plane_height(plane, eye[0], eye[1])])
+            draw_beyond(out, beyond, rays, far_eye, look=world.appearance, lighting=world.lighting,
                         soil_rgb=world.ground.soil_rgb, crop_cover=cover, max_range_m=self.params.max_ground_range_m)
-        world.ground.draw(out, self.ground_homography(eye, r_wc), fp)
+        world.ground.draw(out, self.ground_homography(eye, r_wc, plane=plane), fp)
         objects = np.ascontiguousarray(rgba[..., :3])
         if look is not None and look.leaf_texture > 0:
             # Leaves are not flat colour: veins, speckle and gloss give their pixels fine contrast.
@@ -163,7 +184,7 @@ class SimCamera:
         np.copyto(out, objects, where=(seg >= 0)[..., None])
         if look is None:
             return self._expose_classic(out)
-        return self._expose(out, self._image_speed_px(eye, r_wc))
+        return self._expose(out, self._image_speed_px(eye, r_wc, plane=plane))
 
     def _leaf_texture(self) -> np.ndarray:
         """H×W×3 float32 zero-mean texture for object pixels, a fresh window of a fixed bank each frame."""
@@ -177,7 +198,7 @@ class SimCamera:
         oy, ox = (int(v) for v in self.rng.integers(0, 32, 2))
         return self._leaf_bank[oy:oy + m.height_px, ox:ox + m.width_px]
 
-    def _image_speed_px(self, eye: np.ndarray, r_wc: np.ndarray) -> np.ndarray:
+    def _image_speed_px(self, eye: np.ndarray, r_wc: np.ndarray, *, plane: Plane | None = None) -> np.ndarray:
         """Image motion of the ground at the image centre during one frame (px, as (du, dv)), from the camera's
         move since the last frame; a jump faster than a robot drives (a new pose) counts as standing still."""
         last, self._last_eye = self._last_eye, eye.copy()
@@ -187,7 +208,7 @@ class SimCamera:
         if np.linalg.norm(step) * self.model.fps > self.params.effects.max_speed_mps:
             return np.zeros(2)
         m = self.model
-        centre = self.pixels_ground_point(eye, r_wc)
+        centre = self.pixels_ground_point(eye, r_wc, plane=plane)
         if centre is None:
             return np.zeros(2)
         cam_now = (centre - eye) @ r_wc
@@ -195,9 +216,12 @@ class SimCamera:
         uv = lambda c: np.array([m.fx * c[0] / c[2], m.fy * c[1] / c[2]])
         return uv(cam_now) - uv(cam_then)
 
-    def pixels_ground_point(self, eye: np.ndarray, r_wc: np.ndarray) -> np.ndarray | None:
+    def pixels_ground_point(self, eye: np.ndarray, r_wc: np.ndarray, *, plane: Plane | None = None) -> np.ndarray | None:
         """The ground point seen at the image centre (world), or None when the optical axis misses the ground."""
         ray = r_wc[:, 2]
+        if plane is not None:
+            s = float(ray_distance(eye, ray, plane))
+            return None if not np.isfinite(s) else eye + ray * s
         if ray[2] > -1e-6:
             return None
         return eye + ray * (-eye[2] / ray[2])

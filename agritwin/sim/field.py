@@ -15,6 +15,7 @@ import numpy as np
 
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.spatial import GridIndex
+from agritwin.sim.terrain import Terrain, build_terrain
 
 KIND_CROP = 0
 KIND_BROAD = 1
@@ -70,6 +71,7 @@ class FieldModel:
     plants: Plants
     index: GridIndex
     planned_rows: tuple[RowTruth, ...] = ()  # as planned: the farm's map, all on-board code may know of the rows
+    terrain: Terrain | None = None  # the ground's relief (truth); None: the flat plane z = 0
 
     def __post_init__(self) -> None:
         if not self.planned_rows:
@@ -277,8 +279,15 @@ def build_field(spec: FieldSpec, *, rng: np.random.Generator, seed: int = 0) -> 
         in_obstacle |= _inside_polygon(merged["xy"], np.asarray(polygon, dtype=float))
     merged = {key: value[~in_obstacle] for key, value in merged.items()}
     plants = Plants(**merged)
+    terrain = None
+    if spec.terrain is not None:
+        # Spawned after the others and only with terrain, so a flat field's plants are those of before terrain.
+        terrain = build_terrain(spec.terrain, perimeter=np.asarray(spec.perimeter, dtype=float),
+                                rows_start=spec.rows.start, rows_direction_deg=spec.rows.direction_deg,
+                                row_spacing_m=spec.rows.spacing_m, bed_rows=spec.rows.shape == "straight",
+                                rng=rng.spawn(1)[0])
     return FieldModel(spec=spec, seed=seed, rows=tuple(rows), plants=plants, index=GridIndex.build(plants.xy),
-                      planned_rows=tuple(planned))
+                      planned_rows=tuple(planned), terrain=terrain)
 
 
 def row_pose(row: RowTruth, along_m: float, *, offset_m: float = 0.0, heading_offset_rad: float = 0.0):

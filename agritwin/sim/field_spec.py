@@ -10,6 +10,7 @@ from typing import Literal, Optional
 
 from pydantic import Field, model_validator
 
+from agritwin.sim.terrain import TerrainSpec
 from agritwin.strict_model import StrictModel
 
 CropType = Literal["maize", "soybean", "sunflower", "sugar_beet"]
@@ -132,6 +133,8 @@ class FieldSpec(StrictModel):
     sowing: SowingSpec = SowingSpec()
     weeds: WeedsSpec = WeedsSpec()
     soil: SoilSpec = SoilSpec()
+    # The ground's relief and soil patches (agritwin.sim.terrain); None: the flat plane.
+    terrain: Optional[TerrainSpec] = None
 
     @model_validator(mode="after")
     def _obstacle_polygons(self) -> "FieldSpec":

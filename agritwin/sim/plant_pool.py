@@ -103,7 +103,8 @@ class PlantPool:
             body = self._acquire(i)
             yaw = float(pl.yaw_rad[i])
             quat = (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
-            p.resetBasePositionAndOrientation(body, (float(pl.xy[i, 0]), float(pl.xy[i, 1]), 0.0), quat,
+            z = 0.0 if self.field.terrain is None else float(self.field.terrain.height_at(pl.xy[i]))
+            p.resetBasePositionAndOrientation(body, (float(pl.xy[i, 0]), float(pl.xy[i, 1]), z), quat,
                                               physicsClientId=self.client)
             self._assigned[i] = body
             moved += 1

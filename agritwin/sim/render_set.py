@@ -13,6 +13,7 @@ import numpy as np
 from agritwin.sim._pybullet import p
 
 from agritwin.sim.field import FieldModel, row_pose
+from agritwin.sim.terrain import resting_attitude
 from agritwin.types import Pose2D
 
 
@@ -49,5 +50,10 @@ def place_robot(world, robot, pose: Pose2D) -> None:
     """Teleport a robot body to a pose, keeping its resting height and zeroing its velocity."""
     pos, _ = p.getBasePositionAndOrientation(robot.body_id, physicsClientId=world.client)
     quat = (0.0, 0.0, math.sin(pose.yaw_rad / 2), math.cos(pose.yaw_rad / 2))
-    p.resetBasePositionAndOrientation(robot.body_id, (pose.x_m, pose.y_m, pos[2]), quat, physicsClientId=world.client)
+    base = (pose.x_m, pose.y_m, pos[2])
+    if world.terrain is not None:  # on terrain: resting on the ground under its wheels (agritwin.sim.terrain)
+        base, quat = resting_attitude(world.terrain, pose.x_m, pose.y_m, pose.yaw_rad,
+                                      wheel_offsets_m=np.asarray(robot.geometry.wheel_offsets_m()),
+                                      base_height_m=robot.geometry.chassis_centre_height_m)
+    p.resetBasePositionAndOrientation(robot.body_id, base, quat, physicsClientId=world.client)
     p.resetBaseVelocity(robot.body_id, (0, 0, 0), (0, 0, 0), physicsClientId=world.client)

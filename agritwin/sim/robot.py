@@ -149,13 +149,14 @@ class HerbicideTanks:
 class SimRobot:
     """One agribot body in PyBullet client `client_id`, placed with its robot-frame origin at `pose`."""
 
-    def __init__(self, client_id: int, pose: Pose2D, *, params: RobotParams = RobotParams(), robot_id: str = "r1"):
+    def __init__(self, client_id: int, pose: Pose2D, *, params: RobotParams = RobotParams(), robot_id: str = "r1",
+                 ground_z_m: float = 0.0):
         self.params = params
         self.robot_id = robot_id
         self._cid = client_id
         geometry = params.geometry()
         self.geometry = geometry
-        start = [pose.x_m, pose.y_m, geometry.chassis_centre_height_m + params.spawn_clearance_m]
+        start = [pose.x_m, pose.y_m, geometry.chassis_centre_height_m + params.spawn_clearance_m + ground_z_m]
         self.body_id = p.loadURDF(
             str(agribot_urdf_path(geometry)), start, p.getQuaternionFromEuler([0.0, 0.0, pose.yaw_rad]),
             flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client_id,

@@ -1,4 +1,4 @@
-"""The PyBullet world: a flat field with its plants (visual only), robots, and one simulated clock."""
+"""The PyBullet world: a field (flat, or its terrain as a heightfield) with its plants (visual only), robots, and one simulated clock."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from agritwin.sim.ground import GroundParams, GroundRenderer
 from agritwin.sim.lighting import LightingSpec
 from agritwin.sim.plant_pool import PlantPool
 from agritwin.sim.robot import RobotParams, SimRobot, SolverSettings
+from agritwin.sim.terrain import Terrain
 
 
 @dataclass(frozen=True)
@@ -41,8 +42,12 @@ class World:
         # The robot's skid-steer tuning assumes the friction pyramid (cone friction off): see RobotParams.
         p.setPhysicsEngineParameter(**solver.engine_kwargs(), physicsClientId=self.client)
         # Collision only: the ground is drawn by GroundRenderer, never by PyBullet's renderer.
-        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
-        self.ground_body = p.createMultiBody(0, plane, -1, physicsClientId=self.client)
+        self.terrain = field.terrain
+        if self.terrain is None:
+            plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
+            self.ground_body = p.createMultiBody(0, plane, -1, physicsClientId=self.client)
+        else:
+            self.ground_body = terrain_body(self.client, self.terrain)
         p.changeDynamics(self.ground_body, -1, lateralFriction=params.ground_friction, physicsClientId=self.client)
         # PyBullet draws a body without a visual shape from its collision shape; a transparent colour hides it.
         p.changeVisualShape(self.ground_body, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=self.client)
@@ -60,7 +65,14 @@ class World:
         return self.steps * self.dt_s
 
     def add_robot(self, robot_id: str, pose, *, params=None):
-        robot = SimRobot(self.client, pose, params=params or RobotParams(), robot_id=robot_id)
+        params = params or RobotParams()
+        ground_z = 0.0
+        if self.terrain is not None:
+            # Spawned level above the highest ground under its wheels, it drops onto them as it settles.
+            reach = max(params.wheelbase_m, params.track_width_m) / 2.0 + params.wheel_radius_m
+            ring = np.array([[pose.x_m + dx, pose.y_m + dy] for dx in (-reach, 0.0, reach) for dy in (-reach, 0.0, reach)])
+            ground_z = float(self.terrain.height_at(ring).max())
+        robot = SimRobot(self.client, pose, params=params, robot_id=robot_id, ground_z_m=ground_z)
         self.robots[robot_id] = robot
         return robot
 
@@ -89,18 +101,39 @@ class World:
         self.close()
 
 
-def ground_frame_transform(position, orientation_quat) -> np.ndarray:
-    """4×4 world transform of a robot's ground frame: under the base, on the ground, with the base's attitude."""
+def ground_frame_transform(position, orientation_quat, *, base_height_m: float | None = None) -> np.ndarray:
+    """4×4 world transform of a robot's ground frame: under the base, on the ground, with the base's attitude.
+    On flat ground (base_height_m None) the frame sits at z = 0; on terrain it is `base_height_m` below the
+    base along the body's own up axis (where the wheels touch when the body is tilted)."""
     rot = np.asarray(p.getMatrixFromQuaternion(orientation_quat)).reshape(3, 3)
     t = np.eye(4)
     t[:3, :3] = rot
-    t[:2, 3] = position[:2]
+    if base_height_m is None:
+        t[:2, 3] = position[:2]
+    else:
+        t[:3, 3] = np.asarray(position, dtype=float) - rot[:, 2] * base_height_m
     return t
 
 
 def robot_ground_transform(world: World, robot) -> np.ndarray:
     pos, orn = p.getBasePositionAndOrientation(robot.body_id, physicsClientId=world.client)
-    return ground_frame_transform(pos, orn)
+    if world.terrain is None:
+        return ground_frame_transform(pos, orn)
+    return ground_frame_transform(pos, orn, base_height_m=robot.geometry.chassis_centre_height_m)
+
+
+def terrain_body(client: int, terrain: Terrain) -> int:
+    """A static PyBullet heightfield of the terrain. Bullet centres a heightfield on its grid's middle and on the
+    middle of its height range, so the body is placed there to put every grid point at its own (x, y, z)."""
+    heights = terrain.heights_m
+    ny, nx = heights.shape
+    res = terrain.resolution_m
+    shape = p.createCollisionShape(p.GEOM_HEIGHTFIELD, meshScale=[res, res, 1.0],
+                                   heightfieldData=heights.ravel().tolist(), numHeightfieldRows=nx,
+                                   numHeightfieldColumns=ny, physicsClientId=client)
+    centre = [terrain.x0_m + (nx - 1) * res / 2.0, terrain.y0_m + (ny - 1) * res / 2.0,
+              (float(heights.min()) + float(heights.max())) / 2.0]
+    return p.createMultiBody(0, shape, -1, basePosition=centre, physicsClientId=client)
 
 
 def robot_base_poses(world: World) -> dict[str, tuple[tuple[float, ...], tuple[float, ...]]]:
