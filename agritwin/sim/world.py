@@ -80,7 +80,8 @@ class World:
         """A flat visual disc on the ground, for checking camera geometry."""
         vs = p.createVisualShape(p.GEOM_CYLINDER, radius=radius_m, length=0.002, rgbaColor=list(rgba),
                                  specularColor=[0, 0, 0], physicsClientId=self.client)
-        return p.createMultiBody(0, -1, vs, basePosition=[xy[0], xy[1], 0.001], physicsClientId=self.client)
+        z = 0.0 if self.terrain is None else float(self.terrain.height_at(np.asarray(xy, dtype=float)))
+        return p.createMultiBody(0, -1, vs, basePosition=[xy[0], xy[1], z + 0.001], physicsClientId=self.client)
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):
