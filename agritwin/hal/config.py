@@ -75,6 +75,8 @@ class SimImuSpec(StrictModel):
     gyro_noise_density_dps_per_rthz: float = Field(0.03, ge=0)
     accel_bias_mg: tuple[float, float, float] = (20.0, -15.0, 30.0)
     accel_noise_density_ug_per_rthz: tuple[float, float, float] = (290.0, 290.0, 430.0)
+    # Per-device sensitivity errors (±6 %) and gyro bias instability (agritwin.hal.sim_imu DatasheetErrorParams).
+    datasheet_errors: bool = False
 
 
 class SimGpsSpec(StrictModel):

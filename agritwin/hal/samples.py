@@ -70,8 +70,10 @@ class BoardStatus:
 class TruthState:
     """What the world knows about a robot at one instant; the simulated sensors corrupt and encode it.
 
-    The field is flat: roll and pitch are zero, so the IMU sees gravity on +z. accel_fwd_mps2 is the rate of change
-    of speed_mps along the heading; the lateral (centripetal) acceleration follows from speed × yaw rate.
+    On a flat field roll and pitch are zero, so the IMU sees gravity on +z. accel_fwd_mps2 is the rate of change
+    of speed_mps along the heading; the lateral (centripetal) acceleration follows from speed × yaw rate. On
+    terrain the world also gives the body's attitude, its angular rate and its specific force in the body frame
+    (x forward, y left, z up; gravity included, +9.81 on z when level and still): then the IMU measures those.
     """
 
     stamp_s: float
@@ -85,3 +87,7 @@ class TruthState:
     # Distance each side's wheels have rolled since the start (forward positive): what their encoders count.
     left_wheel_m: float = 0.0
     right_wheel_m: float = 0.0
+    roll_rad: float = 0.0
+    pitch_rad: float = 0.0
+    body_rate_radps: Optional[tuple[float, float, float]] = None
+    specific_force_mps2: Optional[tuple[float, float, float]] = None

@@ -24,7 +24,7 @@ from .resolve import Hal, SourceCamera, open_hal
 from .samples import EncoderSample, GpsFix, ImuSample, TruthState
 from .sim_encoders import SimEncoderParams, encoder_counts
 from .sim_gps import SECONDS_PER_DAY, SimGps
-from .sim_imu import SimImuParams, imu_counts
+from .sim_imu import DeviceErrors, SimImuParams, imu_counts
 from .sim_params import sim_gps_params, sim_imu_params
 
 Transport = Literal["direct", "wire", "firmware"]
@@ -39,12 +39,13 @@ class DirectImu:
         self.params, self.rng = params, rng
         self._next_tick, self._seq = 0, 0
         self._queue: list[ImuSample] = []
+        self.errors = DeviceErrors(params, rng) if params.datasheet_errors else None
 
     def feed(self, truth: TruthState) -> None:
         period_s = 1.0 / self.params.rate_hz
         while self._next_tick * period_s <= truth.stamp_s:
             t_s = self._next_tick * period_s
-            counts = imu_counts(truth, params=self.params, rng=self.rng)
+            counts = imu_counts(truth, params=self.params, rng=self.rng, errors=self.errors)
             self._queue.append(imu_sample(counts.tolist(), board_time_us=int(round(t_s * 1e6)), stamp_s=truth.stamp_s,
                                           seq=self._seq))
             self._next_tick += 1

@@ -1,8 +1,11 @@
 """A simulated ITG-3200 gyro + ADXL345 accelerometer that emits the board's IMU frames (docs/arduino-protocol.md).
 
-Truth (flat field: gravity on +z, yaw rate on z, forward and centripetal acceleration) → bias and white noise of
-the datasheet density over the sensor bandwidth → quantised to raw counts, clipped to the range → IMU frames.
-Pure numpy; the world calls feed(truth) every step, sample times are the board's 100 Hz clock.
+Truth (flat field: gravity on +z, yaw rate on z, forward and centripetal acceleration; on terrain the body's
+three rates and its specific force) → bias and white noise of the datasheet density over the sensor bandwidth
+→ quantised to raw counts, clipped to the range → IMU frames. With `datasheet_errors` each device also has its
+own sensitivity error per axis (drawn once, ±6 %: ITG-3200 "sensitivity scale factor tolerance", ADXL345
+sensitivity deviation taken the same) and a slowly wandering gyro bias (bias instability, first-order
+Gauss-Markov). Pure numpy; the world calls feed(truth) every step, sample times are the board's 100 Hz clock.
 """
 
 from __future__ import annotations
@@ -52,21 +55,66 @@ class Adxl345Params:
 
 
 @dataclass(frozen=True)
+class DatasheetErrorParams:
+    """Per-device errors beyond bias and white noise (drawn when SimImuParams.datasheet_errors)."""
+
+    sensitivity_tolerance: float = 0.06          # ± fraction, uniform, per axis, gyro and accelerometer
+    gyro_bias_instability_dps: float = 0.02      # steady-state sd of the wandering part of the gyro bias
+    gyro_bias_correlation_s: float = 100.0
+
+
+@dataclass(frozen=True)
 class SimImuParams:
     rate_hz: float = IMU_RATE_HZ
     temperature_c: float = 25.0
     gyro: Itg3200Params = field(default_factory=Itg3200Params)
     accel: Adxl345Params = field(default_factory=Adxl345Params)
+    datasheet_errors: bool = False
+    errors: DatasheetErrorParams = field(default_factory=DatasheetErrorParams)
 
 
-def imu_counts(truth: TruthState, *, params: SimImuParams, rng: np.random.Generator) -> np.ndarray:
+class DeviceErrors:
+    """One device's own errors: sensitivity scale per axis (fixed) and the gyro bias's wandering part (a
+    Gauss-Markov process stepped once per sample)."""
+
+    def __init__(self, params: SimImuParams, rng: np.random.Generator) -> None:
+        e = params.errors
+        self.gyro_scale = 1.0 + rng.uniform(-e.sensitivity_tolerance, e.sensitivity_tolerance, 3)
+        self.accel_scale = 1.0 + rng.uniform(-e.sensitivity_tolerance, e.sensitivity_tolerance, 3)
+        self.gyro_drift_dps = rng.normal(0.0, e.gyro_bias_instability_dps, 3)
+        period_s = 1.0 / params.rate_hz
+        self._decay = math.exp(-period_s / e.gyro_bias_correlation_s)
+        self._drive_dps = e.gyro_bias_instability_dps * math.sqrt(1.0 - self._decay ** 2)
+
+    def step(self, rng: np.random.Generator) -> None:
+        self.gyro_drift_dps = self._decay * self.gyro_drift_dps + rng.normal(0.0, self._drive_dps, 3)
+
+
+def _true_rate_dps(truth: TruthState) -> np.ndarray:
+    if truth.body_rate_radps is not None:
+        return np.degrees(np.asarray(truth.body_rate_radps, dtype=float))
+    return np.array([0.0, 0.0, math.degrees(truth.yaw_rate_radps)])
+
+
+def _true_specific_force_g(truth: TruthState) -> np.ndarray:
+    if truth.specific_force_mps2 is not None:
+        return np.asarray(truth.specific_force_mps2, dtype=float) / STANDARD_GRAVITY_MPS2
+    return np.array([truth.accel_fwd_mps2, truth.speed_mps * truth.yaw_rate_radps,
+                     STANDARD_GRAVITY_MPS2]) / STANDARD_GRAVITY_MPS2
+
+
+def imu_counts(truth: TruthState, *, params: SimImuParams, rng: np.random.Generator,
+               errors: DeviceErrors | None = None) -> np.ndarray:
     """Raw int16 counts (gyro x y z, accel x y z, temperature) of one sample of the true motion."""
     g, a = params.gyro, params.accel
-    rate_dps = np.array([0.0, 0.0, math.degrees(truth.yaw_rate_radps)])
+    rate_dps = _true_rate_dps(truth)
+    specific_force_g = _true_specific_force_g(truth)
+    if errors is not None:
+        errors.step(rng)
+        rate_dps = rate_dps * errors.gyro_scale + errors.gyro_drift_dps
+        specific_force_g = specific_force_g * errors.accel_scale
     rate_dps = rate_dps + np.asarray(g.bias_dps) + rng.normal(0.0, g.noise_std_dps, 3)
     gyro = np.clip(np.round(rate_dps * g.lsb_per_dps), -g.range_dps * g.lsb_per_dps, g.range_dps * g.lsb_per_dps)
-    specific_force_g = np.array([truth.accel_fwd_mps2, truth.speed_mps * truth.yaw_rate_radps,
-                                 STANDARD_GRAVITY_MPS2]) / STANDARD_GRAVITY_MPS2
     specific_force_g = specific_force_g + np.asarray(a.bias_mg) * 1e-3 + rng.normal(0.0, 1.0, 3) * a.noise_std_g
     accel = np.clip(np.round(specific_force_g / a.g_per_lsb), -a.full_resolution_counts, a.full_resolution_counts - 1)
     temp = round(g.temp_offset_lsb + (params.temperature_c - g.temp_offset_c) * g.temp_lsb_per_c)
@@ -82,6 +130,7 @@ class SimImu:
         self.rng = rng
         self.seq = sequencer or Sequencer()
         self._next_tick = 0
+        self.errors = DeviceErrors(params, rng) if params.datasheet_errors else None
 
     @property
     def next_tick(self) -> int:
@@ -93,7 +142,7 @@ class SimImu:
         period_s = 1.0 / self.params.rate_hz
         while self._next_tick * period_s <= truth.stamp_s:
             t_s = self._next_tick * period_s
-            counts = imu_counts(truth, params=self.params, rng=self.rng)
+            counts = imu_counts(truth, params=self.params, rng=self.rng, errors=self.errors)
             t_us = int(round(t_s * MICRO)) % UINT32_MODULO
             out += encode_frame(MsgType.IMU, self.seq.next(), IMU_STRUCT.pack(t_us, *(int(c) for c in counts)))
             self._next_tick += 1

@@ -12,7 +12,8 @@ def sim_imu_params(spec: SimImuSpec | None) -> SimImuParams:
         return SimImuParams()
     return SimImuParams(
         gyro=Itg3200Params(bias_dps=spec.gyro_bias_dps, noise_density_dps_per_rthz=spec.gyro_noise_density_dps_per_rthz),
-        accel=Adxl345Params(bias_mg=spec.accel_bias_mg, noise_density_ug_per_rthz=spec.accel_noise_density_ug_per_rthz))
+        accel=Adxl345Params(bias_mg=spec.accel_bias_mg, noise_density_ug_per_rthz=spec.accel_noise_density_ug_per_rthz),
+        datasheet_errors=spec.datasheet_errors)
 
 
 def sim_gps_params(spec: SimGpsSpec) -> SimGpsParams:

@@ -60,6 +60,7 @@ class ControlParams:
     first frame's acquisition gate. Wider turns are left alone: they slide less, and not always the same way.
     Geometry: leg_extension_m extends each row's line straight beyond its ends (exit, entry, the camera window);
     projection_window_m is how far ahead of the last progress the path is searched.
+    Attitude: attitude_aided_projection casts the camera's pixels with the IMU's roll and pitch (agritwin.robot.attitude).
     """
 
     rate_hz: float = 10.0
@@ -99,6 +100,8 @@ class ControlParams:
     turn_slip_m: float = 0.1
     leg_extension_m: float = 10.0
     projection_window_m: float = 2.0
+    # Issue 18: project the image onto the ground with the IMU's roll and pitch relative to the ground (needs an IMU).
+    attitude_aided_projection: bool = False
 
     def __post_init__(self) -> None:
         if not self.rate_hz > 0:

@@ -21,9 +21,11 @@ COARSE = GuidanceParams(refine_on_ground=False)
 
 
 class FramePerception:
-    def __init__(self, frame: Frame, camera: CameraModel) -> None:
+    def __init__(self, frame: Frame, camera: CameraModel, *, attitude_rad: Optional[tuple[float, float]] = None) -> None:
         self.frame = frame
         self.camera = camera
+        # The body's roll and pitch relative to its ground at the frame's time: the guidance projects with it.
+        self.attitude_rad = attitude_rad
         self.rows: RowDetection = detect_rows(frame.rgb)
         self._coarse: Optional[list[RowGuidance]] = None
         self._guidance: dict[Optional[int], RowGuidance] = {}
@@ -41,7 +43,8 @@ class FramePerception:
         if prior is None or len(d.rows) <= 1:
             return None
         if self._coarse is None:
-            self._coarse = [row_guidance(replace(d, center=row), self.camera, params=COARSE) for row in d.rows]
+            self._coarse = [row_guidance(replace(d, center=row), self.camera, params=COARSE,
+                                         attitude_rad=self.attitude_rad) for row in d.rows]
         seen = [(abs(g.lateral_offset_m - prior.lateral_offset_m), i) for i, g in enumerate(self._coarse)
                 if g.confidence > 0]
         return min(seen)[1] if seen else None
@@ -53,7 +56,7 @@ class FramePerception:
             index = None
         if index not in self._guidance:
             d = self.rows if index is None else replace(self.rows, center=self.rows.rows[index])
-            self._guidance[index] = row_guidance(d, self.camera)
+            self._guidance[index] = row_guidance(d, self.camera, attitude_rad=self.attitude_rad)
         return self._guidance[index]
 
     def weeds(self):

@@ -19,9 +19,10 @@ from typing import Optional
 from agritwin.camera_model import CameraModel
 from agritwin.errors import DeviceError
 from agritwin.estimation.ekf import initial_state
-from agritwin.estimation.estimator import PoseEstimator
+from agritwin.estimation.estimator import PoseEstimator, mean_yaw_rate
 from agritwin.model.geodesy import GeoOrigin
 from agritwin.hal.interfaces import Clock
+from agritwin.robot.attitude import AttitudeEstimator, AttitudeParams
 from agritwin.robot.control import Command, ControlParams
 from agritwin.robot.frame_perception import FramePerception
 from agritwin.robot.loop import OnboardLoop
@@ -55,6 +56,7 @@ class OnboardParams:
     nozzle: NozzleParams = field(default_factory=NozzleParams)
     dispatched: bool = False                     # rows released one at a time by the central unit
     turn_zone_m: Optional[float] = None
+    attitude: AttitudeParams = field(default_factory=AttitudeParams)   # the IMU's calibration and filter
 
 
 class OnboardRobot:
@@ -76,6 +78,11 @@ class OnboardRobot:
                                   position_sigma_m=START_POSITION_SIGMA_M, yaw_sigma_rad=START_YAW_SIGMA_RAD,
                                   bias_sigma_radps=START_GYRO_BIAS_SIGMA_RADPS)
             self.estimator = PoseEstimator(state, origin=p.origin)
+        # Roll and pitch from the IMU, for the attitude-aided ground projection (ControlParams).
+        self.attitude: Optional[AttitudeEstimator] = None
+        if hal.imu is not None and p.control.attitude_aided_projection:
+            self.attitude = AttitudeEstimator(p.attitude)
+        self._last_speed_mps = 0.0
         if hal.gps is not None and (self.estimator is None or p.origin is None):
             raise DeviceError(f"robot {mission.robot_id}: a GPS needs an IMU and the field's WGS84 origin")
         self.spray: Optional[SprayController] = None
@@ -108,6 +115,13 @@ class OnboardRobot:
             # last_imu / last_fix: what the HAL gave this tick, kept for observers (a recording), never read back.
             self.last_imu = hal.imu.read()
             self.estimator.step(dt_s=dt_s, distance_m=distance_m, imu=self.last_imu, stationary=self._stopped)
+            if self.attitude is not None:
+                speed = distance_m / dt_s if dt_s > 0 else 0.0
+                accel = (speed - self._last_speed_mps) / dt_s if dt_s > 0 else 0.0
+                self._last_speed_mps = speed
+                rate = mean_yaw_rate(self.last_imu) or 0.0
+                self.attitude.update(self.last_imu, forward_accel_mps2=accel, centripetal_mps2=speed * rate,
+                                     stationary=self._stopped)
             if hal.gps is not None:
                 self.last_fix = hal.gps.read()
                 self.estimator.gps(self.last_fix)
@@ -121,7 +135,8 @@ class OnboardRobot:
     def perceive(self, frame: Frame) -> FramePerception:
         """The frame's perception, made on first use."""
         if self.perception is None or self.perception.stamp_s != frame.stamp_s:
-            self.perception = FramePerception(frame, self.params.camera)
+            attitude = None if self.attitude is None else self.attitude.relative_at(frame.stamp_s)
+            self.perception = FramePerception(frame, self.params.camera, attitude_rad=attitude)
         return self.perception
 
     def _guidance(self, frame: Frame, camera, *, prior=None):

@@ -16,6 +16,8 @@ from agritwin.hal.config import HalConfig
 from agritwin.hal.interfaces import ManualClock
 from agritwin.hal.samples import TruthState
 from agritwin.hal.sim_direct import open_sim_hal
+from agritwin.hal.board import STANDARD_GRAVITY_MPS2
+from agritwin.robot.attitude import AttitudeParams
 from agritwin.robot.control import Command, ControlParams
 from agritwin.robot.mission import Mission
 from agritwin.robot.odometry import DriveGeometry
@@ -30,6 +32,14 @@ def drive_geometry(robot) -> DriveGeometry:
     p = robot.params
     return DriveGeometry(wheel_radius_m=p.wheel_radius_m, effective_track_m=p.effective_track_m,
                          max_wheel_speed_mps=p.max_wheel_speed_mps)
+
+
+def imu_calibration(spec) -> AttitudeParams:
+    """The on-board attitude filter with the simulated IMU's zero-g offsets as its bench calibration would find
+    them (the configured ones; the drawn ±6 % sensitivity errors stay uncalibrated)."""
+    if spec is None:
+        return AttitudeParams()
+    return AttitudeParams(accel_offset_mps2=tuple(b * 1e-3 * STANDARD_GRAVITY_MPS2 for b in spec.accel_bias_mg))
 
 
 class OnboardHarness:
@@ -53,7 +63,8 @@ class OnboardHarness:
         origin = config.origin_wgs84.origin() if config.origin_wgs84 is not None else None
         params = OnboardParams(camera=camera, drive=drive_geometry(robot), start_pose=start_pose, control=control,
                                origin=origin, spraying=spraying, tank_levels_l=tuple(robot.tanks.levels_l().items()),
-                               nozzle=nozzle, dispatched=dispatched, turn_zone_m=turn_zone_m)
+                               nozzle=nozzle, dispatched=dispatched, turn_zone_m=turn_zone_m,
+                               attitude=imu_calibration(config.spec("imu")))
         self.onboard = OnboardRobot(self.hal, clock, mission, params=params)
 
     @property
@@ -81,9 +92,13 @@ class OnboardHarness:
         accel = (vel.forward_mps - self._last_speed_mps) / dt_s
         self._last_speed_mps = vel.forward_mps
         self.onboard.service_sprayer()
+        motion = self.robot.motion  # on terrain: what the body's IMU feels in 3-D (agritwin.sim.imu_truth)
+        tilt = {} if motion is None else {
+            "roll_rad": motion.roll_rad, "pitch_rad": motion.pitch_rad, "body_rate_radps": motion.body_rate_radps,
+            "specific_force_mps2": motion.specific_force_mps2}
         self.hal.feed(TruthState(stamp_s=t_s, x_m=pose.x_m, y_m=pose.y_m, yaw_rad=pose.yaw_rad,
                                  speed_mps=vel.forward_mps, yaw_rate_radps=vel.yaw_rate_radps, accel_fwd_mps2=accel,
-                                 left_wheel_m=wheels.left_distance_m, right_wheel_m=wheels.right_distance_m))
+                                 left_wheel_m=wheels.left_distance_m, right_wheel_m=wheels.right_distance_m, **tilt))
 
     def estimated_pose(self) -> Pose2D:
         return self.onboard.estimated_pose()

@@ -181,6 +181,13 @@ class SimRobot:
         )
         self._wheel_angles = self._read_wheel_angles()
         self._odometry = WheelOdometry(0.0, 0.0, pose)
+        # On terrain the world attaches what the body's IMU feels (agritwin.sim.imu_truth) and updates `motion`
+        # every step; on the flat plane both stay None and the IMU uses the flat-field model.
+        self.imu_truth = None
+        self.motion = None
+        # Longitudinal slip of the (left, right) wheels on the soil under them (agritwin.sim.terrain soil patches).
+        self._slip = (0.0, 0.0)
+        self._rim_mps = (0.0, 0.0)
         self.set_velocity_command(0.0, 0.0)
 
     # -- drive -------------------------------------------------------------------------------------------------
@@ -197,12 +204,27 @@ class SimRobot:
         if peak > self.params.max_wheel_speed_mps:
             scale = self.params.max_wheel_speed_mps / peak
             left, right = left * scale, right * scale
+        self._rim_mps = (left, right)
+        self._drive_motors()
+        return left, right
+
+    def set_slip(self, left: float, right: float) -> None:
+        """The soil's longitudinal slip under each side: the wheels turn at their rim speed, the ground passes
+        at (1 − slip) of it. Bullet rolls the wheels without slip at the ground speed, and the odometry counts
+        the rotation the motors really made (rim speed), as encoders on slipping wheels do."""
+        if (left, right) != self._slip:
+            self._slip = (left, right)
+            self._drive_motors()
+
+    def _drive_motors(self) -> None:
+        left, right = self._rim_mps
+        if self._slip != (0.0, 0.0):
+            left, right = left * (1.0 - self._slip[0]), right * (1.0 - self._slip[1])
         rim = np.where(self._is_left, left, right)
         p.setJointMotorControlArray(
             self.body_id, self._wheels, p.VELOCITY_CONTROL, targetVelocities=list(rim / self.params.wheel_radius_m),
             forces=[self.params.motor_max_torque_nm] * len(self._wheels), physicsClientId=self._cid,
         )
-        return left, right
 
     # -- truth -------------------------------------------------------------------------------------------------
     def _base(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -218,6 +240,11 @@ class SimRobot:
         yaw = self.pose().yaw_rad
         c, s = math.cos(yaw), math.sin(yaw)
         return BodyVelocity(c * linear[0] + s * linear[1], -s * linear[0] + c * linear[1], angular[2])
+
+    @property
+    def wheel_is_left(self) -> np.ndarray:
+        """Which wheels (WHEEL_LINKS order) are on the left side."""
+        return self._is_left.copy()
 
     def wheel_contact_points(self) -> np.ndarray:
         """4×2 world xy of the wheel centres (their ground contact on flat ground), in WHEEL_LINKS order."""
@@ -235,6 +262,9 @@ class SimRobot:
         angles = self._read_wheel_angles()
         rolled = (angles - self._wheel_angles) * self.params.wheel_radius_m
         self._wheel_angles = angles
+        if self._slip != (0.0, 0.0):
+            # Bullet rolled them at ground speed; the real wheels turned 1 / (1 - slip) as far.
+            rolled = rolled / (1.0 - np.where(self._is_left, self._slip[0], self._slip[1]))
         d_left, d_right = float(rolled[self._is_left].mean()), float(rolled[~self._is_left].mean())
         odo = self._odometry
         d_centre = (d_left + d_right) / 2.0

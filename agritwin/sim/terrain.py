@@ -66,13 +66,12 @@ class BumpSpec(StrictModel):
 
 class SoilPatchSpec(StrictModel):
     """A patch of loose or wet soil (a polygon, local metres): the wheels slip by this fraction of their rim speed
-    (longitudinal slip s = 1 - v_ground / v_rim) and sink this deep; on a side slope the body also slides
-    downhill at `side_slide_mps_per_deg` per degree of side slope while it moves."""
+    (longitudinal slip s = 1 - v_ground / v_rim) and sink this deep. Sliding on side slopes is Bullet's own (the
+    tyres' reduced side grip)."""
 
     polygon: list[tuple[float, float]] = Field(min_length=3)
     slip: float = Field(0.15, ge=0, le=0.6)
     sinkage_m: float = Field(0.02, ge=0, le=0.1)
-    side_slide_mps_per_deg: float = Field(0.0, ge=0, le=0.02)
 
 
 class TerrainSpec(StrictModel):
@@ -97,7 +96,6 @@ class SoilContact:
 
     slip: float = 0.0
     sinkage_m: float = 0.0
-    side_slide_mps_per_deg: float = 0.0
 
 
 FIRM = SoilContact()
@@ -228,7 +226,7 @@ def build_terrain(spec: TerrainSpec, *, perimeter: np.ndarray, rows_start: tuple
     if spec.roughness is not None and spec.roughness.rms_m > 0:
         z = z + _band_noise((ny, nx), res, spec.roughness, rng)
     patches = tuple((np.asarray(pt.polygon, dtype=float),
-                     SoilContact(slip=pt.slip, sinkage_m=pt.sinkage_m, side_slide_mps_per_deg=pt.side_slide_mps_per_deg))
+                     SoilContact(slip=pt.slip, sinkage_m=pt.sinkage_m))
                     for pt in spec.soil_patches)
     # Sinkage: the soil of a patch is lower where wheels pass (they sink in): modelled as a lowered surface.
     for polygon, contact in patches:

@@ -9,6 +9,7 @@ from agritwin.sim._pybullet import p
 
 from agritwin.sim.appearance import Appearance
 from agritwin.sim.field import FieldModel
+from agritwin.sim.imu_truth import ImuTruth
 from agritwin.sim.ground import GroundParams, GroundRenderer
 from agritwin.sim.lighting import LightingSpec
 from agritwin.sim.plant_pool import PlantPool
@@ -73,6 +74,9 @@ class World:
             ring = np.array([[pose.x_m + dx, pose.y_m + dy] for dx in (-reach, 0.0, reach) for dy in (-reach, 0.0, reach)])
             ground_z = float(self.terrain.height_at(ring).max())
         robot = SimRobot(self.client, pose, params=params, robot_id=robot_id, ground_z_m=ground_z)
+        if self.terrain is not None:
+            # On terrain the IMU feels the body's attitude, rates and bumps (on the plane: the flat-field model).
+            robot.imu_truth = ImuTruth(self.client, robot.body_id, dt_s=self.dt_s, gravity_mps2=self.params.gravity_mps2)
         self.robots[robot_id] = robot
         return robot
 
@@ -83,11 +87,22 @@ class World:
         z = 0.0 if self.terrain is None else float(self.terrain.height_at(np.asarray(xy, dtype=float)))
         return p.createMultiBody(0, -1, vs, basePosition=[xy[0], xy[1], z + 0.001], physicsClientId=self.client)
 
+    def _side_slip(self, robot) -> tuple[float, float]:
+        """The soil's slip under the robot's left and right wheels (mean over each side's wheels)."""
+        contacts = robot.wheel_contact_points()
+        slips = np.array([self.terrain.soil_at(tuple(c)).slip for c in contacts])
+        left = robot.wheel_is_left
+        return float(slips[left].mean()), float(slips[~left].mean())
+
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             p.stepSimulation(physicsClientId=self.client)
             for robot in self.robots.values():
+                if self.terrain is not None and self.terrain.patches:
+                    robot.set_slip(*self._side_slip(robot))
                 robot.update_odometry()
+                if robot.imu_truth is not None:
+                    robot.motion = robot.imu_truth.step()
             self.steps += 1
 
     def close(self) -> None:
