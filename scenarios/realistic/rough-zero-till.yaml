@@ -1,13 +1,14 @@
-# Rough zero-till ground: band-limited clods and residue ridges, 1.5 cm rms over 0.25-1 m wavelengths
-# (shorter ones a 0.3 m wheel bridges), a gentle slope along the rows. IMU with its datasheet errors.
+# Rough zero-till ground: clods and residue, 1.5 cm rms relief over 0.25-1 m wavelengths (shorter ones a
+# 0.3 m wheel bridges), a gentle slope along the rows.
+# Issue 18's realistic suite (docs/terrain.md); IMU with its datasheet errors.
 name: rough-zero-till
 seed: 181
-duration_s: 30
+duration_s: 24
 field:
   file: demo-6rows.yaml
   overrides:
-    rows: {length_m: 12.0}
-    perimeter: [[-3.5, -3.5], [15.5, -3.5], [15.5, 7.25], [-3.5, 7.25]]
+    rows: {length_m: 8.0}
+    perimeter: [[-3.5, -3.5], [11.5, -3.5], [11.5, 7.25], [-3.5, 7.25]]
     terrain:
       resolution_m: 0.04
       margin_m: 0.5

@@ -46,3 +46,20 @@ def test_guidance_scales_a_resized_frame():
     small = cv2.resize(img, (200, 150), interpolation=cv2.INTER_AREA)
     g = row_guidance(detect_rows(small), cam)
     assert g.lateral_offset_m == pytest.approx(0.06, abs=0.03)
+
+
+def test_attitude_aided_projection_undoes_a_tilted_body():
+    """Ground points seen by the camera of a rolled and pitched body come back where they are when the guidance
+    projects with that attitude, and land centimetres off when it assumes the body level."""
+    from agritwin.perception.guidance import body_tilt, tilted_pixels_to_ground
+
+    camera = CameraModel()
+    tilt = body_tilt(math.radians(3.0), math.radians(-2.0))
+    ground = np.array([[x, y] for x in (0.6, 1.0, 1.4) for y in (-0.2, 0.0, 0.2)])
+    # Pixels of those level-frame ground points from the tilted camera.
+    eye = tilt @ camera.position_robot
+    r_cam = tilt @ camera.rotation_cam_to_robot
+    cam = (np.column_stack([ground, np.zeros(len(ground))]) - eye) @ r_cam
+    uv = np.stack([camera.fx * cam[:, 0] / cam[:, 2] + camera.cx, camera.fy * cam[:, 1] / cam[:, 2] + camera.cy], 1)
+    np.testing.assert_allclose(tilted_pixels_to_ground(camera, uv, tilt), ground, atol=1e-9)
+    assert np.abs(camera.pixels_to_ground(uv) - ground).max() > 0.03

@@ -1,0 +1,23 @@
+# Raised beds: 10 cm from furrow to crest, a crest on every row, the wheels in the furrows, light roughness.
+# Issue 18's realistic suite (docs/terrain.md); IMU with its datasheet errors.
+name: ridged-beds
+seed: 182
+duration_s: 24
+field:
+  file: demo-6rows.yaml
+  overrides:
+    rows: {length_m: 8.0}
+    perimeter: [[-3.5, -3.5], [11.5, -3.5], [11.5, 7.25], [-3.5, 7.25]]
+    terrain:
+      resolution_m: 0.04
+      margin_m: 0.5
+      beds: {height_m: 0.10}
+      roughness: {rms_m: 0.008, wavelength_min_m: 0.25, wavelength_max_m: 1.0}
+lighting: {sun_elevation_deg: 45, sun_azimuth_deg: 120}
+robots:
+  - id: r1
+    start_row: 2
+    rows: [2]
+    speed_mps: 0.5
+    hal:
+      imu: {driver: sim, datasheet_errors: true}

@@ -1,0 +1,23 @@
+# A 7 degree side slope (up to the rows' left) with light roughness: the body rolls, the tyres creep downhill.
+# Issue 18's realistic suite (docs/terrain.md); IMU with its datasheet errors.
+name: side-slope
+seed: 183
+duration_s: 24
+field:
+  file: demo-6rows.yaml
+  overrides:
+    rows: {length_m: 8.0}
+    perimeter: [[-3.5, -3.5], [11.5, -3.5], [11.5, 7.25], [-3.5, 7.25]]
+    terrain:
+      resolution_m: 0.04
+      margin_m: 0.5
+      side_slope_deg: 7
+      roughness: {rms_m: 0.008, wavelength_min_m: 0.25, wavelength_max_m: 1.0}
+lighting: {sun_elevation_deg: 50, sun_azimuth_deg: 200}
+robots:
+  - id: r1
+    start_row: 2
+    rows: [2]
+    speed_mps: 0.5
+    hal:
+      imu: {driver: sim, datasheet_errors: true}

@@ -1,0 +1,25 @@
+# Tyre tracks across the rows: two pairs of 6 cm ruts (1.8 m gauge) at x = 3 and 6 m, at a slant.
+# Issue 18's realistic suite (docs/terrain.md); IMU with its datasheet errors.
+name: tyre-tracks
+seed: 185
+duration_s: 24
+field:
+  file: demo-6rows.yaml
+  overrides:
+    rows: {length_m: 8.0}
+    perimeter: [[-3.5, -3.5], [11.5, -3.5], [11.5, 7.25], [-3.5, 7.25]]
+    terrain:
+      resolution_m: 0.04
+      margin_m: 0.5
+      tracks:
+        - {through: [3.0, 2.0], direction_deg: 80, gauge_m: 1.8, width_m: 0.4, depth_m: 0.06}
+        - {through: [6.5, 2.0], direction_deg: 100, gauge_m: 1.8, width_m: 0.4, depth_m: 0.06}
+      roughness: {rms_m: 0.008, wavelength_min_m: 0.25, wavelength_max_m: 1.0}
+lighting: {sun_elevation_deg: 50, sun_azimuth_deg: 135}
+robots:
+  - id: r1
+    start_row: 2
+    rows: [2]
+    speed_mps: 0.5
+    hal:
+      imu: {driver: sim, datasheet_errors: true}
