@@ -185,6 +185,8 @@ class SimRobot:
         # every step; on the flat plane both stay None and the IMU uses the flat-field model.
         self.imu_truth = None
         self.motion = None
+        # On terrain: how far below the base (along its up axis) the robot frame's ground point is (set by the world).
+        self.ground_offset_m: float | None = None
         # Longitudinal slip of the (left, right) wheels on the soil under them (agritwin.sim.terrain soil patches).
         self._slip = (0.0, 0.0)
         self._rim_mps = (0.0, 0.0)
@@ -233,6 +235,12 @@ class SimRobot:
     def pose(self) -> Pose2D:
         """True pose of the robot frame (ground point under the chassis centre)."""
         pos, orn = self._base()
+        if self.ground_offset_m is not None:
+            # On terrain the base leans with the ground: the point under it is along its own up axis, 6 cm
+            # beside its plumb line on a 7° side slope.
+            up = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2]
+            pos = np.asarray(pos) - up * self.ground_offset_m
+            return Pose2D(float(pos[0]), float(pos[1]), p.getEulerFromQuaternion(orn)[2])
         return Pose2D(pos[0], pos[1], p.getEulerFromQuaternion(orn)[2])
 
     def velocity(self) -> BodyVelocity:

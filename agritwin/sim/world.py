@@ -77,6 +77,7 @@ class World:
         if self.terrain is not None:
             # On terrain the IMU feels the body's attitude, rates and bumps (on the plane: the flat-field model).
             robot.imu_truth = ImuTruth(self.client, robot.body_id, dt_s=self.dt_s, gravity_mps2=self.params.gravity_mps2)
+            robot.ground_offset_m = robot.geometry.chassis_centre_height_m
         self.robots[robot_id] = robot
         return robot
 
