@@ -10,7 +10,7 @@ from pydantic import ValidationError
 
 from agritwin.sim.field import build_field
 from agritwin.sim.field_spec import FieldSpec
-from agritwin.sim.terrain import TerrainSpec, build_terrain, resting_attitude
+from agritwin.sim.terrain import TerrainSpec, resting_attitude
 
 PERIMETER = [(-2.0, -2.0), (10.0, -2.0), (10.0, 5.0), (-2.0, 5.0)]
 
