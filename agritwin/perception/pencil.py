@@ -25,9 +25,10 @@ from typing import Literal
 
 import cv2
 import numpy as np
-from numba import njit
 
-from agritwin.perception.small_kernels import solve_in_place
+from agritwin.perception.pencil_lattice import best_lattice, refine_lattice
+from agritwin.perception.pencil_rows import own_rows, row_support
+from agritwin.perception.pencil_search import line_profiles, search_pencil
 
 INDEX_SCALE = 255.0
 
@@ -182,13 +183,13 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
         own_b = (prior.own_row_px + 0.5) / scale - 0.5
     if spacing_hi <= spacing_lo:
         return None
-    a, g = _search_pencil(x, u, cx, u_region, slants, converges, params.max_vp_frac, int(params.fine_steps), ws,
+    a, g = search_pencil(x, u, cx, u_region, slants, converges, params.max_vp_frac, int(params.fine_steps), ws,
                           params.min_coverage_frac, float(params.slant_penalty))
     n_bins = 3 * ws
-    green, seen = _line_profiles(x, u, float(ws), float(hs), cx, a, g, u_region, params.max_vp_frac, n_bins)
+    green, seen = line_profiles(x, u, float(ws), float(hs), cx, a, g, u_region, params.max_vp_frac, n_bins)
     coverage = seen / max(1.0, np.max(seen))
     share = np.where(coverage >= params.min_coverage_frac, green / np.maximum(seen, 1.0), np.nan)
-    lattice = _best_lattice(share, float(ws), spacing_lo, spacing_hi, own_b)
+    lattice = best_lattice(share, float(ws), spacing_lo, spacing_hi, own_b)
     if lattice is None:
         return None
     spacing, phase, contrast = lattice
@@ -196,7 +197,7 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
     model0 = np.array([phase, spacing, a + g * cx - g * phase, -g * spacing, 0.0])
     u_top = min(float(hs - 1), params.max_vp_frac / g if g > 0 else float(hs - 1))
     u_fit = min(u_top, params.fit_region_frac * (hs - 1))
-    model, used = _refine_lattice(x, u, model0, u_fit, params.band_frac, params.refine_rounds,
+    model, used = refine_lattice(x, u, model0, u_fit, params.band_frac, params.refine_rounds,
                                   params.min_bend_pixels, params.shared_bend, params.lattice_depth_power)
     if used == 0 or not _model_ok(model, u_region):
         model = model0
@@ -208,14 +209,14 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
         return None
     if params.own_degree > 0:
         u_own = min(u_top, params.own_region_frac * (hs - 1))
-        rows_u = _own_rows(x, u, model, ks.astype(np.float64), u_own, params.band_frac, int(params.own_degree),
+        rows_u = own_rows(x, u, model, ks.astype(np.float64), u_own, params.band_frac, int(params.own_degree),
                            params.refine_rounds, params.min_bend_pixels, params.own_prior_weight,
                            params.own_depth_power)
     else:
         rows_u = np.stack([model[0] + ks * model[1], model[2] + ks * model[3], np.full(len(ks), model[4])], axis=1)
     own = cx if not np.isfinite(own_b) else own_b
     c = int(np.argmin(np.abs(rows_u[:, 0] - own)))
-    support = _row_support(x, u, model, float(ks[c]), params.band_frac, u_region, params.support_bands)
+    support = row_support(x, u, model, float(ks[c]), params.band_frac, u_region, params.support_bands)
     return Pencil(model, ks, rows_u, c, contrast, support, cover, scale, u_top, width, height, mask)
 
 
@@ -274,333 +275,3 @@ def prior_from_camera(camera, *, row_spacing_m: float, lateral_offset_m: float =
     converge = (h - 1) / max(1e-6, (h - 1) - v_vp)
     return RowPrior(converge=float(converge), spacing_px=float(abs(pts[2, 0] - pts[0, 0])),
                     own_row_px=float(pts[0, 0]))
-
-
-@njit(cache=True, nogil=True)
-def _concentration(x, u, cx, u_region, a, g, max_vp, n_bins, offset, ws, min_cov):
-    """How unevenly the green is shared among the pencil's lines: the coverage-weighted variance of the green
-    share along lines of 2-pixel bottom bins. Each pixel weighs 1 / (1 − g·u), its width in bottom columns, so a
-    uniform mask has the same share at every height and every convergence."""
-    hist = np.zeros(n_bins)
-    for i in range(len(x)):
-        ui = u[i]
-        if ui > u_region or g * ui > max_vp:
-            continue
-        b = (x[i] - g * ui * cx - a * ui) / (1.0 - g * ui)
-        j = int(np.floor(b * 0.5)) + offset
-        if 0 <= j < n_bins:
-            hist[j] += 1.0 / (1.0 - g * ui)
-    u_max = u_region
-    if g > 0:
-        u_max = min(u_max, max_vp / g)
-    s_w, s_f, s_ff = 0.0, 0.0, 0.0
-    for j in range(n_bins):
-        b = 2.0 * (j - offset) + 1.0
-        # The line x(u) = b + u·(a + g·(cx − b)) is inside the frame for u in [lo, hi].
-        slope = a + g * (cx - b)
-        lo, hi = 0.0, u_max
-        if abs(slope) < 1e-12:
-            if b < -0.5 or b > ws - 0.5:
-                continue
-        else:
-            u1 = (-0.5 - b) / slope
-            u2 = (ws - 0.5 - b) / slope
-            lo = max(lo, min(u1, u2))
-            hi = min(hi, max(u1, u2))
-        cov = hi - lo
-        if cov < min_cov * u_max:
-            continue
-        f = hist[j] / (2.0 * cov)
-        s_w += cov
-        s_f += cov * f
-        s_ff += cov * f * f
-    if s_w <= 0:
-        return 0.0
-    mean = s_f / s_w
-    return s_ff / s_w - mean * mean
-
-
-@njit(cache=True, nogil=True)
-def _search_pencil(x, u, cx, u_region, slants, converges, max_vp, fine_steps, ws, min_cov, slant_penalty):
-    """(a, g) of the most concentrated bottom-column histogram (2-pixel bins), divided by 1 + slant_penalty·|a|:
-    the coarse grid, then ±1 cell."""
-    n_bins = 3 * ws // 2 + 2
-    offset = ws // 2
-    best, best_a, best_g = -1.0, 0.0, 0.0
-    for ia in range(len(slants)):
-        for ig in range(len(converges)):
-            s = _concentration(x, u, cx, u_region, slants[ia], converges[ig], max_vp, n_bins, offset, ws, min_cov)
-            s /= 1.0 + slant_penalty * abs(slants[ia])
-            if s > best:
-                best, best_a, best_g = s, slants[ia], converges[ig]
-    da = (slants[1] - slants[0]) if len(slants) > 1 else 0.0
-    dg = (converges[1] - converges[0]) if len(converges) > 1 else 0.0
-    a0, g0 = best_a, best_g
-    for i in range(-fine_steps, fine_steps + 1):
-        for j in range(-fine_steps, fine_steps + 1):
-            a = a0 + i * da / (fine_steps + 1)
-            g = g0 + j * dg / (fine_steps + 1)
-            if g < 0:
-                continue
-            s = _concentration(x, u, cx, u_region, a, g, max_vp, n_bins, offset, ws, min_cov)
-            s /= 1.0 + slant_penalty * abs(a)
-            if s > best:
-                best, best_a, best_g = s, a, g
-    return best_a, best_g
-
-
-@njit(cache=True, nogil=True)
-def _line_profiles(x, u, ws, hs, cx, a, g, u_region, max_vp, n_bins):
-    """Per bottom column b (bins of one pixel, b = bin − ws): green pixels on the pencil line, and the pixels of
-    the region the line crosses inside the frame (its coverage)."""
-    green = np.zeros(n_bins)
-    seen = np.zeros(n_bins)
-    off = int(ws)
-    for i in range(len(x)):
-        ui = u[i]
-        if ui > u_region or g * ui > max_vp:
-            continue
-        b = (x[i] - g * ui * cx - a * ui) / (1.0 - g * ui)
-        j = int(np.floor(b + 0.5)) + off
-        if 0 <= j < n_bins:
-            green[j] += 1.0
-    n_u = int(min(u_region, hs - 1)) + 1
-    for j in range(n_bins):
-        b = j - off
-        for ui in range(n_u):
-            if g * ui > max_vp:
-                break
-            xx = b * (1.0 - g * ui) + g * ui * cx + a * ui
-            if -0.5 <= xx < ws - 0.5:
-                # One working pixel wide at this height covers 1 / (1 − g·u) bottom columns.
-                seen[j] += 1.0 - g * ui
-    return green, seen
-
-
-def _best_lattice(share: np.ndarray, ws: float, spacing_lo: float, spacing_hi: float, own_b: float):
-    """Spacing, phase (bottom columns) and comb contrast of the best row lattice of the green-share profile."""
-    prof = np.where(np.isfinite(share), share, -1.0)
-    out = _lattice_kernel(prof, int(ws), spacing_lo, spacing_hi, own_b)
-    return None if out[2] <= 0 else out
-
-
-@njit(cache=True, nogil=True)
-def _sample(prof, pos, off):
-    """Linear interpolation of prof at bottom column pos (NaN-coded as −1 outside coverage)."""
-    t = pos + off
-    j = int(np.floor(t))
-    if j < 0 or j + 1 >= len(prof):
-        return -1.0
-    p0, p1 = prof[j], prof[j + 1]
-    if p0 < 0 or p1 < 0:
-        return -1.0
-    f = t - j
-    return p0 * (1 - f) + p1 * f
-
-
-@njit(cache=True, nogil=True)
-def _comb(prof, ws, d, phase, offs):
-    """Mean green share on the comb's lines minus the highest mean on its ⅓, ½, ⅔ lines (−1: too few lines)."""
-    k_lo = int(np.floor((-ws - phase) / d))
-    k_hi = int(np.ceil((2 * ws - phase) / d))
-    on_sum, on_n = 0.0, 0
-    off_sum = np.zeros(3)
-    off_n = np.zeros(3)
-    for k in range(k_lo, k_hi + 1):
-        v = _sample(prof, phase + k * d, ws)
-        if v >= 0:
-            on_sum += v
-            on_n += 1
-        for m in range(3):
-            w = _sample(prof, phase + (k + offs[m]) * d, ws)
-            if w >= 0:
-                off_sum[m] += w
-                off_n[m] += 1
-    if on_n < 2:
-        return -1.0
-    worst = 0.0
-    for m in range(3):
-        if off_n[m] > 0:
-            worst = max(worst, off_sum[m] / off_n[m])
-    return on_sum / on_n - worst
-
-
-@njit(cache=True, nogil=True)
-def _lattice_kernel(prof, ws, spacing_lo, spacing_hi, own_b):
-    """The comb search: spacing and phase in 2-pixel steps, then ±2 pixels around the best in ½-pixel steps."""
-    best, best_d, best_phase = 0.0, 0.0, 0.0
-    offs = np.array([1.0 / 3.0, 0.5, 2.0 / 3.0])
-    coarse = 2.0
-    n_d = int(np.ceil((spacing_hi - spacing_lo) / coarse)) + 1
-    for i_d in range(n_d):
-        d = min(spacing_hi, spacing_lo + i_d * coarse)
-        n_ph = int(np.ceil(d / coarse))
-        for i_ph in range(n_ph):
-            phase = i_ph * d / n_ph
-            if np.isfinite(own_b):
-                # With a prior the robot's own row is a lattice row: phases only within a quarter spacing of it.
-                r = (own_b - phase) / d
-                if abs(r - np.round(r)) > 0.25:
-                    continue
-            c = _comb(prof, ws, d, phase, offs)
-            if c > best:
-                best, best_d, best_phase = c, d, phase
-    if best <= 0:
-        return best_d, best_phase, best
-    d0, ph0 = best_d, best_phase
-    for i in range(-4, 5):
-        d = d0 + 0.5 * i
-        if d < spacing_lo or d > spacing_hi:
-            continue
-        for j in range(-4, 5):
-            phase = ph0 + 0.5 * j
-            c = _comb(prof, ws, d, phase, offs)
-            if c > best:
-                best, best_d, best_phase = c, d, phase
-    return best_d, best_phase, best
-
-
-@njit(cache=True, nogil=True)
-def _power(r, p):
-    """r**p, by multiplication for whole p (the settings used: a float power costs more than the rest of a pixel's
-    arithmetic)."""
-    n = int(p)
-    if n == p and 0 <= n <= 8:
-        out = 1.0
-        for _ in range(n):
-            out *= r
-        return out
-    return r**p
-
-
-@njit(cache=True, nogil=True)
-def _refine_lattice(x, u, model, u_top, band_frac, n_iter, min_pixels, bend, depth_power):
-    """Least squares of the whole lattice through the pixels near its rows: row k is
-    x_k(u) = A + k·B + u·(C + k·D) + E·u², linear in (A, B, C, D, E), so every row's pixels pull one pencil
-    (E: a bend shared by all rows, 0 unless bend). Each round hands every pixel to its nearest row and keeps it
-    within band_frac of the local spacing; the band shrinks to 2.5 RMS. Returns the model and its pixel count."""
-    n_p = 5 if bend else 4
-    m = model.copy()
-    band = band_frac
-    used = 0
-    for it in range(n_iter):
-        ata = np.zeros((n_p, n_p))
-        atb = np.zeros(n_p)
-        cnt = 0
-        sq = 0.0
-        row = np.empty(n_p)
-        for i in range(len(x)):
-            ui = u[i]
-            if ui > u_top:
-                continue
-            sp = m[1] + ui * m[3]
-            if sp <= 1.0:
-                continue
-            base = m[0] + ui * m[2] + m[4] * ui * ui
-            k = np.round((x[i] - base) / sp)
-            res = (x[i] - base - k * sp) / sp
-            if abs(res) > band:
-                continue
-            cnt += 1
-            sq += res * res
-            row[0], row[1], row[2], row[3] = 1.0, k, ui, ui * k
-            if bend:
-                row[4] = ui * ui
-            wi = _power(m[1] / sp, depth_power)
-            for j in range(n_p):
-                atb[j] += wi * row[j] * x[i]
-                for q in range(n_p):
-                    ata[j, q] += wi * row[j] * row[q]
-        if cnt < min_pixels:
-            break
-        for j in range(n_p):
-            ata[j, j] += 1e-9 * (1.0 + ata[j, j])
-        solve_in_place(ata, atb)
-        for j in range(n_p):
-            m[j] = atb[j]
-        used = cnt
-        band = min(band, max(2.5 * np.sqrt(sq / cnt), 0.05))
-    return m, used
-
-
-@njit(cache=True, nogil=True)
-def _own_rows(x, u, model, ks, u_fit, band_frac, degree, n_iter, min_pixels, prior_weight, depth_power):
-    """Each lattice row refitted through its own pixels (within band_frac of the spacing of its lattice line):
-    x(u) = r0 + r1·u (+ r2·u²), pulled towards the lattice line by prior_weight × its pixel count at a few
-    heights (so a row seen at one height keeps the lattice's direction), the band shrinking to 2.5 RMS.
-    Returns n_rows × 3 coefficients (lowest power first); rows with too few pixels keep the lattice line."""
-    n_rows = len(ks)
-    out = np.zeros((n_rows, 3))
-    n_c = degree + 1
-    for row in range(n_rows):
-        k = float(ks[row])
-        lat = np.array([model[0] + k * model[1], model[2] + k * model[3], model[4]])
-        coef = lat.copy()
-        band = band_frac
-        for it in range(n_iter):
-            ata = np.zeros((n_c, n_c))
-            atb = np.zeros(n_c)
-            cnt = 0
-            sq = 0.0
-            for i in range(len(x)):
-                ui = u[i]
-                if ui > u_fit:
-                    continue
-                sp = model[1] + ui * model[3]
-                if sp <= 1.0:
-                    continue
-                pred = coef[0] + coef[1] * ui + coef[2] * ui * ui
-                res = (x[i] - pred) / sp
-                if abs(res) > band:
-                    continue
-                cnt += 1
-                sq += res * res
-                # Far pixels are fewer (a plant shrinks with distance) and steer the direction more: weight
-                # (bottom spacing / spacing here)^depth_power gives every ground distance its share.
-                wi = _power(model[1] / sp, depth_power)
-                p = wi
-                for j in range(n_c):
-                    q = 1.0
-                    for m in range(n_c):
-                        ata[j, m] += p * q
-                        q *= ui
-                    atb[j] += p * x[i]
-                    p *= ui
-            if cnt < min_pixels:
-                break
-            # The lattice line as pseudo-observations at three heights, weight prior_weight·cnt in all.
-            w = prior_weight * cnt / 3.0
-            for t in range(3):
-                ut = u_fit * t / 2.0
-                xt = lat[0] + lat[1] * ut + lat[2] * ut * ut
-                p = 1.0
-                for j in range(n_c):
-                    q = 1.0
-                    for m in range(n_c):
-                        ata[j, m] += w * p * q
-                        q *= ut
-                    atb[j] += w * p * xt
-                    p *= ut
-            solve_in_place(ata, atb)
-            for j in range(3):
-                coef[j] = atb[j] if j < n_c else 0.0
-            band = min(band, max(2.5 * np.sqrt(sq / cnt), 0.05))
-        out[row] = coef
-    return out
-
-
-@njit(cache=True, nogil=True)
-def _row_support(x, u, model, k, band_frac, u_region, n_bands):
-    """Share of the region's height bands in which row k has mask pixels within band_frac of the spacing."""
-    hit = np.zeros(n_bands)
-    for i in range(len(x)):
-        ui = u[i]
-        if ui > u_region:
-            continue
-        sp = model[1] + ui * model[3]
-        if sp <= 0:
-            continue
-        xk = model[0] + k * model[1] + ui * (model[2] + k * model[3]) + model[4] * ui * ui
-        if abs(x[i] - xk) <= band_frac * sp:
-            hit[min(n_bands - 1, int(ui / max(1.0, u_region) * n_bands))] = 1.0
-    return hit.sum() / n_bands

@@ -64,3 +64,16 @@ def sorted_copy(values: np.ndarray) -> np.ndarray:
 def median_of_sorted(v: np.ndarray) -> float:
     m = len(v) // 2
     return v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m])
+
+
+@njit(cache=True, nogil=True)
+def power_of(r, p):
+    """r**p, by multiplication for whole p (the settings used: a float power costs more than the rest of a pixel's
+    arithmetic)."""
+    n = int(p)
+    if n == p and 0 <= n <= 8:
+        out = 1.0
+        for _ in range(n):
+            out *= r
+        return out
+    return r**p
