@@ -193,6 +193,34 @@ def candidates() -> dict[str, RowParams]:
         "f-slant1-pw0.03-lat2": replace(chosen, slant_penalty=1.0, own_prior_weight=0.03, lattice_depth_power=2.0),
         "f-slant1-pw0.03-nexg": replace(chosen, slant_penalty=1.0, own_prior_weight=0.03, index="nexg"),
     })
+    # Round 3 (i14c): the spacing floor, the search's extent and grids, and the own rows' robust weights (Tukey's
+    # biweight in the band) around round 2's choice (f-slant1-pw0.03 = FIELD_PARAMS before this round).
+    r2 = variants["f-slant1-pw0.03"]
+    variants.update({
+        "r3-smin0.12": replace(r2, spacing_min_frac=0.12),
+        "r3-smin0.16": replace(r2, spacing_min_frac=0.16),
+        "r3-smin0.2": replace(r2, spacing_min_frac=0.2),
+        "r3-ownreg0.7": replace(r2, own_region_frac=0.7),
+        "r3-w160": replace(r2, work_width_px=160),
+        "r3-w96": replace(r2, work_width_px=96),
+        "r3-cov0.15": replace(r2, min_coverage_frac=0.15),
+        "r3-region0.6": replace(r2, region_frac=0.6),
+        "r3-grid13x17": replace(r2, n_converge=13, n_slant=17),
+        "r3-tk": replace(r2, own_tukey=True),
+        "r3-tk-b0.25": replace(r2, own_tukey=True, band_frac=0.25),
+        "r3-tk-b0.3": replace(r2, own_tukey=True, band_frac=0.3),
+        "r3-tk-b0.35": replace(r2, own_tukey=True, band_frac=0.35),
+        "r3-tk-b0.4": replace(r2, own_tukey=True, band_frac=0.4),
+        "r3-b0.3": replace(r2, band_frac=0.3),
+        "r3-tk-ob0.3": replace(r2, own_tukey=True, own_band_frac=0.3),
+        "r3-tk-ob0.4": replace(r2, own_tukey=True, own_band_frac=0.4),
+        "r3-tk-ob0.5": replace(r2, own_tukey=True, own_band_frac=0.5),
+        "r3-tk-r6": replace(r2, own_tukey=True, refine_rounds=6),
+        "r3-tk-b0.3-d2": replace(r2, own_tukey=True, band_frac=0.3, own_depth_power=2.0),
+        "r3-tk-b0.3-d4": replace(r2, own_tukey=True, band_frac=0.3, own_depth_power=4.0),
+        "r3-tk-b0.3-pw0.1": replace(r2, own_tukey=True, band_frac=0.3, own_prior_weight=0.1),
+        "r3-tk-b0.3-s1.5": replace(r2, own_tukey=True, band_frac=0.3, slant_penalty=1.5),
+    })
     for name, pp in variants.items():
         out[name] = replace(base, method="pencil", pencil=pp)
     out["grid-norepair"] = replace(base, grid=replace(base.grid, profile_below_contrast=-1.0))

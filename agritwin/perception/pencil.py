@@ -57,6 +57,9 @@ class PencilParams:
     through the pixels below own_region_frac of the height (and below the vanishing point), each weighted by
     (bottom spacing / local spacing)^own_depth_power (1: every ground distance counts alike; more: the far
     pixels, which fix the direction, count more); lattice_depth_power: the same weight in the lattice fit.
+    own_tukey: weigh each pixel of a row's own fit by Tukey's biweight of its distance in the band (a leaf at
+    the band's edge pulls less than one on the row; False: all alike). own_band_frac: the band of the own fits
+    (0: band_frac).
     min_bend_pixels: fewest pixels for a frame to have rows at all, and for the least squares.
     support_bands: height bands for the support feature (share of bands where the centre row has plants).
     """
@@ -85,6 +88,8 @@ class PencilParams:
     own_prior_weight: float = 0.1
     own_region_frac: float = 1.0
     own_depth_power: float = 2.0
+    own_tukey: bool = False
+    own_band_frac: float = 0.0
     lattice_depth_power: float = 0.0
     min_bend_pixels: int = 30
     support_bands: int = 10
@@ -184,7 +189,7 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
     if spacing_hi <= spacing_lo:
         return None
     a, g = search_pencil(x, u, cx, u_region, slants, converges, params.max_vp_frac, int(params.fine_steps), ws,
-                          params.min_coverage_frac, float(params.slant_penalty))
+                         params.min_coverage_frac, float(params.slant_penalty))
     n_bins = 3 * ws
     green, seen = line_profiles(x, u, float(ws), float(hs), cx, a, g, u_region, params.max_vp_frac, n_bins)
     coverage = seen / max(1.0, np.max(seen))
@@ -198,7 +203,7 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
     u_top = min(float(hs - 1), params.max_vp_frac / g if g > 0 else float(hs - 1))
     u_fit = min(u_top, params.fit_region_frac * (hs - 1))
     model, used = refine_lattice(x, u, model0, u_fit, params.band_frac, params.refine_rounds,
-                                  params.min_bend_pixels, params.shared_bend, params.lattice_depth_power)
+                                 params.min_bend_pixels, params.shared_bend, params.lattice_depth_power)
     if used == 0 or not _model_ok(model, u_region):
         model = model0
     if model[3] < 0:
@@ -209,9 +214,10 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
         return None
     if params.own_degree > 0:
         u_own = min(u_top, params.own_region_frac * (hs - 1))
-        rows_u = own_rows(x, u, model, ks.astype(np.float64), u_own, params.band_frac, int(params.own_degree),
-                           params.refine_rounds, params.min_bend_pixels, params.own_prior_weight,
-                           params.own_depth_power)
+        own_band = params.own_band_frac if params.own_band_frac > 0 else params.band_frac
+        rows_u = own_rows(x, u, model, ks.astype(np.float64), u_own, own_band, int(params.own_degree),
+                          params.refine_rounds, params.min_bend_pixels, params.own_prior_weight,
+                          params.own_depth_power, params.own_tukey)
     else:
         rows_u = np.stack([model[0] + ks * model[1], model[2] + ks * model[3], np.full(len(ks), model[4])], axis=1)
     own = cx if not np.isfinite(own_b) else own_b

@@ -10,7 +10,7 @@ from agritwin.perception.small_kernels import power_of, solve_in_place
 
 
 @njit(cache=True, nogil=True)
-def own_rows(x, u, model, ks, u_fit, band_frac, degree, n_iter, min_pixels, prior_weight, depth_power):
+def own_rows(x, u, model, ks, u_fit, band_frac, degree, n_iter, min_pixels, prior_weight, depth_power, tukey):
     """Each lattice row refitted through its own pixels (within band_frac of the spacing of its lattice line):
     x(u) = r0 + r1·u (+ r2·u²), pulled towards the lattice line by prior_weight × its pixel count at a few
     heights (so a row seen at one height keeps the lattice's direction), the band shrinking to 2.5 RMS.
@@ -44,6 +44,10 @@ def own_rows(x, u, model, ks, u_fit, band_frac, degree, n_iter, min_pixels, prio
                 # Far pixels are fewer (a plant shrinks with distance) and steer the direction more: weight
                 # (bottom spacing / spacing here)^depth_power gives every ground distance its share.
                 wi = power_of(model[1] / sp, depth_power)
+                if tukey:
+                    # Tukey's biweight in the band: a leaf at the band's edge pulls less than one on the row.
+                    t = 1.0 - (res / band) ** 2
+                    wi *= t * t
                 p = wi
                 for j in range(n_c):
                     q = 1.0
