@@ -220,6 +220,10 @@ def candidates() -> dict[str, RowParams]:
         "r3-tk-b0.3-d4": replace(r2, own_tukey=True, band_frac=0.3, own_depth_power=4.0),
         "r3-tk-b0.3-pw0.1": replace(r2, own_tukey=True, band_frac=0.3, own_prior_weight=0.1),
         "r3-tk-b0.3-s1.5": replace(r2, own_tukey=True, band_frac=0.3, slant_penalty=1.5),
+        # The frame shrunk by a box blur and bilinear sampling (faster than OpenCV's area average).
+        "r3-bl": replace(r2, shrink="box_linear"),
+        "r3-tk-b0.3-bl": replace(r2, own_tukey=True, band_frac=0.3, shrink="box_linear"),
+        "r3-tk-b0.35-bl": replace(r2, own_tukey=True, band_frac=0.35, shrink="box_linear"),
     })
     for name, pp in variants.items():
         out[name] = replace(base, method="pencil", pencil=pp)

@@ -40,7 +40,7 @@ class PencilParams:
     threshold: "otsu" per image (floored at min_index), or "fixed" at min_index. min_index: the lowest index
     value that can be a plant (chromaticity units; exg in grey levels / 255). chroma_floor_grey: added to R+G+B
     so near-black pixels do not get a random chromaticity.
-    work_width_px: frames are shrunk to this width first. region_frac: the lower part of the frame that fixes the
+    work_width_px: frames are shrunk to this width first, by shrink (see `shrink_frame`). region_frac: the lower part of the frame that fixes the
     pencil (rows there are the robot's; the far field merges). n_slant / slant_max: the pencil slant grid (bottom
     column drift per pixel up). n_converge / converge_max: the convergence grid, g·H (0: parallel rows; 1: the
     vanishing point at the top row). max_vp_frac: pixels with g·u beyond this are too near the vanishing point.
@@ -69,6 +69,7 @@ class PencilParams:
     min_index: float = 0.05
     chroma_floor_grey: float = 30.0
     work_width_px: int = 128
+    shrink: Literal["area", "box_linear"] = "area"
     region_frac: float = 0.7
     n_slant: int = 13
     slant_max: float = 1.2
@@ -159,13 +160,29 @@ def vegetation_mask(rgb: np.ndarray, *, params: PencilParams) -> np.ndarray:
     return mask
 
 
+def shrink_frame(rgb: np.ndarray, size: tuple[int, int], *, method: str) -> np.ndarray:
+    """The frame shrunk to size (width, height). "area": OpenCV's pixel-area average; "box_linear": a box blur
+    as wide as the shrink factor, then bilinear sampling (nearly the same image: OpenCV's area average at a
+    non-integer factor took a fifth of the detector's time, the blur and the sampling a quarter of that)."""
+    height, width = rgb.shape[:2]
+    if size == (width, height):
+        return rgb
+    if method == "area":
+        return cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
+    if method == "box_linear":
+        k = max(1, int(round(width / size[0])))
+        src = cv2.blur(rgb, (k, k)) if k > 1 else rgb
+        return cv2.resize(src, size, interpolation=cv2.INTER_LINEAR)
+    raise ValueError(f"pencil shrink must be 'area' or 'box_linear', got {method!r}")
+
+
 def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | None = None) -> Pencil | None:
     """The row pencil of an H×W×3 uint8 frame, or None when there is no lattice (no plants, no rows)."""
     height, width = rgb.shape[:2]
     ws = max(8, min(width, params.work_width_px))
     scale = width / ws
     hs = max(8, int(round(height / scale)))
-    small = cv2.resize(rgb, (ws, hs), interpolation=cv2.INTER_AREA) if (ws, hs) != (width, height) else rgb
+    small = shrink_frame(rgb, (ws, hs), method=params.shrink)
     mask = vegetation_mask(small, params=params)
     ys, xs = np.nonzero(mask)
     cover = float(len(xs)) / (ws * hs)
@@ -188,10 +205,13 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
         own_b = (prior.own_row_px + 0.5) / scale - 0.5
     if spacing_hi <= spacing_lo:
         return None
-    a, g = search_pencil(x, u, cx, u_region, slants, converges, params.max_vp_frac, int(params.fine_steps), ws,
+    # The search and the profiles see only the region's pixels (those above it are skipped inside, one by one).
+    low = u <= u_region
+    xr, ur = x[low], u[low]
+    a, g = search_pencil(xr, ur, cx, u_region, slants, converges, params.max_vp_frac, int(params.fine_steps), ws,
                          params.min_coverage_frac, float(params.slant_penalty))
     n_bins = 3 * ws
-    green, seen = line_profiles(x, u, float(ws), float(hs), cx, a, g, u_region, params.max_vp_frac, n_bins)
+    green, seen = line_profiles(xr, ur, float(ws), float(hs), cx, a, g, u_region, params.max_vp_frac, n_bins)
     coverage = seen / max(1.0, np.max(seen))
     share = np.where(coverage >= params.min_coverage_frac, green / np.maximum(seen, 1.0), np.nan)
     lattice = best_lattice(share, float(ws), spacing_lo, spacing_hi, own_b)
