@@ -132,3 +132,50 @@ def test_paper_mode_gives_straight_hough_rows():
 def test_unknown_method_is_a_value_error():
     with pytest.raises(ValueError, match="method"):
         detect_rows(render(ROWS, rng=np.random.default_rng(0)), RowParams(method="magic"))
+
+
+def _leaf_pulled_fit(tukey: bool) -> float:
+    """The own-row fit of a straight row x = 60 + 0.1·u with a leaf (a pixel clump) 0.18 spacing to its right
+    near the bottom, inside the fit's band: the largest error of the fitted row along the height, in pixels."""
+    from agritwin.perception.pencil_rows import own_rows
+
+    spacing = 30.0
+    u_row = np.repeat(np.arange(0.0, 90.0), 2)
+    x_row = 60.0 + 0.1 * u_row + np.tile([-0.5, 0.5], 90)
+    u_leaf = np.repeat(np.arange(0.0, 15.0), 6)
+    x_leaf = 60.0 + 0.1 * u_leaf + 0.18 * spacing + np.tile(np.linspace(-1.0, 1.0, 6), 15)
+    x, u = np.concatenate([x_row, x_leaf]), np.concatenate([u_row, u_leaf])
+    model = np.array([60.0, spacing, 0.1, 0.0, 0.0])  # one lattice row at k = 0, parallel rows
+    coef = own_rows(x, u, model, np.array([0.0]), 89.0, 0.2, 1, 4, 30, 0.0, 0.0, tukey)[0]
+    uu = np.arange(0.0, 90.0)
+    return float(np.max(np.abs(coef[0] + coef[1] * uu - (60.0 + 0.1 * uu))))
+
+
+def test_tukey_own_fit_resists_a_leaf_in_the_band():
+    plain, robust = _leaf_pulled_fit(False), _leaf_pulled_fit(True)
+    # At 0.9 of the band the leaf's pixels weigh (1 − 0.9²)² ≈ 0.04 of a row pixel; with the hard band, as much.
+    assert robust < 0.6 * plain
+
+
+@pytest.mark.parametrize("effect", [_none, _shadow, _residue, _tracks])
+def test_tukey_box_linear_setting_through_field_effects(effect):
+    """The round-3 options (Tukey own rows in a 0.3 band, the box-blur shrink) on the same synthetic fields."""
+    rng = np.random.default_rng(3)
+    img = effect(render(ROWS, rng=rng), rng)
+    params = RowParams(method="pencil", pencil=PencilParams(own_tukey=True, band_frac=0.3, shrink="box_linear"))
+    det = detect_rows(img, params)
+    assert det.center is not None
+    assert _centre_error_px(det) < 0.1 * ROWS.spacing_px
+
+
+def test_box_linear_shrink_is_close_to_the_area_average():
+    from agritwin.perception.pencil import shrink_frame
+
+    img = render(ROWS, rng=np.random.default_rng(8))
+    size = (128, int(round(img.shape[0] * 128 / img.shape[1])))
+    area = shrink_frame(img, size, method="area").astype(float)
+    fast = shrink_frame(img, size, method="box_linear").astype(float)
+    assert fast.shape == area.shape
+    assert np.mean(np.abs(fast - area)) < 3.0
+    with pytest.raises(ValueError, match="shrink"):
+        shrink_frame(img, size, method="nearest")
