@@ -123,16 +123,16 @@ class RowDetection:
 _DEFAULT_PARAMS = RowParams()
 
 # The setting chosen by cross-validation over crbd-train ∪ crdld-shared (benchmarks/nav_cv.py, 5 folds by photo,
-# fold seed 14; in round 2, three of five folds chose it and the other two its neighbours slant_penalty 1.5 / prior
-# weight 0.1), for photos of fields and cameras never seen. Its confidence weights are the same procedure's fit on
-# all CRDLD photos (`nav_cv.py --fit-confidence`; docs/navigation.md). RowParams() stays the strips/grid pipeline
-# that the robot's loop and the rendered-frame figures were measured with.
+# fold seed 14; in round 3, four of five folds chose it (r3-tk-b0.3: Tukey-weighted own rows in a 0.3 band) and the
+# fifth the same with slant_penalty 1.5), for photos of fields and cameras never seen. Its confidence weights are
+# the same procedure's fit on all CRDLD photos (`nav_cv.py --fit-confidence`; docs/navigation.md). RowParams()
+# stays the strips/grid pipeline that the robot's loop and the rendered-frame figures were measured with.
 FIELD_PARAMS = RowParams(
     method="pencil",
-    pencil=PencilParams(index="exg", threshold="otsu", band_frac=0.2, converge_max=1.1, own_depth_power=3.0,
-                        lattice_depth_power=1.0, slant_penalty=1.0, own_prior_weight=0.03),
-    confidence=ConfidenceParams(bias=-0.4655, weights=(1.6669, -0.4173, -2.1621, -0.1059, -2.2063, 0.0, -2.6304,
-                                                       0.7388)))
+    pencil=PencilParams(index="exg", threshold="otsu", band_frac=0.3, converge_max=1.1, own_depth_power=3.0,
+                        lattice_depth_power=1.0, slant_penalty=1.0, own_prior_weight=0.03, own_tukey=True),
+    confidence=ConfidenceParams(bias=-0.8900, weights=(1.4484, -0.2182, -0.9571, 0.4863, -2.0006, 0.0, -2.5370,
+                                                       0.4306)))
 
 
 def _check_rgb(rgb) -> np.ndarray:
