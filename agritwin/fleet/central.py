@@ -61,6 +61,7 @@ class RobotRecord:
     last_heard_s: Optional[float] = None
     status: str = "online"
     telemetry: list[Telemetry] = field(default_factory=list)  # unique, in arrival order
+    newest: Optional[Telemetry] = None  # the latest-stamped telemetry received (reports overtake each other)
     seen_seqs: set[int] = field(default_factory=set)
     top_seq: int = -1  # highest sequence number taken
     duplicates: int = 0
@@ -151,6 +152,8 @@ class CentralUnit:
                 rec.top_seq = max(rec.top_seq, msg.seq)
                 if isinstance(msg, Telemetry):
                     rec.telemetry.append(msg)
+                    if rec.newest is None or msg.stamp_s > rec.newest.stamp_s:
+                        rec.newest = msg
                     self._take_completions(rec, msg, now)
         else:
             self.reject(f"type: the central unit does not accept {type(msg).__name__} messages")

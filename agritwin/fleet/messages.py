@@ -95,6 +95,9 @@ class Telemetry:
     battery_pct: float
     completed_rows: tuple[int, ...]  # every row this robot has finished (cumulative)
     spray_events: tuple[SprayEvent, ...]  # since the previous telemetry message
+    # What (x_m, y_m) may be off by when stamped (an RTK fix's bound plus odometry drift since the fix); None: the
+    # sender gives none. Optional on the wire (absent = None), so senders that predate it still speak the protocol.
+    error_bound_m: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -217,7 +220,7 @@ _SCHEMAS: dict[type, dict[str, Callable[[Any, str], Any]]] = {
                 "heading_rad": _FLOAT, "row_id": _optional(_ROW), "progress_pct": _float(lo=0.0, hi=100.0),
                 "mode": _choice(MODES), "tank_broad_l": _float(lo=0.0), "tank_narrow_l": _float(lo=0.0),
                 "battery_pct": _float(lo=0.0, hi=100.0), "completed_rows": _list(_ROW),
-                "spray_events": _list(_object(SprayEvent))},
+                "spray_events": _list(_object(SprayEvent)), "error_bound_m": _optional(_float(lo=0.0))},
     Assignment: {"robot_id": _robot_id, "seq": _int(), "rows": _list(_object(RowSpec)),
               "released": _list(_object(Release)), "speed_mps": _float(lo=1e-9),
               "headland_width_m": _float(lo=0.0), "offline_after_s": _float(lo=0.0),
@@ -228,8 +231,14 @@ _SCHEMAS: dict[type, dict[str, Callable[[Any, str], Any]]] = {
 }
 
 
-def check_fields(schema: dict[str, Callable[[Any, str], Any]], data: Any, path: str = "") -> dict[str, Any]:
-    """An object's fields checked against a schema (name → check): exactly its fields, each valid; the values."""
+# Fields a message may leave out (added after version 1 went out); absent, they take None.
+_MAY_BE_ABSENT: dict[type, frozenset[str]] = {Telemetry: frozenset({"error_bound_m"})}
+
+
+def check_fields(schema: dict[str, Callable[[Any, str], Any]], data: Any, path: str = "", *,
+                 may_be_absent: frozenset[str] = frozenset()) -> dict[str, Any]:
+    """An object's fields checked against a schema (name → check): exactly its fields (those in may_be_absent
+    may be missing: None), each valid; the values."""
     if not isinstance(data, dict):
         raise ProtocolError(f"{path or 'message'}: expected an object, got {type(data).__name__}")
     prefix = f"{path}." if path else ""
@@ -239,13 +248,16 @@ def check_fields(schema: dict[str, Callable[[Any, str], Any]], data: Any, path: 
     values = {}
     for name, check in schema.items():
         if name not in data:
+            if name in may_be_absent:
+                values[name] = None
+                continue
             raise ProtocolError(f"{prefix}{name}: missing")
         values[name] = check(data[name], prefix + name)
     return values
 
 
 def _build(cls: type, data: Any, path: str) -> Any:
-    return cls(**check_fields(_SCHEMAS[cls], data, path))
+    return cls(**check_fields(_SCHEMAS[cls], data, path, may_be_absent=_MAY_BE_ABSENT.get(cls, frozenset())))
 
 
 def _plain(value: Any) -> Any:

@@ -79,7 +79,8 @@ class RobotLinkAgent:
 
     def queue_telemetry(self, now: float, *, x_m: float, y_m: float, heading_rad: float, mode: str,
                         row_progress_m: float = 0.0, tank_broad_l: float = 0.0, tank_narrow_l: float = 0.0,
-                        battery_pct: float = 100.0, spray_events: tuple[SprayEvent, ...] = ()) -> Telemetry:
+                        battery_pct: float = 100.0, spray_events: tuple[SprayEvent, ...] = (),
+                        error_bound_m: Optional[float] = None) -> Telemetry:
         """Buffer one telemetry message (sent by `outgoing`, again and again until acknowledged)."""
         total = sum(self.rows[r].length_m for r in self.order)
         done = sum(self.rows[r].length_m for r in self.completed if r in self.rows)
@@ -87,7 +88,8 @@ class RobotLinkAgent:
         msg = Telemetry(robot_id=self.robot_id, seq=self._take_seq(), stamp_s=now, x_m=x_m, y_m=y_m,
                         heading_rad=heading_rad, row_id=self.current_row, progress_pct=progress, mode=mode,
                         tank_broad_l=tank_broad_l, tank_narrow_l=tank_narrow_l, battery_pct=battery_pct,
-                        completed_rows=tuple(self.completed), spray_events=tuple(spray_events))
+                        completed_rows=tuple(self.completed), spray_events=tuple(spray_events),
+                        error_bound_m=error_bound_m)
         self._outbox[msg.seq] = [msg, None]
         return msg
 

@@ -43,8 +43,10 @@ class HeadlandParams:
     """Headland traffic. A robot about to start a row reserves the path it will drive until it waits again: out of
     its parking spot, the headland turn, the row, and on to its next parking spot. The reservation must keep
     clearance_m (centre to centre) from every other robot's position and reserved path, else the robot keeps waiting
-    and retries next tick. Positions are those the robots report (runner/rtk.py: an RTK fix carried by odometry),
-    so the clearance is widened by the error bounds of both robots' reports.
+    and retries next tick. A robot's own position is its own report (runner/rtk.py: an RTK fix carried by
+    odometry); another robot's is the newest report the central unit has received from it over its lossy link
+    (`HeardReport`): the clearance is widened by both reports' error bounds and by how far the other may have
+    driven since its report was stamped (age × top speed, along its reserved path when it holds one).
     clearance_m: the agribot's outer width (0.75 m track + 0.08 m tyre) plus 0.07 m for path-tracking error; it is
     more than the 0.75 m row spacing, so robots never work neighbouring rows side by side (they would touch).
     Parking: a robot waits on its row's line, deep in the headland (its far end edge_margin_m inside the headland's
@@ -108,6 +110,39 @@ def headland_layout(params: HeadlandParams, *, headland_width_m: float, control:
 
 
 @dataclass(frozen=True)
+class HeardReport:
+    """Another robot as traffic knows it: the newest position report the central unit received from it (or, before
+    any, where the plan put it at the start), its error bound, when it was stamped, and whether the robot is
+    known to stand still since (it reported waiting or done, and has been granted no move since: a robot moves
+    only along a path it was granted)."""
+
+    point: Point
+    bound_m: float
+    stamp_s: float
+    parked: bool
+    on_path: bool  # since the report it drives only along the path it was last granted
+
+
+# shapely's buffer is a polygon inscribed in the circle (16 segments a quarter): widened by this factor its edges
+# touch the circle from outside, so the polygon holds the whole disk.
+_CIRCUMSCRIBE = 1.0 / math.cos(math.pi / 64)
+
+
+def could_be(heard: HeardReport, now_s: float, *, max_speed_mps: float, granted_path: Optional[LineString]):
+    """Where a robot may be by now_s, its report's bound aside (the clearance adds it): the reported point if it
+    is parked; else anywhere within age × top speed of it, and only on the path it was last granted if it has
+    been driving that one since the report (it drives nowhere else until it is granted another)."""
+    if heard.parked:
+        return heard.point
+    reach_m = max(0.0, now_s - heard.stamp_s) * max_speed_mps
+    if heard.on_path and granted_path is not None:
+        # The report may be off the path by its bound: the path within reach + bound, and the reported point.
+        disk = heard.point.buffer((reach_m + heard.bound_m) * _CIRCUMSCRIBE + 1e-9)
+        return granted_path.intersection(disk).union(heard.point)
+    return heard.point.buffer(reach_m * _CIRCUMSCRIBE) if reach_m > 0 else heard.point
+
+
+@dataclass(frozen=True)
 class FleetPlan:
     """Which robot works which crop rows, in order, with the plan's row ids (the messages' ids)."""
 
@@ -140,13 +175,22 @@ class FleetHarness:
                  outages_s: dict[str, list[tuple[float, float]]], failures_s: dict[str, float],
                  rng: np.random.Generator, central: CentralParams, robot: RobotLinkParams,
                  headland: HeadlandParams = HeadlandParams(), control: ControlParams = ControlParams(),
-                 rtk: RtkParams = RtkParams()) -> None:
+                 rtk: RtkParams = RtkParams(), max_speed_mps: Optional[float] = None) -> None:
+        """max_speed_mps: the fastest any robot drives (default speed_mps): how far one may have got since its
+        last report reached the central unit."""
         self.plan = plan
         self.headland = headland
+        self.rtk = rtk
+        self.max_speed_mps = speed_mps if max_speed_mps is None else max_speed_mps
+        if not self.max_speed_mps >= speed_mps > 0:
+            raise ProtocolError(f"fleet: need max_speed_mps >= speed_mps > 0, got {self.max_speed_mps}, {speed_mps}")
         self.layout = headland_layout(headland, headland_width_m=headland_width_m, control=control,
                                       position_error_m=2 * rtk.fix_bound_m)
-        self._position: dict[str, Point] = {}
-        self._error_bound_m: dict[str, float] = {}
+        # Each robot's own report (what it knows of itself, now) and its bound.
+        self._own: dict[str, Point] = {}
+        self._own_bound_m: dict[str, float] = {}
+        self._granted_s: dict[str, float] = {}  # when each robot was last granted a move (a row or a shift)
+        self._grants: dict[str, int] = {}
         self._to_world: dict[str, tuple[Pose2D, Pose2D]] = {}
         self._reserved: dict[str, LineString] = {}
         self._full_path: dict[str, LineString] = {}  # each robot's last reservation, as it was made
@@ -200,8 +244,8 @@ class FleetHarness:
         est = loop.pose_estimate or pose
         report = self.gps[robot_id].step(now, truth, est)
         where = Pose2D(report.x_m, report.y_m, report.yaw_rad)
-        self._position[robot_id] = Point(where.x_m, where.y_m)
-        self._error_bound_m[robot_id] = report.error_bound_m
+        self._own[robot_id] = Point(where.x_m, where.y_m)
+        self._own_bound_m[robot_id] = report.error_bound_m
         # The loop plans in its own odometry frame: its paths are carried into the reported position's frame.
         self._to_world[robot_id] = (est, where)
         if loop.waiting or loop.done:
@@ -234,7 +278,8 @@ class FleetHarness:
             if (finishing or breaking) and robot_id not in self._signed_off:
                 self._signed_off.add(robot_id)
                 agent.queue_telemetry(now, x_m=where.x_m, y_m=where.y_m, heading_rad=pose.yaw_rad,
-                                      mode="done" if finishing else wire_mode(loop.mode))
+                                      mode="done" if finishing else wire_mode(loop.mode),
+                                      error_bound_m=report.error_bound_m)
             if finishing and self._confirmed(agent):
                 loop.finish()
             elif loop.waiting and not breaking and loop.legs_completed > 0:
@@ -245,7 +290,7 @@ class FleetHarness:
         # with a new report every second, a lossy link would seldom see none unacknowledged.
         if mission is not None and robot_id not in self._signed_off and now >= self._next_telemetry_s[robot_id]:
             agent.queue_telemetry(now, x_m=where.x_m, y_m=where.y_m, heading_rad=pose.yaw_rad,
-                                  mode=wire_mode(loop.mode))
+                                  mode=wire_mode(loop.mode), error_bound_m=report.error_bound_m)
             self._next_telemetry_s[robot_id] = now + 1.0 / mission.telemetry_rate_hz
         for msg in agent.outgoing(now):
             endpoint.send(msg, now)
@@ -268,14 +313,14 @@ class FleetHarness:
                     path = self._reservation(robot_id, loop, leg, park_m)
                 except MissionError:
                     break  # no turn fits from where the robot stands to this row: try the next row
-                if not self._clear(robot_id, path):
+                if not self._clear(robot_id, path, now):
                     if wanted is None:
                         wanted = path
                     continue
                 agent.start_row(row_id, now)
                 loop.release(leg, park_m=park_m)
                 self._last_leg[robot_id] = leg
-                self._reserve(robot_id, path)
+                self._reserve(robot_id, path, now)
                 return
         self.blocked_ticks[robot_id] += 1
         if wanted is None:
@@ -289,11 +334,13 @@ class FleetHarness:
         its spots off the paths of all robots kept waiting that long, whose way there is clear; if none, it stays.
         A robot due to break down is never backed into a row: it would break down there and block the rows beside."""
         h = self.headland
-        here = self._position[robot_id]
+        here = self._own[robot_id]
         kept = [r for r in sorted(self._blocked_since)
                 if r != robot_id and now - self._blocked_since[r] >= h.yield_after_s]
-        if not any(self._wanted[r].difference(self._position[r].buffer(h.own_start_m)).distance(here)
-                   < self._gap_m(robot_id, r) for r in kept):
+        # A wanted path starts where its robot stood when it asked (its own report then): that part is not in the way.
+        gaps = {r: self._gap_m(robot_id, self.heard(r).bound_m) for r in kept}
+        if not any(self._wanted[r].difference(Point(self._wanted[r].coords[0]).buffer(h.own_start_m)).distance(here)
+                   < gaps[r] for r in kept):
             return
         waiting = [self._wanted[r] for r in kept]
         line = self._last_leg[robot_id].centerline
@@ -302,20 +349,22 @@ class FleetHarness:
         for spot_m in retreat + self.layout.park_m:
             spot = Point(*(end + end_dir * spot_m))
             if spot.distance(here) < h.clearance_m or any(
-                    w.distance(spot) < self._gap_m(robot_id, r) + h.park_error_m for r, w in zip(kept, waiting)):
+                    w.distance(spot) < gaps[r] + h.park_error_m for r, w in zip(kept, waiting)):
                 continue
             move = LineString([(here.x, here.y), (spot.x, spot.y)])
-            if not self._clear(robot_id, move):
+            if not self._clear(robot_id, move, now):
                 continue
             loop.shift(spot_m)
-            self._reserve(robot_id, move)
+            self._reserve(robot_id, move, now)
             self.yields[robot_id] += 1
             return
 
-    def _reserve(self, robot_id: str, path: LineString) -> None:
+    def _reserve(self, robot_id: str, path: LineString, now: float) -> None:
         """The robot is on its way along path: reserved whole, trimmed as it drives; it waits for nothing now (a
         path it wanted was from where it was)."""
         self._reserved[robot_id] = self._full_path[robot_id] = path
+        self._granted_s[robot_id] = now
+        self._grants[robot_id] = self._grants.get(robot_id, 0) + 1
         self._progress_m[robot_id] = 0.0
         self._blocked_since.pop(robot_id, None)
 
@@ -330,7 +379,7 @@ class FleetHarness:
         ahead = [line, (line[-1] + end_dir * beyond)[None]]
         if loop.legs_completed == 0:
             return LineString(np.concatenate(ahead))
-        here = self._position[robot_id]
+        here = self._own[robot_id]
         turn = self._in_world(robot_id, loop.preview_turn(leg).path.points)
         return LineString(np.concatenate([np.array([[here.x, here.y]]), turn] + ahead))
 
@@ -347,7 +396,7 @@ class FleetHarness:
         last progress (the path doubles back on itself where the robot reverses out of its parking spot)."""
         h = self.headland
         path, done_m = self._full_path[robot_id], self._progress_m.get(robot_id, 0.0)
-        here = self._position[robot_id]
+        here = self._own[robot_id]
         ahead = np.arange(done_m, min(done_m + h.progress_window_m, path.length), h.progress_step_m)
         if len(ahead) == 0:
             return
@@ -358,23 +407,40 @@ class FleetHarness:
         self._progress_m[robot_id] = float(ahead[k])
         self._reserved[robot_id] = substring(path, float(ahead[k]), path.length)
 
-    def _gap_m(self, a: str, b: str) -> float:
-        """Centre-to-centre distance robots a and b must keep, judged on their reports: the clearance plus what
-        each report may be off by."""
-        return self.headland.clearance_m + self._error_bound_m.get(a, 0.0) + self._error_bound_m.get(b, 0.0)
+    def _gap_m(self, robot_id: str, other_bound_m: float) -> float:
+        """Centre-to-centre distance a robot must keep from another, judged on their reports: the clearance plus
+        what each report may be off by."""
+        return self.headland.clearance_m + self._own_bound_m.get(robot_id, self.rtk.fix_bound_m) + other_bound_m
 
-    def _clear(self, robot_id: str, path: LineString) -> bool:
+    def heard(self, robot_id: str) -> HeardReport:
+        """What the central unit has heard of a robot's position (see HeadlandParams)."""
+        t = self.central.robots[robot_id].newest
+        if t is None:
+            # Not heard from yet: it stands where the plan put it, at its first row's start.
+            grants = self._grants.get(robot_id, 0)
+            start = self.plan.first_row(robot_id).waypoints[0]
+            return HeardReport(Point(start), self.rtk.fix_bound_m, 0.0, parked=grants == 0, on_path=grants == 1)
+        bound = self.rtk.fix_bound_m if t.error_bound_m is None else t.error_bound_m
+        moved_since = self._granted_s.get(robot_id, -math.inf) >= t.stamp_s
+        return HeardReport(Point(t.x_m, t.y_m), bound, t.stamp_s,
+                           parked=t.mode in ("hold", "done") and not moved_since,
+                           on_path=robot_id in self._granted_s and not moved_since)
+
+    def _clear(self, robot_id: str, path: LineString, now: float) -> bool:
         h = self.headland
-        here = self._position[robot_id]
+        here = self._own[robot_id]
         # Leaving one's own spot is always allowed (the robot is there already): check the path beyond it.
         ahead = path.difference(here.buffer(h.own_start_m)) if h.own_start_m > 0 else path
         if ahead.is_empty:
             return True
-        for other in sorted(self._position):
+        for other in sorted(self.plan.assignments):
             if other == robot_id:
                 continue
-            gap = self._gap_m(robot_id, other)
-            if ahead.distance(self._position[other]) < gap:
+            heard = self.heard(other)
+            gap = self._gap_m(robot_id, heard.bound_m)
+            region = could_be(heard, now, max_speed_mps=self.max_speed_mps,
+                              granted_path=self._full_path.get(other))
+            if ahead.distance(region) < gap:
                 return False
             reserved = self._reserved.get(other)
             if reserved is not None and ahead.distance(reserved) < gap:

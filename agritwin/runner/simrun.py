@@ -175,7 +175,8 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     if plan is not None:
         fs = scenario.fleet
         fleet = FleetHarness(
-            plan, speed_mps=min(r.speed_mps for r in scenario.robots), headland_width_m=fm.spec.headland_width_m,
+            plan, speed_mps=min(r.speed_mps for r in scenario.robots),
+            max_speed_mps=max(r.speed_mps for r in scenario.robots), headland_width_m=fm.spec.headland_width_m,
             link=LinkParams(fs.link.latency_s, fs.link.jitter_s, fs.link.loss), outages_s=fs.outages_s,
             failures_s=fs.failures_s, rng=setup.fleet_rng,
             central=CentralParams(stale_after_s=fs.stale_after_s, lost_after_s=fs.lost_after_s,

@@ -101,3 +101,15 @@ def test_fuzzed_input_only_raises_protocol_error():
             decode(bytes(raw))
         except ProtocolError:
             pass
+
+
+def test_telemetry_error_bound_is_optional_on_the_wire():
+    """A report's error bound (issue 17) goes through; a sender that predates it leaves it out (None), and a
+    negative bound is refused."""
+    bounded = Telemetry(**{**MESSAGES[1].__dict__, "error_bound_m": 0.07})
+    assert decode(encode(bounded)).error_bound_m == 0.07
+    d = json.loads(encode(MESSAGES[1]))
+    del d["error_bound_m"]
+    assert decode(json.dumps(d)).error_bound_m is None
+    with pytest.raises(ProtocolError, match="^error_bound_m:"):
+        decode(_tele(error_bound_m=-0.1))

@@ -82,19 +82,22 @@ class PathLoop:
 EXACT_RTK = RtkParams(noise_sd_m=0.0, outage_interval_s=1e9)
 
 
-def _run(assignments, starts, *, until_s, headland=HeadlandParams(), failures_s=None, rtk=EXACT_RTK):
+def _run(assignments, starts, *, until_s, headland=HeadlandParams(), failures_s=None, rtk=EXACT_RTK, order=None,
+         outages_s=None, telemetry_rate_hz=1.0, link=LinkParams(latency_s=0.0, jitter_s=0.0, loss=0.0)):
+    """order: the robots in the order they step each tick (default sorted)."""
     plan = FleetPlan(assignments={r: [_row(k) for k in rows] for r, rows in assignments.items()},
                      crop_row={k: k for rows in assignments.values() for k in rows})
     harness = FleetHarness(plan, speed_mps=0.5, headland_width_m=HEADLAND_M,
-                           link=LinkParams(latency_s=0.0, jitter_s=0.0, loss=0.0), outages_s={}, failures_s=failures_s or {},
-                           rng=np.random.default_rng(0), central=CentralParams(release_ahead_rows=0),
+                           link=link, outages_s=outages_s or {},
+                           failures_s=failures_s or {},
+                           rng=np.random.default_rng(0), central=CentralParams(release_ahead_rows=0, telemetry_rate_hz=telemetry_rate_hz),
                            robot=RobotLinkParams(), headland=headland, rtk=rtk)
     loops = {r: PathLoop(r, starts[r]) for r in assignments}
     log = []
     for k in range(int(until_s / DT_S)):
         now = k * DT_S
         harness.central_step(now)
-        for r in sorted(loops):
+        for r in order or sorted(loops):
             harness.robot_step(r, now, loops[r], loops[r].pose_estimate, truth=loops[r].pose_estimate)
         for r in sorted(loops):
             if not harness.failed(r, now):
@@ -105,11 +108,19 @@ def _run(assignments, starts, *, until_s, headland=HeadlandParams(), failures_s=
     return harness, loops, log
 
 
+# The trap: r1 works row 1 then row 3; r2 only row 0, beside r1's row 1. r2's link is down for its first second,
+# so r1 starts first and r2 waits; the tick after r1 parks deep, r2 (stepping first) is let go, parks shallow
+# beside it, and stands on r1's way out. (Traffic sees r1 by its reports, here ten a second over a link without
+# delay: with r1 stepping first, or reports a second apart, r1 would be off to row 3 before traffic could know it
+# had parked, and no trap would arise.)
+TRAP = ({"r1": [1, 3], "r2": [0]}, {"r1": (0.0, SPACING_M), "r2": (0.0, 0.0)})
+TRAP_TIMING = {"order": ("r2", "r1"), "outages_s": {"r2": [(0.0, 1.0)]}, "telemetry_rate_hz": 10.0}
+
+
 def test_an_idle_robot_parked_on_a_neighbours_way_out_backs_into_its_finished_row():
     layout = headland_layout(HeadlandParams(), headland_width_m=HEADLAND_M, control=ControlParams())
     deep, shallow = layout.park_m
-    # r1 works row 1 then row 3; r2 only row 0, beside r1's row 1: it parks shallow beside r1 parked deep.
-    harness, loops, log = _run({"r1": [1, 3], "r2": [0]}, {"r1": (0.0, SPACING_M), "r2": (0.0, 0.0)}, until_s=120.0)
+    harness, loops, log = _run(*TRAP, until_s=120.0, **TRAP_TIMING)
     r1, r2 = loops["r1"], loops["r2"]
     assert r1.released[0] == (1, deep) and r2.released == [(0, shallow)]
     # r2 moved back into row 0, once, yield_after_s after r1 got stuck, to 1.5 m inside its end.
@@ -133,17 +144,14 @@ def test_no_move_when_nobody_is_kept_waiting():
     assert harness.all_rows_done()
 
 
-TRAP = ({"r1": [1, 3], "r2": [0]}, {"r1": (0.0, SPACING_M), "r2": (0.0, 0.0)})
-
-
 def test_without_the_move_the_neighbour_never_leaves():
-    harness, loops, _ = _run(*TRAP, until_s=120.0, headland=HeadlandParams(yield_after_s=1e9))
+    harness, loops, _ = _run(*TRAP, until_s=120.0, headland=HeadlandParams(yield_after_s=1e9), **TRAP_TIMING)
     assert [row for row, _ in loops["r1"].released] == [1] and not harness.all_rows_done()
 
 
 def test_a_robot_due_to_break_down_is_not_backed_into_its_row():
     """It would break down there, blocking the rows beside it for good; it stays parked (and its neighbour waits)."""
-    harness, loops, _ = _run(*TRAP, until_s=60.0, failures_s={"r2": 30.0})
+    harness, loops, _ = _run(*TRAP, until_s=60.0, failures_s={"r2": 30.0}, **TRAP_TIMING)
     assert loops["r2"].shifts == [] and harness.failed("r2", 60.0)
     assert loops["r2"].pose_estimate.x_m > LENGTH_M  # in the headland
 
@@ -151,7 +159,7 @@ def test_a_robot_due_to_break_down_is_not_backed_into_its_row():
 def test_nobody_makes_way_for_a_robot_that_has_broken_down():
     # r1, parked and kept waiting while r2 drives row 0, breaks down before r2 parks beside it: r2, idle on r1's
     # old way out, has no reason to move.
-    harness, loops, _ = _run(*TRAP, until_s=60.0, failures_s={"r1": 12.0})
+    harness, loops, _ = _run(*TRAP, until_s=60.0, failures_s={"r1": 12.0}, **TRAP_TIMING)
     assert harness.failed("r1", 60.0) and loops["r1"].legs_completed == 1
     assert loops["r2"].released == [(0, headland_layout(HeadlandParams(), headland_width_m=HEADLAND_M,
                                                           control=ControlParams()).park_m[1])]
