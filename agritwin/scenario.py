@@ -70,10 +70,33 @@ class FleetLinkSpec(StrictModel):
     loss: float = Field(0.0, ge=0, lt=1)
 
 
+class FleetRtkSpec(StrictModel):
+    """Each fleet robot's RTK receiver, as headland traffic sees it through the robot's reports (runner/rtk.py;
+    the defaults are its RtkParams')."""
+
+    rate_hz: float = Field(10.0, gt=0, le=100, description="fixes per second")
+    noise_sd_m: float = Field(0.02, ge=0, le=1, description="fix noise, standard deviation per axis (m)")
+    latency_s: float = Field(0.1, ge=0, le=5, description="from a fix's epoch to the robot having it (s)")
+    outage_interval_s: float = Field(120.0, gt=0, le=1e9, description=(
+        "mean time between losses of the RTK fix (s, exponential); a large value turns outages off"))
+    outage_min_s: float = Field(2.0, ge=0, le=3600, description="shortest outage (s)")
+    outage_max_s: float = Field(10.0, ge=0, le=3600, description="longest outage (s)")
+    bound_sigmas: float = Field(3.0, ge=0, le=10, description="a fix's error bound, in noise standard deviations")
+    odometry_drift_fraction: float = Field(0.02, ge=0, le=1, description=(
+        "the report's bound grows by this share of the distance driven since its fix"))
+
+    @model_validator(mode="after")
+    def _outage_range(self) -> "FleetRtkSpec":
+        if self.outage_min_s > self.outage_max_s:
+            raise ValueError(f"outage_min_s ({self.outage_min_s}) must be <= outage_max_s ({self.outage_max_s})")
+        return self
+
+
 class FleetSpec(StrictModel):
     """The robots get their rows from the coverage planner through a central unit over lossy links."""
 
     link: FleetLinkSpec = FleetLinkSpec()
+    rtk: FleetRtkSpec = Field(FleetRtkSpec(), description="the robots' RTK receivers (position reports for traffic)")
     outages_s: dict[str, list[tuple[float, float]]] = Field(default_factory=dict)  # robot id -> link down [start, end)
     failures_s: dict[str, float] = Field(default_factory=dict)  # robot id -> stops for good at this time
     offline_policy: Literal["hold", "continue_released"] = "hold"

@@ -19,6 +19,7 @@ from agritwin.fleet.link import LinkParams
 from agritwin.fleet.robot_link import RobotLinkParams
 from agritwin.hal.interfaces import ManualClock
 from agritwin.runner.fleet_run import FleetHarness, fleet_plan
+from agritwin.runner.rtk import RtkParams
 from agritwin.runner.onboard import OnboardHarness
 from agritwin.runner.schedule import TickSchedule
 from agritwin.robot.mission import Mission, RowLeg
@@ -185,7 +186,8 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                                   # keep those rows from the others when their robot is lost.
                                   release_ahead_rows=(CentralParams.release_ahead_rows
                                                       if fs.offline_policy == "continue_released" else 0)),
-            robot=RobotLinkParams(offline_policy=fs.offline_policy), control=params)
+            robot=RobotLinkParams(offline_policy=fs.offline_policy), control=params,
+            rtk=RtkParams(**fs.rtk.model_dump()))
     clearance = RobotClearance()
     records = {rid: RobotRecord(rid, CropDamage(fm, r.wheel_contact_points())) for rid, r in setup.robots.items()}
     row_lines = {r.index: r.centerline for r in fm.rows}
