@@ -26,6 +26,10 @@ headland than any turn reaches (turn_zone_m caps how far beyond the row end a tu
 done, or has broken down does not block its neighbours' row ends: a robot is wider than the row spacing. A waiting
 robot can also be moved along its row's line to another spot (`shift`, mode "shift"), back into the row it has just
 done included, to make way for a neighbour; from inside the row it drives forward to the exit point to turn.
+
+The loop holds the state and sequences the modes (robot/modes.py); the jobs are apart: the vision correction in
+robot/vision_correction.py, driving the headland turns in robot/turn_follow.py (their shape: robot/turns.py), the
+moves along a finished row's line in robot/parking.py.
 """
 
 from __future__ import annotations
@@ -36,20 +40,20 @@ from collections import deque
 import numpy as np
 
 from agritwin.camera_model import CameraModel
+from agritwin.model.angles import wrap_angle
+from agritwin.robot import parking
 from agritwin.robot.control import Command, ControlParams, tracking_yaw_rate
 from agritwin.robot.mission import Mission, MissionError, RowLeg
-from agritwin.model.angles import wrap_angle
+from agritwin.robot.modes import LINE_MOVES
 from agritwin.robot.path import Path, PathPoint
+from agritwin.robot.turn_follow import aim_short, turn_budget_m, turn_command, turn_entry_speed
 from agritwin.robot.turns import TurnParams, TurnPlan, plan_turn
 from agritwin.robot.vision import GuidanceFn, camera_guidance, expected_guidance, view_window_x
+from agritwin.robot.vision_correction import VisionCorrection
 from agritwin.types import Frame, Pose2D, RowGuidance
 
 # Odometry kept to place late frames: two seconds is far more than any camera latency.
 _HISTORY_S = 2.0
-# Vision corrections kept for re-anchoring odometry at the row end (a few seconds of frames).
-REANCHOR_FRAMES = 64
-# Rows "two smallest radii apart" allow this much rounding (0.75 m rows, 0.375 m radius).
-_TIGHT_TOLERANCE_M = 1e-6
 # Behind the last progress, the projection looks back this far (the robot never reverses on a path).
 _PROJECTION_BACK_M = 0.3
 
@@ -92,7 +96,7 @@ class OnboardLoop:
         # Rigid correction applied to odometry (rotation, translation): re-anchored on the row at each row end, so
         # the headland turn and the next row start from where vision says the robot is, not from drifted odometry.
         self._corr_rad, self._corr_xy = 0.0, np.zeros(2)
-        self._reset_vision()
+        self._vision = VisionCorrection(params, self._window_x, start_s_m=self._s)
 
     @property
     def done(self) -> bool:
@@ -109,7 +113,7 @@ class OnboardLoop:
     @property
     def vision_correction(self) -> tuple[float, float]:
         """The current correction vision makes to odometry + map: (lateral m, heading rad)."""
-        return (self._bias_m, self._bias_rad)
+        return (self._vision.bias_m, self._vision.bias_rad)
 
     def _corrected(self, odom: Pose2D) -> Pose2D:
         c, s_ = math.cos(self._corr_rad), math.sin(self._corr_rad)
@@ -119,18 +123,10 @@ class OnboardLoop:
 
     def _reanchor(self, odom: Pose2D, pose: Pose2D, foot: PathPoint) -> None:
         """Fold the row's vision correction into the odometry correction: the robot is really `lateral` further
-        right of the row than odometry placed it. `lateral` is the median correction of the last good frames
-        taken while the crop still filled the view (near the row end it leaves the view and readings degrade)."""
-        p = self.params
-        length = self._lengths[self._leg]
-        recent = [(d, h) for s_m, d, h in self._corrections
-                  if length - p.reanchor_window_m - p.reanchor_end_margin_m <= s_m <= length - p.reanchor_end_margin_m]
-        if not recent:
-            self._row_heading_bias_rad = 0.0
+        right of the row than odometry placed it (VisionCorrection.reanchor)."""
+        lateral = self._vision.reanchor(self._lengths[self._leg])
+        if lateral is None:
             return
-        lateral = float(np.median([d for d, _ in recent]))
-        # The row's direction in the odometry frame, for driving along its line beyond the crop (parking).
-        self._row_heading_bias_rad = float(np.median([h for _, h in recent]))
         normal = np.array([-math.sin(foot.heading_rad), math.cos(foot.heading_rad)])
         target = np.array([pose.x_m, pose.y_m]) - lateral * normal
         # Heading is left to odometry: over the short stretch vision sees, its heading correction mixes in the
@@ -138,7 +134,6 @@ class OnboardLoop:
         c, s_ = math.cos(self._corr_rad), math.sin(self._corr_rad)
         self._corr_xy = target - np.array([c * odom.x_m - s_ * odom.y_m, s_ * odom.x_m + c * odom.y_m])
         self._history.clear()
-        self._bias_m -= lateral
 
     def step(self, t_s: float, frame: Frame | None, odom_pose: Pose2D) -> Command:
         p = self.params
@@ -150,7 +145,7 @@ class OnboardLoop:
             return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="done")
         if self._mode == "wait":
             return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="wait", leg_index=self._leg)
-        if self._mode in ("park", "unpark", "shift"):
+        if self._mode in LINE_MOVES:
             return self._park_step(odom_pose)
         if self._mode == "turn":
             cmd = self._turn_step(odom_pose)
@@ -166,18 +161,20 @@ class OnboardLoop:
         if self._mode in ("row", "lost") and frame is not None and frame.stamp_s != self._last_stamp:
             self._last_stamp = frame.stamp_s
             seen_from = self._frame_view(frame.stamp_s)
-            guidance = self._guidance_fn(frame, self.camera, prior=self._prior(seen_from))
-            self._update_vision(guidance, frame.stamp_s, seen_from)
+            _, foot_f, expected = seen_from
+            guidance = self._guidance_fn(frame, self.camera, prior=self._vision.prior(expected))
+            self._vision.update(guidance, foot_f.s_m, expected, row_length_m=self._lengths[self._leg])
+        vision = self._vision
         length = self._lengths[self._leg]
-        blind_m = self._s - self._last_good_s
+        blind_m = self._s - vision.last_good_s
         if self._mode == "row":
             near_end = self._s >= length - p.end_window_m
-            if near_end and self._s_end_seen is not None:
+            if near_end and vision.s_end_seen is not None:
                 # The camera saw where the crop ends: that places the row end, not odometry, which slips in turns.
-                if self._s >= self._s_end_seen:
+                if self._s >= vision.s_end_seen:
                     self._mode = "exit"
-                    self._s_end = self._s_end_seen
-            elif self._s >= length and (self._lost_frames >= p.end_lost_frames or self._s >= length + p.max_overrun_m):
+                    self._s_end = vision.s_end_seen
+            elif self._s >= length and (vision.lost_frames >= p.end_lost_frames or self._s >= length + p.max_overrun_m):
                 # Crop already gone on reaching the mapped end: the row ends there; else where vision lost it.
                 self._mode = "exit"
                 self._s_end = length if prev_s < length else self._s
@@ -186,7 +183,7 @@ class OnboardLoop:
                 self._s_end = self._s
             elif self._s < length - p.end_window_m and blind_m > p.max_blind_m:
                 self._mode = "lost"
-        elif self._mode == "lost" and self._lost_frames == 0:
+        elif self._mode == "lost" and vision.lost_frames == 0:
             self._mode = "row"
         if self._mode == "exit" and self._s >= self._s_end + p.exit_clearance_m:
             self._reanchor(raw_odom, odom_pose, foot)
@@ -246,51 +243,28 @@ class OnboardLoop:
         return self._s_end + self.params.exit_clearance_m
 
     def _park_target_m(self) -> float:
-        """Where on the current leg the robot waits: park_m beyond the row end where the camera saw it (odometry
-        may be decimetres off along the row by now; the seen end is in odometry's own frame), never short of the
-        exit point."""
-        exit_s = self._exit_s()
-        if self._park_m is None:
-            return exit_s
-        if self._park_m < 0:
-            return self._s_end + self._park_m  # back inside the row (a spot given by `shift`)
-        return max(exit_s, self._s_end + self._park_m)
+        return parking.park_target_m(self._s_end, self._park_m, exit_clearance_m=self.params.exit_clearance_m)
 
     def _park_step(self, pose: Pose2D) -> Command:
-        """Straight along the row's line, slowly: forward to the parking spot ("park") or back to the exit point
-        ("unpark", then the headland turn). The camera sees no crop out here, and odometry may be decimetres off
-        across the row and degrees off in heading after a slipping turn (the re-anchoring at the row end takes out
-        part of the first): the robot keeps the row's direction as vision saw it over the row's last metres (the
-        median heading correction of the re-anchoring frames) and does not steer on its lateral estimate, so it
-        stays on the line it left the row on."""
+        """Straight along the row's line (robot/parking.py): forward to the parking spot ("park"), back to the exit
+        point ("unpark", then the headland turn), or to another spot ("shift"), keeping the row's direction as
+        vision saw it over the row's last metres (the median heading correction of the re-anchoring frames)."""
         p = self.params
         path = self._paths[self._leg]
         foot = path.project((pose.x_m, pose.y_m), s_hint_m=self._s, window_back_m=p.projection_window_m,
                             window_ahead_m=p.projection_window_m)
         self._s = foot.s_m
-        lateral = 0.0
-        heading = wrap_angle(foot.heading_rad - pose.yaw_rad + self._row_heading_bias_rad)
-        v = min(p.turn_speed_mps, self.mission.speed_mps)
+        heading = wrap_angle(foot.heading_rad - pose.yaw_rad + self._vision.row_heading_bias_rad)
         target = self._exit_s() if self._mode == "unpark" else self._park_target_m()
-        # "park" only goes forward (it stops at or past its spot); the others go either way to theirs.
-        arrived = (self._s >= target - p.turn_end_tolerance_m if self._mode == "park"
-                   else abs(self._s - target) <= p.turn_end_tolerance_m)
-        if arrived and self._mode == "unpark":
-            self._start_turn()
-            return self._turn_step(pose) or Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="turn",
-                                                    steer_source="odometry", leg_index=self._leg)
-        if arrived:
+        if parking.arrived(self._mode, self._s, target, tolerance_m=p.turn_end_tolerance_m):
+            if self._mode == "unpark":
+                self._start_turn()
+                return self._turn_step(pose) or Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="turn",
+                                                        steer_source="odometry", leg_index=self._leg)
             self._mode = "wait"
             return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="wait", leg_index=self._leg)
-        if self._s < target:
-            yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=0.0, speed_mps=v, gains=p.turn_gains)
-            return Command(speed_mps=v, yaw_rate_radps=yaw_rate, mode=self._mode, steer_source="odometry",
-                           leg_index=self._leg, lateral_m=lateral, heading_rad=heading)
-        # Reversing is driving forward, facing backwards, on the reversed path: the heading error is the same and
-        # left and right swap.
-        yaw_rate = tracking_yaw_rate(-lateral, heading, curvature_1pm=0.0, speed_mps=v, gains=p.turn_gains)
-        return Command(speed_mps=-v, yaw_rate_radps=yaw_rate, mode=self._mode, steer_source="odometry",
-                       leg_index=self._leg, lateral_m=lateral, heading_rad=heading)
+        return parking.line_command(self._mode, self._s, target, heading, mission_speed_mps=self.mission.speed_mps,
+                                    leg_index=self._leg, params=p)
 
     def preview_turn(self, leg: RowLeg) -> TurnPlan:
         """The headland turn `release(leg)` would drive now (field frame, on the loop's corrected odometry), without
@@ -303,7 +277,7 @@ class OnboardLoop:
         overrun = self._s_end + p.exit_clearance_m - self._lengths[self._leg]
         budget = self._turn_budget_m(overrun)
         try:
-            return plan_turn(start, self._aim_short(start, goal)[0], max_forward_m=budget, params=self._turn_params)
+            return plan_turn(start, aim_short(start, goal, p)[0], max_forward_m=budget, params=self._turn_params)
         except MissionError as exc:
             raise MissionError(f"robot {self.mission.robot_id}: turn from row {self._legs[self._leg].row_id} to row "
                                f"{leg.row_id}: {exc}") from exc
@@ -329,29 +303,22 @@ class OnboardLoop:
     def _row_command(self, pose: Pose2D, foot: PathPoint, guidance: RowGuidance | None) -> Command:
         p = self.params
         row_id = self._legs[self._leg].row_id
-        lateral = -foot.offset_m + self._bias_m
-        heading = wrap_angle(foot.heading_rad - pose.yaw_rad) + self._bias_rad
-        source = "vision" if self._bias_valid and self._lost_frames == 0 else "odometry"
+        vision = self._vision
+        lateral = -foot.offset_m + vision.bias_m
+        heading = wrap_angle(foot.heading_rad - pose.yaw_rad) + vision.bias_rad
+        source = "vision" if vision.valid and vision.lost_frames == 0 else "odometry"
         if self._mode == "lost":
             return Command(speed_mps=0.0, yaw_rate_radps=0.0, mode="lost", row_id=row_id, guidance=guidance,
                            leg_index=self._leg, progress_m=self._s, lateral_m=lateral, heading_rad=heading)
         v = self.mission.speed_mps
         if self._mode == "exit":
             # Arrive at the turn at the speed it will be driven, so the first arc is not overshot.
-            v = min(v, self._turn_entry_speed(self._leg))
+            v = min(v, turn_entry_speed(self.turn_plans, self._leg, p))
         kappa = self._paths[self._leg].curvature(self._s + v * p.curvature_preview_s)
         yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=kappa, speed_mps=v, gains=p.row_gains)
         return Command(speed_mps=v, yaw_rate_radps=yaw_rate, mode=self._mode, row_id=row_id, guidance=guidance,
                        steer_source=source, leg_index=self._leg, progress_m=self._s, lateral_m=lateral,
                        heading_rad=heading)
-
-    def _reset_vision(self) -> None:
-        self._bias_m, self._bias_rad, self._bias_valid = 0.0, 0.0, False
-        self._corrections: deque[tuple[float, float, float]] = deque(maxlen=REANCHOR_FRAMES)
-        self._row_heading_bias_rad = 0.0
-        self._lost_frames = 0
-        self._s_end_seen: float | None = None
-        self._last_good_s = self._s
 
     def _frame_view(self, stamp_s: float):
         """Where odometry had the robot when the frame was taken, its foot on the row's path, and the guidance
@@ -362,57 +329,6 @@ class OnboardLoop:
         foot_f = path.project((pose_f.x_m, pose_f.y_m), s_hint_m=self._s, window_back_m=p.projection_window_m,
                               window_ahead_m=p.projection_window_m)
         return pose_f, foot_f, expected_guidance(path, pose_f, foot_f.s_m, self._window_x)
-
-    def _prior(self, seen_from) -> RowGuidance:
-        """Where the row should appear in the frame: the prediction plus the current vision correction."""
-        _, _, expected = seen_from
-        bias_m, bias_rad = (self._bias_m, self._bias_rad) if self._bias_valid else (0.0, 0.0)
-        return RowGuidance(expected.lateral_offset_m + bias_m, expected.heading_error_rad + bias_rad, 1.0)
-
-    def _update_vision(self, g: RowGuidance, stamp_s: float, seen_from) -> None:
-        p = self.params
-        pose_f, foot_f, expected = seen_from
-        if self._s_end_seen is not None and foot_f.s_m + float(self._window_x[0]) > self._s_end_seen:
-            # The row's last plant has passed below the image: whatever the camera sees now is not this row.
-            return
-        d_m = g.lateral_offset_m - expected.lateral_offset_m
-        d_rad = wrap_angle(g.heading_error_rad - expected.heading_error_rad)
-        ok = g.confidence >= p.min_confidence
-        if ok:
-            ref_m, ref_rad = (self._bias_m, self._bias_rad) if self._bias_valid else (0.0, 0.0)
-            gate_m = p.vision_gate_m if self._bias_valid else p.acquire_gate_m
-            ok = abs(d_m - ref_m) <= gate_m and abs(d_rad - ref_rad) <= p.vision_gate_rad
-        if not ok:
-            self._lost_frames += 1
-            return
-        if self._bias_valid:
-            self._bias_m += p.vision_smoothing * (d_m - self._bias_m)
-            self._bias_rad += p.vision_smoothing * (d_rad - self._bias_rad)
-        else:
-            self._bias_m, self._bias_rad, self._bias_valid = d_m, d_rad, True
-        self._lost_frames = 0
-        self._last_good_s = max(self._last_good_s, foot_f.s_m)
-        self._note_row_end(g, foot_f.s_m)
-        self._corrections.append((foot_f.s_m, d_m, d_rad))
-
-    def _note_row_end(self, g: RowGuidance, s_frame_m: float) -> None:
-        """Where the camera sees the robot's own row end (accepted frames only: once past its end the robot's row
-        is gone and the guidance jumps to a neighbour, which the gate rejects)."""
-        p = self.params
-        length = self._lengths[self._leg]
-        if math.isfinite(g.crop_ahead_m):
-            end = s_frame_m + g.crop_ahead_m
-            # Only near the mapped end: a gap mid-row also ends the crop in view, for a while.
-            # The earliest sighting wins: as the end nears the bottom of the image the row's last plants fill
-            # less of the view and the fit may reach for weeds or a neighbour's leaves beyond it.
-            if abs(end - length) <= p.end_window_m:
-                self._s_end_seen = end if self._s_end_seen is None else min(self._s_end_seen, end)
-        elif (self._s_end_seen is not None
-              and s_frame_m + float(self._window_x[-1]) > self._s_end_seen + p.end_reseen_m
-              and self._s_end_seen - s_frame_m > float(self._window_x[0]) + p.end_reseen_m):
-            # Crop now reaches past the supposed end to the far edge of the view, while that end is still well in
-            # view: it was a gap. (Once the end nears the bottom of the image the row is too short to judge.)
-            self._s_end_seen = None
 
     def _pose_at(self, t_s: float) -> Pose2D:
         """Odometry pose at t_s, interpolated in the history (clamped to its ends)."""
@@ -430,17 +346,10 @@ class OnboardLoop:
 
     # --- headland turns ---------------------------------------------------------------------------------------
 
-    def _turn_entry_speed(self, leg: int) -> float:
-        p = self.params
-        v = p.turn_speed_mps
-        if leg < len(self.turn_plans):
-            v = min(v, p.turn_yaw_rate_share * p.max_yaw_rate_radps * self.turn_plans[leg].radius_m)
-        return v
-
     def _plan_turn_after(self, leg: int, s_m: float) -> TurnPlan:
         p = self.params
         start = self._paths[leg].pose(s_m)
-        goal, self._turn_slip_xy = self._aim_short(start, self._paths[leg + 1].pose(-p.entry_approach_m))
+        goal, self._turn_slip_xy = aim_short(start, self._paths[leg + 1].pose(-p.entry_approach_m), p)
         overrun = s_m - self._lengths[leg]
         budget = self._turn_budget_m(overrun)
         try:
@@ -454,27 +363,9 @@ class OnboardLoop:
             self.turn_plans[leg] = plan
         return plan
 
-    def _aim_short(self, start: Pose2D, goal: Pose2D) -> tuple[Pose2D, np.ndarray]:
-        """The turn's goal moved turn_slip_m back across the next row towards the start (at most half the way), and
-        that shift, undone on odometry when the turn ends. Only for the tight turns between rows at most two
-        smallest radii apart, where the inner wheels nearly stall and the robot slides outwards every time; wider
-        turns slide less, and not always the same way."""
-        p = self.params
-        normal = np.array([-math.sin(goal.yaw_rad), math.cos(goal.yaw_rad)])
-        back = float(np.dot([start.x_m - goal.x_m, start.y_m - goal.y_m], normal))
-        slip = p.turn_slip_m if abs(back) <= 2.0 * p.min_turn_radius_m + _TIGHT_TOLERANCE_M else 0.0
-        shift = math.copysign(min(slip, abs(back) / 2.0), back) * normal
-        return Pose2D(goal.x_m + shift[0], goal.y_m + shift[1], goal.yaw_rad), -shift
-
     def _turn_budget_m(self, overrun_m: float) -> float:
-        """How far ahead of its start (overrun_m beyond the mapped row end, in odometry) a turn may reach."""
-        p = self.params
-        budget = self.mission.headland_width_m - p.robot_half_length_m - p.turn_overshoot_margin_m - overrun_m
-        if self.turn_zone_m is not None:
-            # Turns start exit_clearance_m past the row end as the camera saw it: odometry may place that
-            # decimetres off the mapped end, while the zone is about where the robot really is.
-            budget = min(budget, self.turn_zone_m - p.exit_clearance_m)
-        return budget
+        return turn_budget_m(overrun_m, headland_width_m=self.mission.headland_width_m, turn_zone_m=self.turn_zone_m,
+                             params=self.params)
 
     def _turn_step(self, pose: Pose2D) -> Command | None:
         """Track the turn path; at its end switch to the next leg and return None (the row branch takes over)."""
@@ -495,23 +386,8 @@ class OnboardLoop:
             self._s = self._paths[self._leg].project((pose.x_m, pose.y_m), s_hint_m=-p.entry_approach_m,
                                                      window_back_m=p.projection_window_m,
                                                      window_ahead_m=p.projection_window_m).s_m
-            self._reset_vision()
+            self._vision.reset(self._s)
             self._last_stamp = None
             return None
-        lateral = -foot.offset_m
-        heading = wrap_angle(foot.heading_rad - pose.yaw_rad)
-        if abs(heading) > p.pivot_heading_rad:
-            # Far off the path's direction: turn on the spot first (a skid-steer can), then drive on.
-            yaw_rate = math.copysign(p.turn_yaw_rate_share * p.max_yaw_rate_radps, heading)
-            return Command(speed_mps=0.0, yaw_rate_radps=yaw_rate, mode="turn", steer_source="odometry",
-                           leg_index=self._leg, lateral_m=lateral, heading_rad=heading)
-        v = min(p.turn_speed_mps, self.mission.speed_mps)
-        ahead = path.curvature(np.linspace(self._turn_s, self._turn_s + v * p.curvature_preview_s + p.turn_path_step_m,
-                                           4))
-        kappa_max = float(np.max(np.abs(ahead)))
-        if kappa_max > 0:
-            v = min(v, p.turn_yaw_rate_share * p.max_yaw_rate_radps / kappa_max)
-        kappa = path.curvature(self._turn_s + v * p.curvature_preview_s)
-        yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=kappa, speed_mps=v, gains=p.turn_gains)
-        return Command(speed_mps=v, yaw_rate_radps=yaw_rate, mode="turn", steer_source="odometry",
-                       leg_index=self._leg, lateral_m=lateral, heading_rad=heading)
+        return turn_command(path, self._turn_s, pose, foot.offset_m, foot.heading_rad,
+                            mission_speed_mps=self.mission.speed_mps, leg_index=self._leg, params=p)
