@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agritwin.model.angles import wrap_angle
-from agritwin.runner.metrics import project_onto_polyline
+from agritwin.scoring.follow import project_onto_polyline
 from agritwin.sim.field import FieldModel
 from agritwin.types import Pose2D
 

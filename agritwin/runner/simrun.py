@@ -23,9 +23,9 @@ from agritwin.runner.rtk import RtkParams
 from agritwin.runner.onboard import OnboardHarness
 from agritwin.runner.schedule import TickSchedule
 from agritwin.robot.mission import Mission, RowLeg
-from agritwin.model.angles import wrap_angle
 from agritwin.model.trajectory import ROW_DONE_MARGIN_M, TRAJECTORY_COLUMNS, rows_done  # noqa: F401 (re-exported)
-from agritwin.runner.metrics import follow_stats, project_onto_polyline
+from agritwin.scoring.clearance import RobotClearance
+from agritwin.scoring.follow import follow_stats, map_error_rms as score_map_error, row_sample
 from agritwin.scenario import Scenario, control_params, robot_hal_config
 from agritwin.sim.crop_damage import CropDamage
 from agritwin.scoring.spray import ScoringParams, Trajectory, score_spraying
@@ -118,22 +118,15 @@ class RunResult:
 
 
 def map_error_rms(fm: FieldModel, samples: list[tuple]) -> Optional[float]:
-    """How far the robot's map was from the planted rows where it drove them: at each scored sample (on a row),
-    the distance from the planted centre-line's point beside the robot to the planned centre-line; rms, metres."""
+    """The robot's map error where it drove (scoring.follow.map_error_rms) from its scored samples (on a row)."""
     by_row: dict[int, list[tuple[float, float]]] = {}
     for s in samples:
         if s[11] is not None and s[12] is not None:
             by_row.setdefault(s[11], []).append((s[2], s[3]))
-    errors = []
-    for row, xy in sorted(by_row.items()):
-        planted, planned = fm.rows[row].centerline, fm.planned_rows[row].centerline
-        pts = np.asarray(xy)
-        proj = project_onto_polyline(pts, planted)
-        foot = pts - proj.signed_m[:, None] * np.stack([-np.sin(proj.tangent_rad), np.cos(proj.tangent_rad)], axis=1)
-        errors.append(project_onto_polyline(foot, planned).signed_m)
-    if not errors:
-        return None
-    return round(float(np.sqrt(np.mean(np.square(np.concatenate(errors))))), 6)
+    rows = sorted(by_row)
+    return score_map_error({r: np.asarray(by_row[r]) for r in rows},
+                           planted={r: fm.rows[r].centerline for r in rows},
+                           planned={r: fm.planned_rows[r].centerline for r in rows})
 
 
 def build_missions(scenario: Scenario, fm: FieldModel) -> dict[str, Mission]:
@@ -258,7 +251,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                     _record(records[rid], t, robot, cmd, row_lines, last_xy, harnesses[rid].estimated_pose())
                 if fleet is not None:
                     fleet.central_step(t)
-                clearance.update(setup.robots)
+                clearance.update([(r.pose(), r.geometry) for r in setup.robots.values()])
                 if observer is not None:
                     observer(t, view)
                 alive = [rid for rid in loops if fleet is None or not fleet.failed(rid, t)]
@@ -290,33 +283,6 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                      wall_time_s=wall, interrupted=interrupted, all_done=all(l.done for l in loops.values()),
                      fleet=fleet.metrics() if fleet is not None else None, clearance=clearance, weeds=weeds,
                      spray_logs=spray_logs)
-
-
-@dataclass
-class RobotClearance:
-    """How close the robots came to each other (centre to centre), checked at the control rate. Two robots closer
-    than one robot's outer width (track + tyre) across, or its length along, have touched."""
-
-    min_distance_m: float = float("inf")
-    contacts: int = 0
-
-    def update(self, robots: dict) -> None:
-        items = list(robots.values())
-        for i in range(len(items)):
-            for j in range(i + 1, len(items)):
-                a, b = items[i], items[j]
-                pa, pb = a.pose(), b.pose()
-                d = math.hypot(pa.x_m - pb.x_m, pa.y_m - pb.y_m)
-                self.min_distance_m = min(self.min_distance_m, d)
-                dx, dy = pb.x_m - pa.x_m, pb.y_m - pa.y_m
-                c, s_ = math.cos(pa.yaw_rad), math.sin(pa.yaw_rad)
-                along, across = abs(c * dx + s_ * dy), abs(-s_ * dx + c * dy)
-                g = a.geometry
-                if along < g.chassis_length_m and across < g.track_width_m + g.wheel_width_m:
-                    self.contacts += 1
-
-    def as_dict(self) -> dict:
-        return {"min_robot_distance_m": round(self.min_distance_m, 4), "contacts": self.contacts}
 
 
 def spray_score(fm: FieldModel, rec: RobotRecord, harness: OnboardHarness) -> dict:
@@ -355,24 +321,13 @@ def _record(rec: RobotRecord, t: float, robot, cmd, row_lines, last_xy, estimate
     # "exit" drives the last stretch of the row before the headland: still on the row while over it.
     row_id = cmd.row_id if cmd.mode in ("row", "exit") else None
     if row_id is not None:
-        proj = project_onto_polyline(xy[None], row_lines[row_id])
-        if proj.inside[0]:
-            cte = float(proj.signed_m[0])
-            # Either driving direction is "along the row".
-            d = float(wrap_angle(pose.yaw_rad - proj.tangent_rad[0]))
-            head = d if abs(d) <= math.pi / 2 else float(wrap_angle(d + math.pi))
-            rec.max_along[row_id] = max(rec.max_along.get(row_id, 0.0), _progress(proj, row_lines[row_id], pose.yaw_rad))
+        scored = row_sample(xy, pose.yaw_rad, row_lines[row_id])
+        if scored.cte_m is not None:
+            cte, head = scored.cte_m, scored.heading_rad
+            rec.max_along[row_id] = max(rec.max_along.get(row_id, 0.0), scored.progress_m)
     g = cmd.guidance
     rec.samples.append((
         round(t, 4), rec.robot_id, pose.x_m, pose.y_m, pose.yaw_rad,
         g.lateral_offset_m if g else None, g.heading_error_rad if g else None, g.confidence if g else None,
         cmd.speed_mps, cmd.yaw_rate_radps, cmd.mode, row_id, cte, head,
     ))
-
-
-def _progress(proj, line: np.ndarray, yaw: float) -> float:
-    """Distance done along the row in the robot's driving direction."""
-    length = float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
-    forward = abs(float(wrap_angle(yaw - proj.tangent_rad[0]))) <= math.pi / 2
-    s = float(proj.along_m[0])
-    return s if forward else length - s

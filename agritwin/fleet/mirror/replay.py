@@ -25,7 +25,7 @@ from agritwin.fleet.mirror.field_layout import FieldLayout
 from agritwin.fleet.mirror.protocol import WorkReport
 from agritwin.fleet.mirror.run_feed import ON_ROW_MODES, SIM_BATTERY_PCT, row_progress
 from agritwin.model.angles import wrap_angle
-from agritwin.runner.metrics import project_onto_polyline
+from agritwin.scoring.follow import project_onto_polyline
 from agritwin.model.trajectory import TRAJECTORY_COLUMNS
 
 UNKNOWN_TANK_L = 0.0  # not in the trajectory; a replay robot's tanks are not shown (state.MirrorState)

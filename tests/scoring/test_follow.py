@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from agritwin.runner.metrics import follow_stats, project_onto_polyline
+from agritwin.scoring.follow import follow_stats, project_onto_polyline
 
 
 def test_signed_distance_along_and_inside_on_a_straight_line():

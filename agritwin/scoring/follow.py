@@ -1,8 +1,11 @@
-"""Row-following metrics from true trajectories and true row centre-lines. Pure numpy."""
+"""Row-following scores from true trajectories and the planted row centre-lines: cross-track and heading error,
+progress along a row, how far the robot's map was from the planted rows. Pure numpy."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Mapping, Optional
 
 import numpy as np
 
@@ -70,3 +73,42 @@ def follow_stats(cte_m: np.ndarray, heading_err_rad: np.ndarray) -> FollowStats:
         heading_rms_deg=float(np.degrees(np.sqrt(np.mean(wrap_angle(heading_err_rad) ** 2)))),
         samples=int(len(cte)),
     )
+
+
+@dataclass(frozen=True)
+class RowSample:
+    """One true pose scored against the planted row it is on: cross-track and heading error (None when the foot
+    point falls off the line's ends) and the distance done along the row in the driving direction."""
+
+    cte_m: Optional[float]
+    heading_rad: Optional[float]
+    progress_m: Optional[float]
+
+
+def row_sample(xy: np.ndarray, yaw_rad: float, line: np.ndarray) -> RowSample:
+    proj = project_onto_polyline(np.asarray(xy, dtype=float)[None], line)
+    if not proj.inside[0]:
+        return RowSample(None, None, None)
+    # Either driving direction is "along the row".
+    d = float(wrap_angle(yaw_rad - proj.tangent_rad[0]))
+    head = d if abs(d) <= math.pi / 2 else float(wrap_angle(d + math.pi))
+    length = float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
+    forward = abs(float(wrap_angle(yaw_rad - proj.tangent_rad[0]))) <= math.pi / 2
+    s = float(proj.along_m[0])
+    return RowSample(float(proj.signed_m[0]), head, s if forward else length - s)
+
+
+def map_error_rms(xy_by_row: Mapping[int, np.ndarray], *, planted: Mapping[int, np.ndarray],
+                  planned: Mapping[int, np.ndarray]) -> Optional[float]:
+    """How far the robot's map was from the planted rows where it drove them: at each scored position (on a row),
+    the distance from the planted centre-line's point beside the robot to the planned centre-line; rms, metres
+    (None without positions)."""
+    errors = []
+    for row, xy in sorted(xy_by_row.items()):
+        pts = np.asarray(xy, dtype=float)
+        proj = project_onto_polyline(pts, planted[row])
+        foot = pts - proj.signed_m[:, None] * np.stack([-np.sin(proj.tangent_rad), np.cos(proj.tangent_rad)], axis=1)
+        errors.append(project_onto_polyline(foot, planned[row]).signed_m)
+    if not errors:
+        return None
+    return round(float(np.sqrt(np.mean(np.square(np.concatenate(errors))))), 6)
