@@ -15,3 +15,10 @@ def test_the_central_units_feed_and_the_mirrors_use_the_same_table():
     from agritwin.runner import fleet_run
 
     assert fleet_run.wire_mode is run_feed.wire_mode is replay.wire_mode is wire_mode
+
+
+def test_every_loop_mode_has_a_wire_mode_and_the_wire_table_names_only_loop_modes():
+    from agritwin.robot.modes import LINE_MOVES, LOOP_MODES
+
+    assert set(messages.LOOP_MODE_ON_WIRE) <= set(LOOP_MODES) and set(LINE_MOVES) <= set(LOOP_MODES)
+    assert all(wire_mode(m) in MODES and wire_mode(m) != "idle" for m in LOOP_MODES)
