@@ -215,15 +215,19 @@ def weed_sprite(kind: str, *, rng: np.random.Generator, size_px: int,
     return np.clip(rgba, 0, 255).astype(np.uint8)
 
 
-def weed_patch(kind: str, *, rng: np.random.Generator, params: WeedModelParams = WeedModelParams()) -> np.ndarray:
+def weed_patch(kind: str, *, rng: np.random.Generator, params: WeedModelParams = WeedModelParams(),
+               form: str | None = None) -> np.ndarray:
     """A labelled training patch: one weed of `kind` on soil, RGB uint8 patch_px × patch_px, as a camera above
-    a seedling tray or a field sees it (blur, sensor noise)."""
+    a seedling tray or a field sees it (blur, sensor noise). form: one of the kind's forms (None: drawn)."""
+    forms = _forms(kind)
+    if form is not None and form not in forms:
+        raise ValueError(f"form {form!r} is not a {kind} form; known: {', '.join(forms)}")
     n = params.patch_px
     s = n * SUPERSAMPLE
     img = _soil((s, s), str(rng.choice(params.soil_kinds)), rng)
     canvas = np.zeros((s, s, 3))
     alpha = np.zeros((s, s))
-    form = str(rng.choice(_forms(kind)))
+    form = str(rng.choice(forms)) if form is None else form
     size = s * rng.uniform(*(params.narrow_fill_range if kind == "narrow" else params.plant_fill_range))
     centre = np.array([s / 2, s / 2]) + rng.uniform(-0.15, 0.15, 2) * s
     colour = _leaf_colour(rng, params)

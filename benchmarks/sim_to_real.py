@@ -1,0 +1,91 @@
+"""Sim-to-real: a patch model trained on procedural seedlings only (`agritwin.sim.weed_models`, no photo) scored
+on the real seedling photos, split into a fixed tuning half and a held-out half.
+
+    .venv/bin/python benchmarks/sim_to_real.py [--datasets DIR] [--seeds 0 39] [--cache FILE]
+
+The halves: per species, the photos sorted by file name, even positions (0, 2, 4, …) are the **tuning** half (the
+generator's settings were chosen looking only at figures and statistics of these), odd positions the **held-out**
+half (never looked at while the generator was designed). Prints balanced accuracy and per-species accuracy of
+both halves and of all 480. The L2 penalty is chosen by CV with folds by rendered seed (no photo involved).
+--cache keeps the photos' features in an .npz (they do not depend on the generator) between runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from agritwin.perception.weeds.classifier import balanced_accuracy
+from agritwin.perception.weeds.features import feature_names
+from agritwin.perception.weeds.photo_training import (LabelledSet, PhotoTrainParams, choose_l2_rendered,
+                                                      datasets_dir, fit, per_species, photo_set)
+from agritwin.perception.weeds.unit import WeedParams
+
+
+def half_index(group: np.ndarray) -> np.ndarray:
+    """0 for the tuning half (even position within its species, in load order = file-name order), 1 held-out."""
+    pos = np.zeros(len(group), dtype=int)
+    seen: dict = {}
+    for i, g in enumerate(group.tolist()):
+        pos[i] = seen.get(g, 0)
+        seen[g] = pos[i] + 1
+    return pos % 2
+
+
+def photos(root: Path, weed: WeedParams, cache: Path | None) -> LabelledSet:
+    names = feature_names(weed.features)
+    if cache is not None and cache.is_file():
+        z = np.load(cache, allow_pickle=False)
+        if tuple(z["names"].tolist()) == names:
+            return LabelledSet(z["x"], z["y"], z["group"])
+    data = photo_set(root, params=weed)
+    if cache is not None:
+        np.savez(cache, x=data.x, y=data.y, group=data.group, names=np.array(names))
+    return data
+
+
+def evaluate(root: Path, *, seeds, cache: Path | None = None, params: PhotoTrainParams = PhotoTrainParams()) -> dict:
+    weed = WeedParams()
+    names = feature_names(weed.features)
+    real = photos(root, weed, cache)
+    l2, rendered = choose_l2_rendered(seeds, params=params, weed_params=weed, names=names)
+    pred = fit(rendered, l2=l2, names=names, params=params).predict(real.x)
+    half = half_index(real.group)
+    out = {"l2": l2, "rendered_patches": int(len(rendered.y))}
+    for name, sel in (("tuning", half == 0), ("held_out", half == 1), ("all", np.ones(len(half), bool))):
+        sub = LabelledSet(real.x[sel], real.y[sel], real.group[sel])
+        out[name] = {"photos": int(sel.sum()), "balanced_accuracy": balanced_accuracy(sub.y, pred[sel]),
+                     "per_species": per_species(sub, pred[sel])}
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--datasets", type=Path, default=datasets_dir())
+    ap.add_argument("--seeds", type=int, nargs=2, default=[0, 39], metavar=("FIRST", "LAST"),
+                    help="rendered training seeds, inclusive")
+    ap.add_argument("--cache", type=Path, default=None)
+    args = ap.parse_args(argv)
+    root = args.datasets / "seedlings-train"
+    if not root.is_dir():
+        print(f"no seedlings data set at {root} (set AGRITWIN_DATASETS)", file=sys.stderr)
+        return 2
+    if args.seeds[1] < args.seeds[0]:
+        print("--seeds: LAST must not be below FIRST", file=sys.stderr)
+        return 2
+    r = evaluate(root, seeds=range(args.seeds[0], args.seeds[1] + 1), cache=args.cache)
+    print(f"rendered-only model: {r['rendered_patches']} procedural patches, L2 {r['l2']:g} (folds by seed)")
+    print(f"{'species':28s} {'tuning':>7s} {'held-out':>9s} {'all':>6s}")
+    for s in r["all"]["per_species"]:
+        print(f"  {s:26s} {r['tuning']['per_species'][s]:7.3f} {r['held_out']['per_species'][s]:9.3f} "
+              f"{r['all']['per_species'][s]:6.3f}")
+    print(f"  {'balanced accuracy':26s} {r['tuning']['balanced_accuracy']:7.3f} "
+          f"{r['held_out']['balanced_accuracy']:9.3f} {r['all']['balanced_accuracy']:6.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
