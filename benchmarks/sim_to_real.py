@@ -68,6 +68,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs=2, default=[0, 39], metavar=("FIRST", "LAST"),
                     help="rendered training seeds, inclusive")
     ap.add_argument("--cache", type=Path, default=None)
+    ap.add_argument("--tuning-only", action="store_true", help="print the tuning half only (while designing)")
     args = ap.parse_args(argv)
     root = args.datasets / "seedlings-train"
     if not root.is_dir():
@@ -78,6 +79,11 @@ def main(argv=None) -> int:
         return 2
     r = evaluate(root, seeds=range(args.seeds[0], args.seeds[1] + 1), cache=args.cache)
     print(f"rendered-only model: {r['rendered_patches']} procedural patches, L2 {r['l2']:g} (folds by seed)")
+    if args.tuning_only:
+        for s, a in r["tuning"]["per_species"].items():
+            print(f"  {s:26s} {a:7.3f}")
+        print(f"  {'balanced accuracy (tuning)':26s} {r['tuning']['balanced_accuracy']:7.3f}")
+        return 0
     print(f"{'species':28s} {'tuning':>7s} {'held-out':>9s} {'all':>6s}")
     for s in r["all"]["per_species"]:
         print(f"  {s:26s} {r['tuning']['per_species'][s]:7.3f} {r['held_out']['per_species'][s]:9.3f} "

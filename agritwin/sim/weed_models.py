@@ -30,12 +30,19 @@ class WeedModelParams:
     hue_range / sat_range / val_range: leaf colour in OpenCV HSV (hue 0–180); soil_kinds: backgrounds drawn."""
 
     patch_px: int = 150
-    plant_fill_range: tuple[float, float] = (0.35, 0.95)
-    narrow_fill_range: tuple[float, float] = (0.6, 1.3)
-    hue_range: tuple[float, float] = (30.0, 52.0)
-    sat_range: tuple[float, float] = (70.0, 210.0)
-    val_range: tuple[float, float] = (70.0, 210.0)
+    plant_fill_range: tuple[float, float] = (0.7, 1.1)
+    narrow_fill_range: tuple[float, float] = (0.85, 1.5)
+    hue_range: tuple[float, float] = (28.0, 46.0)
+    sat_range: tuple[float, float] = (90.0, 210.0)
+    val_range: tuple[float, float] = (80.0, 170.0)
     soil_kinds: tuple[str, ...] = ("gravel", "earth")
+    soil_value_range: tuple[float, float] = (90.0, 170.0)
+    soil_grain_grey_range: tuple[float, float] = (10.0, 30.0)
+    blur_sigma_px_range: tuple[float, float] = (0.2, 0.7)
+    mottle_sigma_px_range: tuple[float, float] = (1.0, 4.0)
+    mottle_gain_range: tuple[float, float] = (0.08, 0.3)
+    gloss_level_range: tuple[float, float] = (1.2, 3.0)
+    leaf_grain_grey_range: tuple[float, float] = (4.0, 12.0)
 
 
 def _leaf_colour(rng: np.random.Generator, params: WeedModelParams) -> np.ndarray:
@@ -52,7 +59,7 @@ def _polygon_leaf(base: np.ndarray, angle: float, length: float, width: float, *
     profile = np.sin(np.pi * np.clip(t, 0, 1)) ** tip_power
     if serration > 0:
         profile = profile * (1.0 + serration * np.abs(np.sin(t * np.pi * rng.integers(4, 9))))
-    half = 0.5 * width * profile
+    half = 0.5 * width * profile * _edge_jitter(samples, rng)
     bend = rng.uniform(-0.25, 0.25) * length * t ** 2
     d = np.array([math.cos(angle), math.sin(angle)])
     nrm = np.array([-d[1], d[0]])
@@ -62,12 +69,19 @@ def _polygon_leaf(base: np.ndarray, angle: float, length: float, width: float, *
     return np.concatenate([left, right[::-1]])
 
 
+def _edge_jitter(n: int, rng: np.random.Generator) -> np.ndarray:
+    """Multiplier of a leaf's half-width along it: real outlines are ragged (damage, curl, the threshold),
+    the photos' outlines turn less straight than smooth polygons do."""
+    j = np.convolve(rng.normal(0, 1, n + 2), np.ones(3) / 3, mode="valid")
+    return np.clip(1.0 + rng.uniform(0.03, 0.15) * j, 0.5, 1.5)
+
+
 def _blade(base, angle, length, width, rng) -> np.ndarray:
     """A grass blade: uniform width, tapering only near the tip, curving as it grows."""
     t = np.linspace(0.0, 1.0, 40)
     half = 0.5 * width * np.clip((1.0 - t) / 0.25, 0, 1) ** 0.7
-    half = np.maximum(half, 0.3)
-    curve = rng.uniform(-0.35, 0.35)
+    half = np.maximum(half * _edge_jitter(len(t), rng), 0.3)
+    curve = rng.uniform(-0.6, 0.6)
     ang = angle + curve * t
     steps = np.stack([np.cos(ang), np.sin(ang)], axis=1) * (length / len(t))
     along = base + np.cumsum(steps, axis=0)
@@ -84,15 +98,15 @@ def _shapes(form: str, size: float, rng: np.random.Generator) -> list[tuple[np.n
         for i in range(rng.integers(1, 5)):
             base = c + rng.normal(0, size * 0.03, 2)
             out.append((_blade(base - 0.5 * size * np.array([math.cos(a0), math.sin(a0)]), a0 + rng.normal(0, 0.5),
-                               size * rng.uniform(0.6, 1.0), size * rng.uniform(0.012, 0.035), rng), 1.0))
+                               size * rng.uniform(0.6, 1.0), size * rng.uniform(0.015, 0.04), rng), 1.0))
     elif form == "blade":
         for i in range(rng.integers(1, 3)):
             ang = a0 + rng.normal(0, 0.4)
             base = -0.5 * size * np.array([math.cos(ang), math.sin(ang)])
-            out.append((_blade(base, ang, size * rng.uniform(0.7, 1.0), size * rng.uniform(0.04, 0.09), rng), 1.0))
+            out.append((_blade(base, ang, size * rng.uniform(0.7, 1.0), size * rng.uniform(0.06, 0.13), rng), 1.0))
     elif form == "broad_blade":
         base = -0.5 * size * np.array([math.cos(a0), math.sin(a0)])
-        out.append((_blade(base, a0, size * rng.uniform(0.8, 1.0), size * rng.uniform(0.12, 0.3), rng), 1.0))
+        out.append((_blade(base, a0, size * rng.uniform(0.8, 1.0), size * rng.uniform(0.22, 0.45), rng), 1.0))
         if rng.random() < 0.5:  # the next, younger blade unrolling from the first one's sheath
             ang = a0 + rng.normal(0, 0.5)
             out.append((_blade(base + 0.3 * size * np.array([math.cos(a0), math.sin(a0)]), ang,
@@ -144,7 +158,7 @@ def _shapes(form: str, size: float, rng: np.random.Generator) -> list[tuple[np.n
 
 
 def _draw_plant(canvas: np.ndarray, alpha: np.ndarray, form: str, centre: np.ndarray, size: float,
-                colour: np.ndarray, rng: np.random.Generator) -> None:
+                colour: np.ndarray, rng: np.random.Generator, params: WeedModelParams) -> None:
     """Draw the plant's leaves (supersampled coordinates) into canvas (float RGB) and alpha (0/1)."""
     h, w = alpha.shape
     leaves = np.zeros((h, w), np.uint8)
@@ -168,14 +182,31 @@ def _draw_plant(canvas: np.ndarray, alpha: np.ndarray, form: str, centre: np.nda
     g = rng.normal(0, 1, 2)
     grad = 1.0 + 0.15 * np.tanh(((xs - centre[0]) * g[0] + (ys - centre[1]) * g[1]) / max(size, 1.0))
     grad = grad * np.where(veins[ys, xs] > 0, 0.85, 1.0)
-    canvas[ys, xs] = colour[None, :] * tints[leaves[ys, xs]] * grad[:, None]
+    # Real leaves are mottled and catch the light: their excess green varies inside the leaf (the photos' spread
+    # of normalised excess green is ~1.5 rendered spreads above the old flat leaves'), and glossy spots turn
+    # grey, so the vegetation mask gets ragged edges and holes as a real threshold does.
+    mottle = _smooth_noise((h, w), rng.uniform(*params.mottle_sigma_px_range) * SUPERSAMPLE, rng)[ys, xs]
+    shade = grad * (1.0 + rng.uniform(*params.mottle_gain_range) * mottle)
+    rgb = colour[None, :] * tints[leaves[ys, xs]] * shade[:, None]
+    gloss = np.clip((mottle - rng.uniform(*params.gloss_level_range)) * 2.0, 0.0, 1.0)[:, None]
+    grey = rgb.mean(axis=1, keepdims=True) * 1.25
+    canvas[ys, xs] = rgb * (1 - gloss) + grey * gloss
     alpha[ys, xs] = 1.0
 
 
-def _soil(shape: tuple[int, int], kind: str, rng: np.random.Generator) -> np.ndarray:
+def _smooth_noise(shape: tuple[int, int], sigma_px: float, rng: np.random.Generator) -> np.ndarray:
+    """Gaussian noise smoothed at sigma_px and scaled to unit spread (drawn at a quarter of the resolution)."""
+    h, w = shape
+    small = rng.normal(0, 1, (h // 4 + 2, w // 4 + 2)).astype(np.float32)
+    small = cv2.GaussianBlur(small, (0, 0), max(sigma_px / 4, 0.3))
+    big = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
+    return big / max(float(big.std()), 1e-6)
+
+
+def _soil(shape: tuple[int, int], kind: str, rng: np.random.Generator, params: WeedModelParams) -> np.ndarray:
     """Gravel (pebbles of mixed grey/beige/brown) or fine brown earth, as float RGB."""
     h, w = shape
-    v = rng.uniform(60, 150)
+    v = rng.uniform(*params.soil_value_range)
     base = v * np.array([1.0, rng.uniform(0.78, 0.92), rng.uniform(0.55, 0.78)])  # browns, never green
     img = np.ones((h, w, 3)) * base
     if kind == "gravel":
@@ -189,7 +220,7 @@ def _soil(shape: tuple[int, int], kind: str, rng: np.random.Generator) -> np.nda
     small = rng.normal(0, 1, (h // SUPERSAMPLE + 1, w // SUPERSAMPLE + 1)).astype(np.float32)
     small = cv2.GaussianBlur(small, (0, 0), rng.uniform(0.5, 1.5))
     noise = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
-    img += (noise / max(float(noise.std()), 1e-6) * rng.uniform(4, 14))[..., None]
+    img += (noise / max(float(noise.std()), 1e-6) * rng.uniform(*params.soil_grain_grey_range))[..., None]
     return img
 
 
@@ -209,7 +240,7 @@ def weed_sprite(kind: str, *, rng: np.random.Generator, size_px: int,
     canvas = np.zeros((s, s, 3))
     alpha = np.zeros((s, s))
     form = str(rng.choice(_forms(kind)))
-    _draw_plant(canvas, alpha, form, np.array([s / 2, s / 2]), 0.9 * s, _leaf_colour(rng, params), rng)
+    _draw_plant(canvas, alpha, form, np.array([s / 2, s / 2]), 0.9 * s, _leaf_colour(rng, params), rng, params)
     rgba = np.dstack([canvas, alpha * 255.0])
     rgba = cv2.resize(rgba, (size_px, size_px), interpolation=cv2.INTER_AREA)
     return np.clip(rgba, 0, 255).astype(np.uint8)
@@ -224,18 +255,18 @@ def weed_patch(kind: str, *, rng: np.random.Generator, params: WeedModelParams =
         raise ValueError(f"form {form!r} is not a {kind} form; known: {', '.join(forms)}")
     n = params.patch_px
     s = n * SUPERSAMPLE
-    img = _soil((s, s), str(rng.choice(params.soil_kinds)), rng)
+    img = _soil((s, s), str(rng.choice(params.soil_kinds)), rng, params)
     canvas = np.zeros((s, s, 3))
     alpha = np.zeros((s, s))
     form = str(rng.choice(forms)) if form is None else form
     size = s * rng.uniform(*(params.narrow_fill_range if kind == "narrow" else params.plant_fill_range))
     centre = np.array([s / 2, s / 2]) + rng.uniform(-0.15, 0.15, 2) * s
     colour = _leaf_colour(rng, params)
-    _draw_plant(canvas, alpha, form, centre, size, colour, rng)
+    _draw_plant(canvas, alpha, form, centre, size, colour, rng, params)
     a = alpha[..., None]
     img = cv2.resize(img * (1 - a) + canvas * a, (n, n), interpolation=cv2.INTER_AREA)
     a_n = cv2.resize(alpha, (n, n), interpolation=cv2.INTER_AREA)[..., None]
-    img += rng.normal(0, 1, img.shape) * rng.uniform(2, 6) * a_n  # leaf texture
-    img = cv2.GaussianBlur(img, (0, 0), rng.uniform(0.3, 1.0))
+    img += rng.normal(0, 1, img.shape) * rng.uniform(*params.leaf_grain_grey_range) * a_n  # leaf texture
+    img = cv2.GaussianBlur(img, (0, 0), rng.uniform(*params.blur_sigma_px_range))
     img += rng.normal(0, rng.uniform(1, 4), img.shape)
     return np.clip(img, 0, 255).astype(np.uint8)
