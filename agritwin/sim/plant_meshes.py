@@ -100,6 +100,12 @@ def _blade(angle: float, length: float, rise: float, width: float, segs: int, dr
         tris.append((b, c, d))
 
 
+def _weed_rgba(kind: int, variant: int) -> tuple[float, float, float, float]:
+    if kind == KIND_NARROW:
+        return (0.45 + 0.05 * variant, 0.62, 0.18, 1.0)
+    return (0.20 + 0.04 * variant, 0.50, 0.12, 1.0)
+
+
 def plant_mesh(kind: int, variant: int, *, crop: str = "maize", stage: float | None = None,
                params: MeshParams = MeshParams()) -> Mesh:
     """The unit-size mesh of one (kind, variant) prototype; deterministic in its arguments. With a growth stage
@@ -109,6 +115,12 @@ def plant_mesh(kind: int, variant: int, *, crop: str = "maize", stage: float | N
         from agritwin.sim.crop_models import crop_mesh
 
         return crop_mesh(crop, variant, stage=stage, params=params)
+    if kind in (KIND_BROAD, KIND_NARROW):  # issue 15: the weeds are the procedural seedlings' outlines
+        from agritwin.sim.weed_models import weed_mesh
+
+        v, t, nrm = weed_mesh("broad" if kind == KIND_BROAD else "narrow", variant)
+        v, t, nrm = _double_sided(v.tolist(), t.tolist(), nrm.tolist())
+        return Mesh(vertices=v, indices=t, normals=nrm, rgba=_weed_rgba(kind, variant))
     rng = np.random.default_rng([kind, variant, sum(map(ord, crop))])
     verts: list = []
     tris: list = []

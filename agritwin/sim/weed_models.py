@@ -73,7 +73,7 @@ def _edge_jitter(n: int, rng: np.random.Generator) -> np.ndarray:
     """Multiplier of a leaf's half-width along it: real outlines are ragged (damage, curl, the threshold),
     the photos' outlines turn less straight than smooth polygons do."""
     j = np.convolve(rng.normal(0, 1, n + 2), np.ones(3) / 3, mode="valid")
-    return np.clip(1.0 + rng.uniform(0.03, 0.15) * j, 0.5, 1.5)
+    return np.clip(1.0 + rng.uniform(0.05, 0.25) * j, 0.5, 1.5)
 
 
 def _blade(base, angle, length, width, rng) -> np.ndarray:
@@ -270,3 +270,55 @@ def weed_patch(kind: str, *, rng: np.random.Generator, params: WeedModelParams =
     img = cv2.GaussianBlur(img, (0, 0), rng.uniform(*params.blur_sigma_px_range))
     img += rng.normal(0, rng.uniform(1, 4), img.shape)
     return np.clip(img, 0, 255).astype(np.uint8)
+
+
+@dataclass(frozen=True)
+class WeedMeshParams:
+    """The PyBullet field's weeds as 3-D ribbons of the seedling outlines, unit radius and height (the renderer
+    scales them): broad leaves lie near the ground, rising from base_height to tip_height of the plant's height;
+    grass blades rise from the base to the top; no leaf is narrower than 2·min_half_width."""
+
+    broad_base_height: float = 0.35
+    broad_tip_height: float = 0.1
+    narrow_base_height: float = 0.05
+    narrow_tip_height: float = 1.0
+    min_half_width: float = 0.05  # of the unit radius
+
+
+def weed_mesh(kind: str, variant: int, *, params: WeedMeshParams = WeedMeshParams()
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices (V×3), triangles (T×3) and normals (V×3) of one weed prototype, one-sided (the caller doubles
+    them): every leaf outline of a seedling form (the form by variant) as a ribbon from its base to its tip.
+    Deterministic in kind and variant."""
+    forms = _forms(kind)
+    rng = np.random.default_rng([0x5EED, len(kind), int(variant)])
+    shapes = _shapes(forms[int(variant) % len(forms)], 2.0, rng)
+    lo, hi = ((params.narrow_base_height, params.narrow_tip_height) if kind == "narrow"
+              else (params.broad_base_height, params.broad_tip_height))
+    verts, tris = [], []
+    for outline, _ in shapes:
+        half = len(outline) // 2
+        left, right = outline[:half] / 2.0, outline[::-1][:half] / 2.0  # plant extent 2 → unit radius
+        # A camera 1 m up sees 2–3 mm a pixel: hair-thin blades get the field meshes' former blade width.
+        mid, off = 0.5 * (left + right), 0.5 * (left - right)
+        norm = np.linalg.norm(off, axis=1, keepdims=True)
+        off = off * np.maximum(norm, params.min_half_width) / np.maximum(norm, 1e-9)
+        left, right = mid + off, mid - off
+        t = np.linspace(0.0, 1.0, half)
+        z = lo + (hi - lo) * t
+        base = sum(len(v) for v in verts)
+        verts.append(np.column_stack([np.concatenate([left, right]), np.concatenate([z, z])]))
+        i = np.arange(half - 1)
+        tris.append(np.column_stack([base + i, base + i + 1, base + half + i]))
+        tris.append(np.column_stack([base + i + 1, base + half + i + 1, base + half + i]))
+    v = np.concatenate(verts)
+    # Centred on the plant's position and fitted to its radius: the truth (scoring, tracker) is a disc there.
+    xy = v[:, :2] - 0.5 * (v[:, :2].min(axis=0) + v[:, :2].max(axis=0))
+    v[:, :2] = xy / max(float(np.linalg.norm(xy, axis=1).max()), 1e-9)
+    # Seen from above: every front face winds anticlockwise, so its normal is the lit +z (the caller adds the
+    # back faces with flipped normals).
+    t = np.concatenate(tris).astype(np.int32)
+    e1, e2 = v[t[:, 1], :2] - v[t[:, 0], :2], v[t[:, 2], :2] - v[t[:, 0], :2]
+    down = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
+    t[down] = t[down][:, ::-1]
+    return v, t, np.tile([0.0, 0.0, 1.0], (len(v), 1))
