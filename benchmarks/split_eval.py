@@ -1,7 +1,9 @@
 """Touching plants of different kinds: how many weeds get the other class's label in a camera frame, with and
 without splitting blobs (regions.split_thin_parts), on rendered frames of the weedy-spray field.
 
-    .venv/bin/python benchmarks/split_eval.py [--seeds 23 24 25] [--frames 8]
+    .venv/bin/python benchmarks/split_eval.py [--seeds 23 24 25] [--frames 8] [--model FRAME_MODEL]
+
+Blobs whole, split by the opening (regions.split_thin_parts) and by the watershed (weeds/watershed.py).
 
 Frames are rendered (PyBullet) from poses on the crop rows looking ahead, as the robots' cameras see them, for
 field seeds the settings were not chosen on (they were chosen by eye on seeds 101–102). Each weed whose centre
@@ -26,6 +28,7 @@ from agritwin.perception.rows import detect_rows  # noqa: E402
 from agritwin.perception.weeds import WeedParams, detect_weeds  # noqa: E402
 
 FIELD_FILE = "assets/fields/demo-6rows.yaml"
+MODEL = [None]  # the frame model for detect_weeds (--model), None: the shipped one
 OVERRIDES = {"rows": {"length_m": 10.0}, "weeds": {"density_per_m2": 12.0, "patch_fraction": 0.5}}
 
 
@@ -65,7 +68,7 @@ def score_frame(rgb, plants, pose, camera, params: WeedParams) -> dict:
     inside = front & (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
     idx, uv = idx[inside], uv[inside]
     broad = plants.kind[idx] == KIND_BROAD
-    dets = detect_weeds(rgb, rows=detect_rows(rgb), params=params)
+    dets = detect_weeds(rgb, rows=detect_rows(rgb), params=params, model=MODEL[0])
     out = {"weeds": 0, "found": 0, "wrong": 0, "merged": 0, "merged_wrong": 0}
     for j, i in enumerate(idx):
         if plants.kind[i] not in (KIND_BROAD, KIND_NARROW):
@@ -99,12 +102,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[23, 24, 25])
     ap.add_argument("--frames", type=int, default=8, help="frames per field seed")
+    ap.add_argument("--model", type=Path, default=None, help="detect_weeds' frame model file (default: shipped)")
     args = ap.parse_args(argv)
+    MODEL[0] = args.model
     if args.frames < 1:
         print("--frames must be at least 1", file=sys.stderr)
         return 2
     base = WeedParams()
-    variants = {"whole blobs": replace(base, split=replace(base.split, enabled=False)), "split": base}
+    variants = {"whole blobs": replace(base, split=replace(base.split, enabled=False)),
+                "opening": replace(base, split=replace(base.split, method="opening")),
+                "watershed": replace(base, split=replace(base.split, method="watershed"))}
     totals = {k: {} for k in variants}
     for seed in args.seeds:
         for rgb, plants, pose, camera in frames(seed, args.frames):

@@ -73,7 +73,7 @@ def _edge_jitter(n: int, rng: np.random.Generator) -> np.ndarray:
     """Multiplier of a leaf's half-width along it: real outlines are ragged (damage, curl, the threshold),
     the photos' outlines turn less straight than smooth polygons do."""
     j = np.convolve(rng.normal(0, 1, n + 2), np.ones(3) / 3, mode="valid")
-    return np.clip(1.0 + rng.uniform(0.05, 0.25) * j, 0.5, 1.5)
+    return np.clip(1.0 + rng.uniform(0.03, 0.15) * j, 0.5, 1.5)
 
 
 def _blade(base, angle, length, width, rng) -> np.ndarray:

@@ -24,6 +24,9 @@ class RegionParams:
     row_band_min_px: float = 12.0
 
 
+SPLIT_METHODS = ("opening", "watershed")
+
+
 @dataclass(frozen=True)
 class SplitParams:
     """Splitting touching plants of different kinds (a grass tuft inside or against a rosette) before they are
@@ -33,15 +36,27 @@ class SplitParams:
     piece's mean excess green differs from the thick part's by at least min_exg_contrast_grey (a leaf's own tip or
     serrated edge has the leaf's colour; another plant rarely has) and when at most max_near_thick_share of it lies
     within near_thick_px of the thick part (a blade sticks out of the rosette; the slivers between a rosette's own
-    leaves, cut off by its veins, lie wholly between thick leaves). enabled=False keeps blobs whole."""
+    leaves, cut off by its veins, lie wholly between thick leaves). enabled=False keeps blobs whole.
+    method "watershed" splits by weeds/watershed.py instead: markers at the local maxima (within
+    watershed_peak_radius_px) of distance-to-soil + watershed_exg_weight·ExG (px per grey level), smoothed at
+    watershed_smooth_px, where the distance is at least watershed_min_dist_px; same area and colour rules."""
 
     enabled: bool = True
+    method: str = "opening"
     thick_radius_px: int = 2
     min_thick_px: int = 40
     min_thin_px: int = 25
     min_exg_contrast_grey: float = 15.0
     near_thick_px: int = 2
     max_near_thick_share: float = 0.5
+    watershed_exg_weight: float = 0.05
+    watershed_smooth_px: float = 1.0
+    watershed_peak_radius_px: int = 3
+    watershed_min_dist_px: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.method not in SPLIT_METHODS:
+            raise ValueError(f"SplitParams.method must be one of {', '.join(SPLIT_METHODS)}, got {self.method!r}")
 
 
 @dataclass(frozen=True)

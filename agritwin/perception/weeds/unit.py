@@ -16,6 +16,7 @@ from agritwin.perception.weeds.features import FeatureParams, feature_names, reg
 from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
 from agritwin.perception.weeds.model import WeedModel, load_model, resolve
 from agritwin.perception.greenness import excess_green
+from agritwin.perception.weeds.watershed import split_watershed
 from agritwin.perception.weeds.regions import (Blob, RegionParams, SplitParams, mask_from_exg, off_row,
                                                split_thin_parts, vegetation_mask)
 
@@ -136,8 +137,9 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
     if keep and p.split.enabled:
         # Touching plants of different kinds: a grass tuft's blades off a rosette become their own blob. Only weed
         # blobs (off the rows) are split: a crop leaf's thin tip would otherwise become a "weed" beside the row.
-        labels, stats, centroids, changed = split_thin_parts(mask, exg, labels, stats, centroids, params=p.split,
-                                                             only=np.array([b.label for b in keep]))
+        split = split_watershed if p.split.method == "watershed" else split_thin_parts
+        labels, stats, centroids, changed = split(mask, exg, labels, stats, centroids, params=p.split,
+                                                  only=np.array([b.label for b in keep]))
         if len(changed):
             kept = sorted({b.label for b in keep} | set(range(n, len(stats))))
             keep = off_row(_blobs(stats, centroids, kept, min_area), rows, params=p.regions)
