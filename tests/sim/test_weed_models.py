@@ -27,3 +27,23 @@ def test_sprite_is_transparent_around_the_plant():
 def test_unknown_kind_is_refused():
     with pytest.raises(ValueError, match="weed kind"):
         weed_patch("tree", rng=np.random.default_rng(0))
+
+
+def test_field_meshes_are_the_seedling_outlines_fitted_to_the_plant():
+    from agritwin.sim.field import KIND_BROAD, KIND_NARROW, VARIANTS_PER_KIND
+    from agritwin.sim.plant_meshes import plant_mesh
+    from agritwin.sim.weed_models import weed_mesh
+
+    for kind, name in ((KIND_BROAD, "broad"), (KIND_NARROW, "narrow")):
+        for variant in range(VARIANTS_PER_KIND):
+            v, t, n = weed_mesh(name, variant)
+            again = weed_mesh(name, variant)[0]
+            assert np.array_equal(v, again)
+            r = np.linalg.norm(v[:, :2], axis=1)
+            assert r.max() == pytest.approx(1.0) and 0.0 <= v[:, 2].min() and v[:, 2].max() <= 1.0
+            e1, e2 = v[t[:, 1], :2] - v[t[:, 0], :2], v[t[:, 2], :2] - v[t[:, 0], :2]
+            assert np.all(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] >= 0)  # front faces wind up, towards the sun
+            mesh = plant_mesh(kind, variant)
+            assert len(mesh.vertices) == 2 * len(v) and mesh.indices.max() < len(mesh.vertices)
+    # grass blades rise, broad leaves lie low
+    assert weed_mesh("narrow", 1)[0][:, 2].max() > 0.9 and weed_mesh("broad", 1)[0][:, 2].max() < 0.5
