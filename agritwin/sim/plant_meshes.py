@@ -115,7 +115,9 @@ def plant_mesh(kind: int, variant: int, *, crop: str = "maize", stage: float | N
         from agritwin.sim.crop_models import crop_mesh
 
         return crop_mesh(crop, variant, stage=stage, params=params)
-    if kind in (KIND_BROAD, KIND_NARROW):  # issue 15: the weeds are the procedural seedlings' outlines
+    # Issue 15: in the realistic look the weeds are the procedural seedlings' outlines. The classic look keeps the
+    # meshes detect_weeds' frame model was trained on: retrained on seedling meshes it reaches 0.77, not 0.998.
+    if kind in (KIND_BROAD, KIND_NARROW) and stage is not None:
         from agritwin.sim.weed_models import weed_mesh
 
         v, t, nrm = weed_mesh("broad" if kind == KIND_BROAD else "narrow", variant)

@@ -43,7 +43,9 @@ def test_field_meshes_are_the_seedling_outlines_fitted_to_the_plant():
             assert r.max() == pytest.approx(1.0) and 0.0 <= v[:, 2].min() and v[:, 2].max() <= 1.0
             e1, e2 = v[t[:, 1], :2] - v[t[:, 0], :2], v[t[:, 2], :2] - v[t[:, 0], :2]
             assert np.all(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] >= 0)  # front faces wind up, towards the sun
-            mesh = plant_mesh(kind, variant)
+            mesh = plant_mesh(kind, variant, stage=0.5)  # the realistic look
             assert len(mesh.vertices) == 2 * len(v) and mesh.indices.max() < len(mesh.vertices)
+            classic = plant_mesh(kind, variant)  # the classic look keeps its own weeds
+            assert len(classic.vertices) != len(mesh.vertices) or not np.allclose(classic.vertices, mesh.vertices)
     # grass blades rise, broad leaves lie low
     assert weed_mesh("narrow", 1)[0][:, 2].max() > 0.9 and weed_mesh("broad", 1)[0][:, 2].max() < 0.5
