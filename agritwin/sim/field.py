@@ -15,7 +15,7 @@ import numpy as np
 
 from agritwin.sim.field_spec import FieldSpec
 from agritwin.sim.spatial import GridIndex
-from agritwin.sim.terrain import Terrain, build_terrain
+from agritwin.sim.terrain import Terrain, build_terrain, inside_polygon
 
 KIND_CROP = 0
 KIND_BROAD = 1
@@ -231,27 +231,13 @@ def _weeds(spec: FieldSpec, rng: np.random.Generator) -> dict:
     }
 
 
-def _inside_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Even-odd rule, vectorised over points."""
-    x, y = points[:, 0], points[:, 1]
-    inside = np.zeros(len(points), dtype=bool)
-    px, py = polygon[:, 0], polygon[:, 1]
-    for j in range(len(polygon)):
-        x1, y1, x2, y2 = px[j - 1], py[j - 1], px[j], py[j]
-        crosses = (y1 > y) != (y2 > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
-        inside ^= crosses & (x < x_at)
-    return inside
-
-
 def rows_outside_perimeter(spec: FieldSpec) -> list[int]:
     """Indices of rows whose centre-line leaves the field perimeter."""
     poly = np.asarray(spec.perimeter, dtype=float)
     bad = []
     for i in range(spec.rows.count):
         line, _ = _row_centerline(spec, i)
-        if not _inside_polygon(line[:: max(1, len(line) // 200)], poly).all() or not _inside_polygon(line[-1:], poly).all():
+        if not inside_polygon(line[:: max(1, len(line) // 200)], poly).all() or not inside_polygon(line[-1:], poly).all():
             bad.append(i)
     return bad
 
@@ -276,7 +262,7 @@ def build_field(spec: FieldSpec, *, rng: np.random.Generator, seed: int = 0) -> 
     # Nothing grows inside an obstacle (a pond, a pylon's footing); the rows' centre-lines still cross it.
     in_obstacle = np.zeros(len(merged["xy"]), dtype=bool)
     for polygon in spec.obstacles:
-        in_obstacle |= _inside_polygon(merged["xy"], np.asarray(polygon, dtype=float))
+        in_obstacle |= inside_polygon(merged["xy"], np.asarray(polygon, dtype=float))
     merged = {key: value[~in_obstacle] for key, value in merged.items()}
     plants = Plants(**merged)
     terrain = None

@@ -6,7 +6,8 @@ import pytest
 from pydantic import ValidationError
 
 from agritwin.scenario import load_field_spec
-from agritwin.sim.field import KIND_CROP, _inside_polygon, build_field
+from agritwin.sim.field import KIND_CROP, build_field
+from agritwin.sim.terrain import inside_polygon
 from agritwin.sim.field_spec import FieldSpec
 
 
@@ -14,7 +15,7 @@ def test_no_plant_inside_an_obstacle_and_plants_all_around():
     spec = load_field_spec("assets/fields/pond-field.yaml")
     field = build_field(spec, rng=np.random.default_rng(0))
     for polygon in spec.obstacles:
-        assert not _inside_polygon(field.plants.xy, np.asarray(polygon, dtype=float)).any()
+        assert not inside_polygon(field.plants.xy, np.asarray(polygon, dtype=float)).any()
     crop = field.plants.xy[field.plants.kind == KIND_CROP]
     near_pond = np.linalg.norm(crop - [12.0, 8.0], axis=1)
     assert ((near_pond > 2.6) & (near_pond < 4.0)).any()  # the rows run right up to the water

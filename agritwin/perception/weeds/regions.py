@@ -162,12 +162,20 @@ def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stat
     out = labels.copy()
     moved = remap[thin_lab]
     out[moved > 0] = moved[moved > 0]
-    parents = np.unique(parent[big])
-    stats = np.concatenate([stats, np.zeros((len(big), stats.shape[1]), stats.dtype)])
-    centroids = np.concatenate([centroids, np.zeros((len(big), 2))])
-    changed = np.concatenate([parents, np.arange(n, n + len(big))])
+    return restat_split(out, stats, centroids, parent[big])
+
+
+def restat_split(out: np.ndarray, stats: np.ndarray, centroids: np.ndarray, piece_parents: np.ndarray):
+    """Stats and centroids after a split: `out` holds new labels n, n+1, … (one per piece, in order) cut out of
+    the blobs `piece_parents`; only those parents and the pieces are recounted, inside each parent's old box.
+    Returns (out, stats, centroids, changed labels)."""
+    n, k = len(stats), len(piece_parents)
+    parents = np.unique(piece_parents)
+    stats = np.concatenate([stats, np.zeros((k, stats.shape[1]), stats.dtype)])
+    centroids = np.concatenate([centroids, np.zeros((k, 2))])
+    changed = np.concatenate([parents, np.arange(n, n + k)])
     boxes = {int(q): stats[q].copy() for q in parents}
-    for lab, owner in zip(changed.tolist(), np.concatenate([parents, parent[big]]).tolist()):
+    for lab, owner in zip(changed.tolist(), np.concatenate([parents, piece_parents]).tolist()):
         x, y, w, h = (int(v) for v in boxes[owner][:4])
         ys, xs = np.nonzero(out[y:y + h, x:x + w] == lab)
         if len(ys) == 0:

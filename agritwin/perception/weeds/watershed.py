@@ -11,6 +11,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from agritwin.perception.weeds.regions import restat_split
+
 
 def split_watershed(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stats: np.ndarray,
                     centroids: np.ndarray, *, params, only: np.ndarray | None = None):
@@ -64,17 +66,4 @@ def split_watershed(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stats
     out = labels.copy()
     new = np.arange(n, n + m - 1, dtype=np.int32)
     out[pieces_mask] = new[piece_lab[pieces_mask] - 1]
-    parents = np.unique(piece_parent[1:])
-    stats = np.concatenate([stats, np.zeros((m - 1, stats.shape[1]), stats.dtype)])
-    centroids = np.concatenate([centroids, np.zeros((m - 1, 2))])
-    changed = np.concatenate([parents, new.astype(np.int64)])
-    boxes = {int(q): stats[q].copy() for q in parents}
-    for lab, owner in zip(changed.tolist(), np.concatenate([parents, piece_parent[1:]]).tolist()):
-        x, y, w, h = (int(v) for v in boxes[owner][:4])
-        ys, xs = np.nonzero(out[y:y + h, x:x + w] == lab)
-        if len(ys) == 0:
-            stats[lab] = 0
-            continue
-        stats[lab] = (x + xs.min(), y + ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1, len(ys))
-        centroids[lab] = (x + xs.mean(), y + ys.mean())
-    return out, stats, centroids, changed
+    return restat_split(out, stats, centroids, piece_parent[1:])
