@@ -59,6 +59,7 @@ def test_atomic_write_replaces_whole_or_not_at_all(tmp_path):
 
 
 def test_first_signal_stops_later_ones_only_noted(capsys):
+    before = signal.getsignal(signal.SIGINT)  # default_int_handler, or SIG_IGN in a pytest-xdist worker
     with stop_signals() as signals:
         with pytest.raises(KeyboardInterrupt):
             os.kill(os.getpid(), signal.SIGTERM)
@@ -66,7 +67,7 @@ def test_first_signal_stops_later_ones_only_noted(capsys):
             os.kill(os.getpid(), signal.SIGINT)  # would cut the writing short: only noted
         assert signals.received == 4 and signals.exit_status == 128 + signal.SIGTERM
     assert capsys.readouterr().err.count("still writing the results") == 3
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before  # put back as it was
 
 
 def test_a_shielded_stop_does_not_interrupt():
