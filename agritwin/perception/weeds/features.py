@@ -14,7 +14,8 @@ import numpy as np
 
 from agritwin.perception.weeds.continuity import ANGLES_DEG, ContinuityParams, continuity_features
 from agritwin.perception.weeds.filters import SCALES, FilterParams, edge_image
-from agritwin.perception.weeds.plant_features import PlantFeatureParams, plant_feature_names, plant_features
+from agritwin.perception.weeds.plant_features import (PlantFeatureParams, normalise_patch, plant_feature_names,
+                                                     plant_features)
 
 SHAPE_FEATURES = ("solidity", "fill", "thickness", "elongation")
 
@@ -80,25 +81,6 @@ def shape_features(mask: np.ndarray) -> np.ndarray:
     ev = np.linalg.eigvalsh(cov)
     elong = float(np.sqrt(max(ev[0], 0.0) / ev[1])) if ev[1] > 0 else 1.0
     return np.array([min(area / hull_area, 1.0), area / (w * h), float(dist.sum()) / area / np.sqrt(area), elong])
-
-
-def normalise_patch(rgb: np.ndarray, mask: np.ndarray, *, target_size_px: int) -> tuple[np.ndarray, np.ndarray]:
-    """Crop to the mask's bounding box (with a one-pixel margin) and resize its longer side to target_size_px."""
-    pts = cv2.findNonZero(mask)
-    if pts is None:
-        return rgb, mask
-    x, y, w, h = cv2.boundingRect(pts)
-    y0, y1 = max(y - 1, 0), min(y + h + 1, mask.shape[0])
-    x0, x1 = max(x - 1, 0), min(x + w + 1, mask.shape[1])
-    rgb, mask = rgb[y0:y1, x0:x1], mask[y0:y1, x0:x1]
-    if target_size_px <= 0:
-        return rgb, mask
-    f = target_size_px / max(mask.shape)
-    size = (max(1, round(mask.shape[1] * f)), max(1, round(mask.shape[0] * f)))
-    interp = cv2.INTER_AREA if f < 1 else cv2.INTER_LINEAR
-    rgb = cv2.resize(rgb, size, interpolation=interp)
-    mask = (cv2.resize(mask.astype(np.float32), size, interpolation=interp) >= 0.5).astype(np.uint8)
-    return rgb, mask
 
 
 def region_features(rgb: np.ndarray, mask: np.ndarray, *, params: FeatureParams) -> np.ndarray:

@@ -195,15 +195,18 @@ def edge_features(mask: np.ndarray, *, params: PlantFeatureParams) -> np.ndarray
     return np.array([*hist, float(np.mean(t < params.straight_deg)), np.log1p(tips), float(t.mean())])
 
 
-def normalise(rgb: np.ndarray, mask: np.ndarray, *, target_size_px: int) -> tuple[np.ndarray, np.ndarray]:
-    """Crop to the mask's box (two-pixel margin) and resize the longer side to target_size_px."""
+def normalise_patch(rgb: np.ndarray, mask: np.ndarray, *, target_size_px: int,
+                    margin_px: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Crop to the mask's bounding box (with a margin of margin_px) and resize its longer side to target_size_px."""
     pts = cv2.findNonZero(mask)
     if pts is None:
         return rgb, mask
     x, y, w, h = cv2.boundingRect(pts)
-    y0, y1 = max(y - 2, 0), min(y + h + 2, mask.shape[0])
-    x0, x1 = max(x - 2, 0), min(x + w + 2, mask.shape[1])
+    y0, y1 = max(y - margin_px, 0), min(y + h + margin_px, mask.shape[0])
+    x0, x1 = max(x - margin_px, 0), min(x + w + margin_px, mask.shape[1])
     rgb, mask = rgb[y0:y1, x0:x1], mask[y0:y1, x0:x1]
+    if target_size_px <= 0:
+        return rgb, mask
     f = target_size_px / max(mask.shape)
     size = (max(1, round(mask.shape[1] * f)), max(1, round(mask.shape[0] * f)))
     interp = cv2.INTER_AREA if f < 1 else cv2.INTER_LINEAR
@@ -215,6 +218,6 @@ def normalise(rgb: np.ndarray, mask: np.ndarray, *, target_size_px: int) -> tupl
 def plant_features(rgb: np.ndarray, mask: np.ndarray, *, params: PlantFeatureParams) -> np.ndarray:
     """The vector (plant_feature_names order) of one plant: RGB uint8 patch and its uint8 vegetation mask."""
     colour = colour_features(rgb, mask)
-    rgb_n, mask_n = normalise(rgb, mask, target_size_px=params.target_size_px)
+    rgb_n, mask_n = normalise_patch(rgb, mask, target_size_px=params.target_size_px, margin_px=2)
     return np.concatenate([colour, shape_features(mask_n), skeleton_features(mask_n),
                            texture_features(rgb_n, mask_n, params=params), edge_features(mask_n, params=params)])
