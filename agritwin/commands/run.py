@@ -82,16 +82,17 @@ def run(args) -> int:
         result = None
         try:
             result = run_scenario(scenario, field_spec, seed=args.seed, duration_s=args.duration, progress=bar,
-                                  observer=observe if observers else None, winding_down=signals.wind_down)
+                                  observer=observe if observers else None, winding_down=signals.wind_down,
+                                  should_stop=signals.should_stop)
         except KeyboardInterrupt:
             pass  # stopped before the run loop began: nothing recorded, said so in metrics.json below
+        except Exception as e:
+            if not _caused_by_interrupt(e):
+                _discard_empty(stream, out, created)
+                raise
+            # The signal landed in a C extension's callback during set-up, which wrapped it: still a stop.
         except BaseException:
-            if stream is not None:
-                stream.close()
-                if stream.rows == 0:
-                    stream.path.unlink(missing_ok=True)
-            if created and not any(out.iterdir()):
-                out.rmdir()
+            _discard_empty(stream, out, created)
             raise
         finally:
             if bar is not None:
@@ -133,3 +134,23 @@ def _mirror_feed(args, scenario):
     token = args.token or os.environ.get(TOKEN_ENV, "")
     client = MirrorClient(args.mirror, token=token, robot_ids=[r.id for r in scenario.robots])
     return client, RunFeed(client)
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+def _discard_empty(stream, out: Path, created: bool) -> None:
+    """A run that failed leaves no empty trajectory and no empty output folder it created itself behind."""
+    if stream is not None:
+        stream.close()
+        if stream.rows == 0:
+            stream.path.unlink(missing_ok=True)
+    if created and not any(out.iterdir()):
+        out.rmdir()

@@ -147,8 +147,10 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                  duration_s: Optional[float] = None,
                  progress: Optional[Callable[[float, float, float], None]] = None,
                  observer: Optional[Callable[[float, RunView], None]] = None,
-                 winding_down: Optional[Callable[[], None]] = None) -> RunResult:
-    """winding_down: called once the run loop has ended (normally or by KeyboardInterrupt), before the teardown and
+                 winding_down: Optional[Callable[[], None]] = None,
+                 should_stop: Optional[Callable[[], bool]] = None) -> RunResult:
+    """should_stop: asked once a step; True ends the run early (`interrupted`), as a KeyboardInterrupt does.
+    winding_down: called once the run loop has ended (normally or by KeyboardInterrupt), before the teardown and
     the scoring; the CLI shields itself from further signals there, so a signal arriving then can no longer cut the
     run's results short."""
     seed = scenario.seed if seed is None else seed
@@ -232,6 +234,9 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     t = 0.0
     try:
         while not schedule.ended(t, duration):
+            if should_stop is not None and should_stop():
+                interrupted = True
+                break
             if schedule.camera_due(t):
                 for rid, robot in setup.robots.items():
                     tick_pose[rid] = (t, robot_ground_transform(world, robot))
