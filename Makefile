@@ -16,7 +16,7 @@ demo: $(STAMP)
 	$(BIN)/agritwin run scenarios/quickstart.yaml --out runs/quickstart
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n auto --dist loadfile
+	$(BIN)/python -m pytest -q -n auto --dist loadfile --durations=15
 
 bench: $(STAMP)
 	$(BIN)/agritwin bench sim
