@@ -15,8 +15,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from agritwin.perception.weeds.continuity import ANGLES_DEG, STEPS
+from agritwin.perception.weeds.continuity import ANGLES_DEG
 from agritwin.perception.weeds.filters import scale_kernels
+from agritwin.perception.weeds.frame_kernels import box_edges, continuity_sums, vegetation_sums
 
 FRAME_SHAPE_FEATURES = ("fill", "thickness", "elongation", "solidity", "log_area")
 
@@ -39,84 +40,79 @@ def frame_feature_names(params: FrameFeatureParams) -> tuple[str, ...]:
     return ce + FRAME_SHAPE_FEATURES + tuple(f"open_{r}px" for r in params.opening_radii_px)
 
 
-def _per_label(labels_flat: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
-    return np.bincount(labels_flat, weights=values, minlength=n)[:n]
+def _want(n: int, only) -> np.ndarray:
+    want = np.zeros(n, dtype=np.bool_)
+    if only is None:
+        want[1:] = True
+    else:
+        want[np.asarray(only, dtype=np.int64)] = True
+    want[0] = False
+    return want
 
 
-def _continuity_sums(edges: np.ndarray, lab: np.ndarray, n: int, *, max_steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per label: edge-pixel count and, per angle, the summed steps its edge pixels continue (A×n)."""
-    h, w = edges.shape
-    k = max_steps
-    # uint8 0/1 images and OpenCV's vectorised and/add: the same shifted-AND runs as continuity.py.
-    padded = np.zeros((h + 2 * k, w + 2 * k), dtype=np.uint8)
-    e8 = edges.astype(np.uint8)
-    padded[k:k + h, k:k + w] = e8
-    ys, xs = np.nonzero(e8)
-    lab_e = lab[ys, xs].astype(np.int64)
-    count = np.bincount(lab_e, minlength=n)[:n].astype(float)
-    sums = np.zeros((len(ANGLES_DEG), n))
-    run = np.empty_like(e8)
-    steps = np.empty_like(e8)
-    for i, a in enumerate(ANGLES_DEG):
-        dy, dx = STEPS[a]
-        run[:] = e8
-        steps[:] = 0
-        for j in range(1, k + 1):
-            r0, c0 = k + j * dy, k + j * dx
-            cv2.bitwise_and(run, padded[r0:r0 + h, c0:c0 + w], dst=run)
-            cv2.add(steps, run, dst=steps)
-        sums[i] = _per_label(lab_e, steps[ys, xs], n)
-    return count, sums
+def _edge_region(shape: tuple[int, int], stats: np.ndarray, want: np.ndarray, reach_px: int) -> np.ndarray:
+    """uint8 image, 1 within reach_px of a wanted label's box: where an edge pixel can be one of its blob's
+    (dilated by one pixel) or lie on a continuity run starting there."""
+    region = np.zeros(shape, dtype=np.uint8)
+    h, w = shape
+    for lab in np.flatnonzero(want).tolist():
+        x, y, bw, bh = (int(v) for v in stats[lab, :4])
+        region[max(y - reach_px, 0):min(y + bh + reach_px, h), max(x - reach_px, 0):min(x + bw + reach_px, w)] = 1
+    return region
 
 
 def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats: np.ndarray,
-                   *, params: FrameFeatureParams, changed: np.ndarray | None = None) -> np.ndarray:
+                   *, params: FrameFeatureParams, changed: np.ndarray | None = None,
+                   only: np.ndarray | None = None, opened: np.ndarray | None = None) -> np.ndarray:
     """Feature matrix (n_labels × F, row 0 = background, unused) of the blobs of a frame: rgb H×W×3 uint8,
     mask H×W uint8 (1 = vegetation), labels/stats as from cv2.connectedComponentsWithStats on the mask, or as
-    regions.split_thin_parts leaves them (`changed`: the labels that are no longer whole connected blobs)."""
+    regions.split_thin_parts leaves them (`changed`: the labels that are no longer whole connected blobs).
+    only: the labels whose rows are wanted (None: all); the other rows are left zero. opened: the mask's
+    openings with the discs of params.opening_radii_px (R × H × W uint8), when the caller has them already."""
     n = len(stats)
+    labels = np.ascontiguousarray(labels, dtype=np.int32)
+    want = _want(n, only)
     grey = cv2.multiply(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), mask)
     # Edges may sit one pixel off the vegetation (the kernels straddle the outline): give them the blob's label.
     lab_near = cv2.dilate(labels.astype(np.uint16), np.ones((3, 3), np.uint8))
-    near = lab_near > 0
+    region = _edge_region(labels.shape, stats, want, 1 + params.max_steps)
     parts = []
     for scale in params.scales:
-        horizontal, vertical = scale_kernels(scale)
-        gx = cv2.filter2D(grey, cv2.CV_32F, horizontal, borderType=cv2.BORDER_REPLICATE)
-        gy = cv2.filter2D(grey, cv2.CV_32F, vertical, borderType=cv2.BORDER_REPLICATE)
-        edges = (cv2.max(cv2.absdiff(gx, 0.0), cv2.absdiff(gy, 0.0)) > params.edge_threshold_grey) & near
-        count, sums = _continuity_sums(edges, lab_near, n, max_steps=params.max_steps)
+        n_px = scale_kernels(scale)[0].shape[0]
+        edges = box_edges(grey, lab_near, region, n_px, params.edge_threshold_grey * n_px)
+        count, sums = continuity_sums(edges, lab_near, want, n, params.max_steps)
         parts.append((sums / np.maximum(count, 1.0)).T)
     area = stats[:, cv2.CC_STAT_AREA].astype(float)
     safe_area = np.maximum(area, 1.0)
     box = np.maximum(stats[:, cv2.CC_STAT_WIDTH] * stats[:, cv2.CC_STAT_HEIGHT], 1).astype(float)
-    # Sums over the vegetation pixels only (a frame is mostly soil).
-    veg = np.flatnonzero(mask.ravel())
-    lab_v = labels.ravel()[veg].astype(np.int64)
-    dist = cv2.distanceTransform(np.pad(mask, 1), cv2.DIST_L2, 3)[1:-1, 1:-1].ravel()[veg]
-    thickness = _per_label(lab_v, dist, n) / safe_area / np.sqrt(safe_area)
-    y, x = np.divmod(veg, labels.shape[1])
-    x, y = x.astype(float), y.astype(float)
-    mx, my = _per_label(lab_v, x, n) / safe_area, _per_label(lab_v, y, n) / safe_area
-    dx, dy = x - mx[lab_v], y - my[lab_v]
-    cxx = _per_label(lab_v, dx * dx, n) / safe_area
-    cyy = _per_label(lab_v, dy * dy, n) / safe_area
-    cxy = _per_label(lab_v, dx * dy, n) / safe_area
+    dist = cv2.distanceTransform(np.pad(mask, 1), cv2.DIST_L2, 3)[1:-1, 1:-1]
+    if opened is None:
+        opened = opening_stack(mask, params.opening_radii_px)
+    dsum, mom, kept = vegetation_sums(labels, want, np.ascontiguousarray(dist), opened, safe_area)
+    thickness = dsum / safe_area / np.sqrt(safe_area)
+    cxx, cyy, cxy = mom[0] / safe_area, mom[1] / safe_area, mom[2] / safe_area
     half_trace, det_root = (cxx + cyy) / 2, np.sqrt(np.maximum(((cxx - cyy) / 2) ** 2 + cxy ** 2, 0.0))
     major, minor = half_trace + det_root, np.maximum(half_trace - det_root, 0.0)
     elongation = np.where(major > 0, np.sqrt(minor / np.where(major > 0, major, 1.0)), 1.0)
     solidity = _solidity(mask, labels, area)
     if changed is not None:
         for lab in changed.tolist():
-            solidity[lab] = _label_solidity(labels, stats[lab], lab, area[lab])
+            if want[lab]:
+                solidity[lab] = _label_solidity(labels, stats[lab], lab, area[lab])
     parts.append(np.stack([area / box, thickness, elongation, solidity, np.log(safe_area)], axis=1))
-    opened = []
-    for r in params.opening_radii_px:
+    parts.append((kept / safe_area).T)
+    out = np.concatenate(parts, axis=1)
+    out[~want] = 0.0
+    return out
+
+
+def opening_stack(mask: np.ndarray, radii_px: tuple[int, ...]) -> np.ndarray:
+    """The mask opened with a disc of each radius (R × H × W uint8)."""
+    out = np.empty((len(radii_px),) + mask.shape, dtype=np.uint8)
+    for i, r in enumerate(radii_px):
         disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
-        kept = cv2.morphologyEx(mask, cv2.MORPH_OPEN, disc).ravel()[veg].astype(float)
-        opened.append(_per_label(lab_v, kept, n) / safe_area)
-    parts.append(np.stack(opened, axis=1))
-    return np.concatenate(parts, axis=1)
+        cv2.morphologyEx(mask, cv2.MORPH_OPEN, disc, dst=out[i])
+    return out
 
 
 def _solidity(mask: np.ndarray, labels: np.ndarray, area: np.ndarray) -> np.ndarray:

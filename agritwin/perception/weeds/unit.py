@@ -145,7 +145,8 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
             keep = off_row(_blobs(stats, centroids, kept, min_area), rows, params=p.regions)
     if not keep:
         return []
-    feats = frame_features(rgb, mask, labels, stats, params=p.frame, changed=changed)
-    margins = clf.decision(feats[[b.label for b in keep]])
+    wanted = [b.label for b in keep]
+    feats = frame_features(rgb, mask, labels, stats, params=p.frame, changed=changed, only=np.array(wanted))
+    margins = clf.decision(feats[wanted])
     return [WeedDetection(b.x_px, b.y_px, b.width_px, b.height_px, CLASSES[int(m > 0)], _score(float(m)), b.area_px)
             for b, m in zip(keep, np.atleast_1d(margins))]
