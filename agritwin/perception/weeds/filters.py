@@ -39,6 +39,14 @@ def scale_kernels(scale: str) -> tuple[np.ndarray, np.ndarray]:
     return horizontal, vertical
 
 
+def sum_kernels(scale: str) -> tuple[np.ndarray, np.ndarray, int]:
+    """scale_kernels times n (entries ±1, float32) and n: filtered in integers they give exact sums of
+    differences, which exceed n × a threshold exactly where the normalised mean difference exceeds it."""
+    horizontal, vertical = scale_kernels(scale)
+    n = horizontal.shape[0]
+    return np.rint(horizontal * n), np.rint(vertical * n), n
+
+
 def ideal_filter(grey: np.ndarray, *, kind: Literal["lowpass", "highpass"], cutoff_d0_cycles: float) -> np.ndarray:
     """Ideal low- or high-pass filter of a 2-D image in the frequency domain (float32 out): frequencies within
     (low-pass) or beyond (high-pass) the radius D0 are kept. The high-pass keeps the mean (DC term) so that the

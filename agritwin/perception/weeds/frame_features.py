@@ -10,14 +10,15 @@ is trained on blobs of rendered frames, at the sizes the camera sees them.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from agritwin.perception.weeds.continuity import ANGLES_DEG
-from agritwin.perception.weeds.filters import scale_kernels
-from agritwin.perception.weeds.frame_kernels import box_edges, continuity_sums, vegetation_sums
+from agritwin.perception.weeds.filters import sum_kernels
+from agritwin.perception.weeds.frame_kernels import edge_continuity, vegetation_sums
 
 FRAME_SHAPE_FEATURES = ("fill", "thickness", "elongation", "solidity", "log_area")
 
@@ -50,17 +51,6 @@ def _want(n: int, only) -> np.ndarray:
     return want
 
 
-def _edge_region(shape: tuple[int, int], stats: np.ndarray, want: np.ndarray, reach_px: int) -> np.ndarray:
-    """uint8 image, 1 within reach_px of a wanted label's box: where an edge pixel can be one of its blob's
-    (dilated by one pixel) or lie on a continuity run starting there."""
-    region = np.zeros(shape, dtype=np.uint8)
-    h, w = shape
-    for lab in np.flatnonzero(want).tolist():
-        x, y, bw, bh = (int(v) for v in stats[lab, :4])
-        region[max(y - reach_px, 0):min(y + bh + reach_px, h), max(x - reach_px, 0):min(x + bw + reach_px, w)] = 1
-    return region
-
-
 def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats: np.ndarray,
                    *, params: FrameFeatureParams, changed: np.ndarray | None = None,
                    only: np.ndarray | None = None, opened: np.ndarray | None = None) -> np.ndarray:
@@ -73,14 +63,13 @@ def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats:
     labels = np.ascontiguousarray(labels, dtype=np.int32)
     want = _want(n, only)
     grey = cv2.multiply(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), mask)
-    # Edges may sit one pixel off the vegetation (the kernels straddle the outline): give them the blob's label.
-    lab_near = cv2.dilate(labels.astype(np.uint16), np.ones((3, 3), np.uint8))
-    region = _edge_region(labels.shape, stats, want, 1 + params.max_steps)
     parts = []
     for scale in params.scales:
-        n_px = scale_kernels(scale)[0].shape[0]
-        edges = box_edges(grey, lab_near, region, n_px, params.edge_threshold_grey * n_px)
-        count, sums = continuity_sums(edges, lab_near, want, n, params.max_steps)
+        horizontal, vertical, n_px = sum_kernels(scale)
+        gx = cv2.filter2D(grey, cv2.CV_16S, horizontal, borderType=cv2.BORDER_REPLICATE)
+        gy = cv2.filter2D(grey, cv2.CV_16S, vertical, borderType=cv2.BORDER_REPLICATE)
+        count, sums = edge_continuity(gx, gy, labels, want, int(math.floor(params.edge_threshold_grey * n_px)),
+                                       params.max_steps)
         parts.append((sums / np.maximum(count, 1.0)).T)
     area = stats[:, cv2.CC_STAT_AREA].astype(float)
     safe_area = np.maximum(area, 1.0)
@@ -88,7 +77,7 @@ def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats:
     dist = cv2.distanceTransform(np.pad(mask, 1), cv2.DIST_L2, 3)[1:-1, 1:-1]
     if opened is None:
         opened = opening_stack(mask, params.opening_radii_px)
-    dsum, mom, kept = vegetation_sums(labels, want, np.ascontiguousarray(dist), opened, safe_area)
+    dsum, mom, kept = vegetation_sums(labels, want, np.ascontiguousarray(dist), opened, stats, safe_area)
     thickness = dsum / safe_area / np.sqrt(safe_area)
     cxx, cyy, cxy = mom[0] / safe_area, mom[1] / safe_area, mom[2] / safe_area
     half_trace, det_root = (cxx + cyy) / 2, np.sqrt(np.maximum(((cxx - cyy) / 2) ** 2 + cxy ** 2, 0.0))

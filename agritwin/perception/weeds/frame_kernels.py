@@ -18,75 +18,67 @@ ANGLE_STEPS = np.array([[0, 1], [-1, 1], [-1, 0], [-1, -1]], dtype=np.int64)
 
 
 @njit(cache=True, nogil=True)
-def box_edges(grey: np.ndarray, lab_near: np.ndarray, region: np.ndarray, n_px: int,
-              threshold_sum: float) -> np.ndarray:
-    """uint8 edge image (1 = edge) at the pixels of `region` (uint8) that lie on or next to vegetation (lab_near >
-    0): the paper's kernels of n_px rows of [1 −1] and n_px columns of [1 … 1; −1 … −1] as cv2.filter2D applies
-    them (anchor at the kernel's centre, border replicated), an edge where either sum of differences exceeds
-    threshold_sum (= the threshold in grey levels × n_px)."""
-    h, w = grey.shape
-    out = np.zeros((h, w), np.uint8)
-    half = n_px // 2
-    for y in range(h):
-        for x in range(w):
-            if region[y, x] == 0 or lab_near[y, x] == 0:
-                continue
-            # Horizontal kernel, 2 wide × n_px high, anchor (1, half): columns x−1 and x, rows y−half … .
-            xl = max(x - 1, 0)
-            sx = 0
-            for j in range(n_px):
-                yy = min(max(y + j - half, 0), h - 1)
-                sx += np.int64(grey[yy, xl]) - np.int64(grey[yy, x])
-            # Vertical kernel, n_px wide × 2 high, anchor (half, 1): rows y−1 and y, columns x−half … .
-            yu = max(y - 1, 0)
-            sy = 0
-            for i in range(n_px):
-                xx = min(max(x + i - half, 0), w - 1)
-                sy += np.int64(grey[yu, xx]) - np.int64(grey[y, xx])
-            if abs(sx) > threshold_sum or abs(sy) > threshold_sum:
-                out[y, x] = 1
-    return out
-
-
-@njit(cache=True, nogil=True)
-def continuity_sums(edges: np.ndarray, lab_near: np.ndarray, want: np.ndarray, n: int,
+def edge_continuity(gx: np.ndarray, gy: np.ndarray, labels: np.ndarray, want: np.ndarray, threshold_sum: int,
                     max_steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per wanted label: edge-pixel count and, per angle, the summed steps its edge pixels continue (4 × n)."""
-    h, w = edges.shape
+    """Edges and their continuity in one pass. gx, gy: the kernels' sums of differences (int16, unnormalised);
+    an edge is a pixel where either exceeds threshold_sum and that lies on or next to vegetation; it belongs to
+    the largest label in its 3×3 neighbourhood (what cv2.dilate of the label image gives). Returns per label the
+    edge-pixel count and, per angle, the summed steps its edge pixels continue (4 × n), for the wanted labels.
+
+    Every run looks right (0°) or into the row above (45°, 90°, 135°). Visiting the rows top to bottom and each
+    row right to left, the run length (capped at max_steps) of the next pixel along each angle is known already:
+    a pixel's own run is one more than it, so each pixel costs four lookups instead of four walks."""
+    h, w = labels.shape
+    n = len(want)
     count = np.zeros(n)
     sums = np.zeros((4, n))
+    # Run lengths of edges along each angle, for this row and the row above (index y & 1).
+    run = np.zeros((2, 4, w + 2), np.int64)
     for y in range(h):
-        for x in range(w):
-            if edges[y, x] == 0:
+        cur, up = y & 1, (y + 1) & 1
+        for a in range(4):
+            run[cur, a, :] = 0
+        for x in range(w - 1, -1, -1):
+            if abs(gx[y, x]) <= threshold_sum and abs(gy[y, x]) <= threshold_sum:
                 continue
-            lab = lab_near[y, x]
+            lab = 0
+            for yy in range(max(y - 1, 0), min(y + 2, h)):
+                for xx in range(max(x - 1, 0), min(x + 2, w)):
+                    lab = max(lab, labels[yy, xx])
+            if lab == 0:
+                continue
+            # Column c of the run buffers is pixel x = c − 1 (one pad column each side: outside is no edge).
+            c = x + 1
+            r0 = run[cur, 0, c + 1]
+            r45 = run[up, 1, c + 1] if y > 0 else 0
+            r90 = run[up, 2, c] if y > 0 else 0
+            r135 = run[up, 3, c - 1] if y > 0 else 0
+            run[cur, 0, c] = min(r0 + 1, max_steps)
+            run[cur, 1, c] = min(r45 + 1, max_steps)
+            run[cur, 2, c] = min(r90 + 1, max_steps)
+            run[cur, 3, c] = min(r135 + 1, max_steps)
             if not want[lab]:
                 continue
             count[lab] += 1.0
-            for a in range(4):
-                dy, dx = ANGLE_STEPS[a, 0], ANGLE_STEPS[a, 1]
-                k = 0
-                yy, xx = y + dy, x + dx
-                while k < max_steps and 0 <= yy < h and 0 <= xx < w and edges[yy, xx] != 0:
-                    k += 1
-                    yy += dy
-                    xx += dx
-                sums[a, lab] += k
+            sums[0, lab] += r0
+            sums[1, lab] += r45
+            sums[2, lab] += r90
+            sums[3, lab] += r135
     return count, sums
 
 
 @njit(cache=True, nogil=True)
 def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, opened: np.ndarray,
-                    safe_area: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per wanted label, over its pixels in raster order: Σ distance to soil, the second central moments
-    (xx, yy, xy; 3 × n, around the label's mean = Σ / safe_area), and per opening radius the pixels that survive
-    it (R × n)."""
+                    stats: np.ndarray, safe_area: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per wanted label, in one pass over its pixels: Σ distance to soil, the second central moments (xx, yy, xy;
+    3 × n, around the label's mean = Σ / safe_area) and per opening radius the pixels that survive it (R × n).
+    The moments are summed around each label's box corner (stats' x, y), so the raw sums stay small and
+    subtracting the mean loses nothing that matters (about 1e−13 of the value)."""
     h, w = labels.shape
     r = opened.shape[0]
     n = len(safe_area)
     dsum = np.zeros(n)
-    sx = np.zeros(n)
-    sy = np.zeros(n)
+    raw = np.zeros((5, n))  # Σx, Σy, Σx², Σy², Σxy around the box corner
     kept = np.zeros((r, n))
     for y in range(h):
         for x in range(w):
@@ -94,21 +86,85 @@ def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, open
             if lab == 0 or not want[lab]:
                 continue
             dsum[lab] += dist[y, x]
-            sx[lab] += x
-            sy[lab] += y
+            u = float(x - stats[lab, 0])
+            v = float(y - stats[lab, 1])
+            raw[0, lab] += u
+            raw[1, lab] += v
+            raw[2, lab] += u * u
+            raw[3, lab] += v * v
+            raw[4, lab] += u * v
             for i in range(r):
                 kept[i, lab] += opened[i, y, x]
-    mx = sx / safe_area
-    my = sy / safe_area
     mom = np.zeros((3, n))
+    for lab in range(n):
+        a = safe_area[lab]
+        mu, mv = raw[0, lab] / a, raw[1, lab] / a
+        mom[0, lab] = raw[2, lab] - a * mu * mu
+        mom[1, lab] = raw[3, lab] - a * mv * mv
+        mom[2, lab] = raw[4, lab] - a * mu * mv
+    return dsum, mom, kept
+
+
+@njit(cache=True, nogil=True)
+def thin_candidates(labels: np.ndarray, thick: np.ndarray, exg: np.ndarray, allowed: np.ndarray,
+                    min_thick_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The splitting's first passes: per label the thick pixels (count, Σ excess green); then the thin pixels
+    (vegetation the opening removed) of the allowed labels holding at least min_thick_px thick pixels, as a uint8
+    image, and their bounding box (x0, y0, x1, y1 exclusive; x0 = −1 when there are none)."""
+    h, w = labels.shape
+    n = len(allowed)
+    thick_area = np.zeros(n, np.int64)
+    thick_exg = np.zeros(n)
     for y in range(h):
         for x in range(w):
             lab = labels[y, x]
-            if lab == 0 or not want[lab]:
+            if lab != 0 and thick[y, x] != 0:
+                thick_area[lab] += 1
+                thick_exg[lab] += exg[y, x]
+    may = np.zeros(n, np.bool_)
+    for lab in range(n):
+        may[lab] = allowed[lab] and thick_area[lab] >= min_thick_px
+    thin = np.zeros((h, w), np.uint8)
+    box = np.array([-1, -1, -1, -1], np.int64)
+    for y in range(h):
+        for x in range(w):
+            lab = labels[y, x]
+            if lab != 0 and thick[y, x] == 0 and may[lab]:
+                thin[y, x] = 1
+                if box[0] < 0:
+                    box[0], box[1], box[2], box[3] = x, y, x + 1, y + 1
+                else:
+                    box[0] = min(box[0], x)
+                    box[2] = max(box[2], x + 1)
+                    box[3] = y + 1
+    return thick_area, thick_exg, thin, box
+
+
+@njit(cache=True, nogil=True)
+def piece_sums(thin_lab: np.ndarray, labels: np.ndarray, thick: np.ndarray, exg: np.ndarray, m: int,
+               near_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per thin piece (labels 1..m−1 of thin_lab, a crop whose top-left pixel is labels' (0, 0) — the caller
+    passes views): the blob it lies in, how many of its pixels lie within near_px (Chebyshev) of a thick pixel,
+    and Σ excess green."""
+    h, w = thin_lab.shape
+    parent = np.zeros(m, np.int64)
+    near = np.zeros(m, np.int64)
+    exg_sum = np.zeros(m)
+    for y in range(h):
+        for x in range(w):
+            q = thin_lab[y, x]
+            if q == 0:
                 continue
-            dx = x - mx[lab]
-            dy = y - my[lab]
-            mom[0, lab] += dx * dx
-            mom[1, lab] += dy * dy
-            mom[2, lab] += dx * dy
-    return dsum, mom, kept
+            parent[q] = labels[y, x]
+            exg_sum[q] += exg[y, x]
+            hit = False
+            for yy in range(max(y - near_px, 0), min(y + near_px + 1, h)):
+                for xx in range(max(x - near_px, 0), min(x + near_px + 1, w)):
+                    if thick[yy, xx] != 0:
+                        hit = True
+                        break
+                if hit:
+                    break
+            if hit:
+                near[q] += 1
+    return parent, near, exg_sum

@@ -9,6 +9,7 @@ import numpy as np
 
 from agritwin.perception.greenness import excess_green
 from agritwin.perception.rows import RowDetection
+from agritwin.perception.weeds.frame_kernels import piece_sums, thin_candidates
 
 
 @dataclass(frozen=True)
@@ -120,40 +121,46 @@ def off_row(blobs: list[Blob], rows: RowDetection | None, *, params: RegionParam
 
 
 def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stats: np.ndarray,
-                     centroids: np.ndarray, *, params: SplitParams, only: np.ndarray | None = None):
+                     centroids: np.ndarray, *, params: SplitParams, only: np.ndarray | None = None,
+                     thick: np.ndarray | None = None):
     """Labels, stats and centroids (as cv2.connectedComponentsWithStats gives them) with the thin pieces of thick
     blobs (of the labels `only`, default all) relabelled n, n+1, …; and the labels whose pixels changed (the
-    pieces and the blobs they left). One
-    opening and one labelling over the frame, then per changed blob its own box only."""
+    pieces and the blobs they left). thick: the mask opened with the disc of params.thick_radius_px, when the
+    caller has it (detect_weeds' features open the mask with the same disc). One opening, one pass over the
+    frame (frame_kernels.thin_candidates), then the labelling of the thin pieces inside their bounding box."""
     n = len(stats)
     none = np.zeros(0, dtype=np.int64)
     if not params.enabled or n < 2:
         return labels, stats, centroids, none
-    r = params.thick_radius_px
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
-    thick = cv2.morphologyEx(mask, cv2.MORPH_OPEN, disc) > 0
-    thick_area = np.bincount(labels[thick], minlength=n)
-    may_split = thick_area >= params.min_thick_px
+    if thick is None:
+        r = params.thick_radius_px
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        thick = cv2.morphologyEx(mask, cv2.MORPH_OPEN, disc)
+    labels = np.ascontiguousarray(labels, dtype=np.int32)
+    allowed = np.ones(n, dtype=np.bool_)
     if only is not None:
-        may_split &= np.isin(np.arange(n), only)
-    thin = (mask > 0) & ~thick & may_split[labels]
-    if not thin.any():
+        allowed[:] = False
+        allowed[np.asarray(only, dtype=np.int64)] = True
+    thick_area, thick_exg, thin, (x0, y0, x1, y1) = thin_candidates(labels, thick, exg, allowed,
+                                                                    params.min_thick_px)
+    if x0 < 0:
         return labels, stats, centroids, none
-    m, thin_lab, pstats, _ = cv2.connectedComponentsWithStats(thin.astype(np.uint8), connectivity=8)
-    sel = thin_lab > 0
-    parent = np.zeros(m, dtype=np.int64)
-    parent[thin_lab[sel]] = labels[sel]  # a piece lies inside one blob
+    # The crop reaches near_thick_px beyond the thin pixels (the nearness test looks there) and starts on even
+    # coordinates: OpenCV labels 2×2 blocks in raster order, so the pieces keep the order a whole-frame labelling
+    # gives them.
+    h, w = labels.shape
+    k = params.near_thick_px
+    x0, y0 = max(x0 - k, 0) & ~1, max(y0 - k, 0) & ~1
+    x1, y1 = min(x1 + k, w), min(y1 + k, h)
+    m, thin_lab, pstats, _ = cv2.connectedComponentsWithStats(thin[y0:y1, x0:x1], connectivity=8)
+    parent, near_count, exg_sum = piece_sums(thin_lab, labels[y0:y1, x0:x1], thick[y0:y1, x0:x1],
+                                             exg[y0:y1, x0:x1], m, k)
     big = np.flatnonzero(pstats[:, cv2.CC_STAT_AREA] >= params.min_thin_px)
     big = big[big > 0]
-    if len(big):
-        k = 2 * params.near_thick_px + 1
-        near = cv2.dilate(thick.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
-        near_count = np.bincount(thin_lab[sel & near], minlength=m)
-        big = big[near_count[big] <= params.max_near_thick_share * pstats[big, cv2.CC_STAT_AREA]]
+    big = big[near_count[big] <= params.max_near_thick_share * pstats[big, cv2.CC_STAT_AREA]]
     if len(big) and params.min_exg_contrast_grey > 0:
-        e = exg.astype(float)
-        thick_mean = np.bincount(labels[thick], weights=e[thick], minlength=n) / np.maximum(thick_area, 1)
-        piece_mean = np.bincount(thin_lab[sel], weights=e[sel], minlength=m) / np.maximum(pstats[:, 4], 1)
+        thick_mean = thick_exg / np.maximum(thick_area, 1)
+        piece_mean = exg_sum / np.maximum(pstats[:, 4], 1)
         big = big[np.abs(piece_mean[big] - thick_mean[parent[big]]) >= params.min_exg_contrast_grey]
     if len(big) == 0:
         return labels, stats, centroids, none
@@ -161,7 +168,8 @@ def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stat
     remap[big] = np.arange(n, n + len(big), dtype=np.int32)
     out = labels.copy()
     moved = remap[thin_lab]
-    out[moved > 0] = moved[moved > 0]
+    view = out[y0:y1, x0:x1]
+    view[moved > 0] = moved[moved > 0]
     return restat_split(out, stats, centroids, parent[big])
 
 

@@ -13,7 +13,8 @@ import numpy as np
 from agritwin.perception.rows import RowDetection
 from agritwin.perception.weeds.classifier import CLASSES, LinearClassifier
 from agritwin.perception.weeds.features import FeatureParams, feature_names, region_features
-from agritwin.perception.weeds.frame_features import FrameFeatureParams, frame_feature_names, frame_features
+from agritwin.perception.weeds.frame_features import (FrameFeatureParams, frame_feature_names, frame_features,
+                                                     opening_stack)
 from agritwin.perception.weeds.model import WeedModel, load_model, resolve
 from agritwin.perception.greenness import excess_green
 from agritwin.perception.weeds.watershed import split_watershed
@@ -134,19 +135,31 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
     min_area = max(p.regions.min_area_px, p.frame.min_area_px)
     keep = off_row(_blobs(stats, centroids, range(1, n), min_area), rows, params=p.regions)
     changed = None
-    if keep and p.split.enabled:
+    if not keep:
+        return []
+    # The features' openings, made once: the splitting's thick part is the opening with its disc when that radius
+    # is among them.
+    opened = opening_stack(mask, p.frame.opening_radii_px)
+    if p.split.enabled:
         # Touching plants of different kinds: a grass tuft's blades off a rosette become their own blob. Only weed
         # blobs (off the rows) are split: a crop leaf's thin tip would otherwise become a "weed" beside the row.
-        split = split_watershed if p.split.method == "watershed" else split_thin_parts
-        labels, stats, centroids, changed = split(mask, exg, labels, stats, centroids, params=p.split,
-                                                  only=np.array([b.label for b in keep]))
+        only = np.array([b.label for b in keep])
+        if p.split.method == "watershed":
+            labels, stats, centroids, changed = split_watershed(mask, exg, labels, stats, centroids,
+                                                                params=p.split, only=only)
+        else:
+            radii = p.frame.opening_radii_px
+            thick = opened[radii.index(p.split.thick_radius_px)] if p.split.thick_radius_px in radii else None
+            labels, stats, centroids, changed = split_thin_parts(mask, exg, labels, stats, centroids,
+                                                                 params=p.split, only=only, thick=thick)
         if len(changed):
             kept = sorted({b.label for b in keep} | set(range(n, len(stats))))
             keep = off_row(_blobs(stats, centroids, kept, min_area), rows, params=p.regions)
     if not keep:
         return []
     wanted = [b.label for b in keep]
-    feats = frame_features(rgb, mask, labels, stats, params=p.frame, changed=changed, only=np.array(wanted))
+    feats = frame_features(rgb, mask, labels, stats, params=p.frame, changed=changed, only=np.array(wanted),
+                           opened=opened)
     margins = clf.decision(feats[wanted])
     return [WeedDetection(b.x_px, b.y_px, b.width_px, b.height_px, CLASSES[int(m > 0)], _score(float(m)), b.area_px)
             for b, m in zip(keep, np.atleast_1d(margins))]
