@@ -83,7 +83,7 @@ def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats:
     half_trace, det_root = (cxx + cyy) / 2, np.sqrt(np.maximum(((cxx - cyy) / 2) ** 2 + cxy ** 2, 0.0))
     major, minor = half_trace + det_root, np.maximum(half_trace - det_root, 0.0)
     elongation = np.where(major > 0, np.sqrt(minor / np.where(major > 0, major, 1.0)), 1.0)
-    solidity = _solidity(mask, labels, area)
+    solidity = _solidity(mask, labels, area, want)
     if changed is not None:
         for lab in changed.tolist():
             if want[lab]:
@@ -104,13 +104,16 @@ def opening_stack(mask: np.ndarray, radii_px: tuple[int, ...]) -> np.ndarray:
     return out
 
 
-def _solidity(mask: np.ndarray, labels: np.ndarray, area: np.ndarray) -> np.ndarray:
-    """Area over convex-hull area per label, from the outer contours (one per blob)."""
+def _solidity(mask: np.ndarray, labels: np.ndarray, area: np.ndarray, want: np.ndarray | None = None) -> np.ndarray:
+    """Area over convex-hull area per label (the wanted ones, default all), from the outer contours (one per
+    blob)."""
     out = np.ones(len(area))
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     for c in contours:
         x, y = c[0, 0]
         lab = labels[y, x]
+        if want is not None and not want[lab]:
+            continue
         hull = cv2.contourArea(cv2.convexHull(c))
         out[lab] = min(area[lab] / max(hull, 1.0), 1.0)
     return out

@@ -101,23 +101,20 @@ def vegetation_blobs(mask: np.ndarray, *, params: RegionParams) -> tuple[list[Bl
 
 
 def off_row(blobs: list[Blob], rows: RowDetection | None, *, params: RegionParams) -> list[Blob]:
-    """The blobs whose centroid is not on a detected crop-row line (all of them without rows)."""
-    if rows is None or not rows.rows:
+    """The blobs whose centroid is not on a detected crop-row line (all of them without rows). All blobs at once:
+    every row's centre column at every blob's centroid row, the local spacing the median gap between them."""
+    if rows is None or not rows.rows or not blobs:
         return list(blobs)
-    keep = []
-    for b in blobs:
-        cx, cy = b.centroid_xy
-        xs = np.array([r.x_at(cy) for r in rows.rows])
-        dist = np.abs(xs - cx)
-        nearest = int(np.argmin(dist))
-        if len(xs) >= 2:
-            band = params.row_band_fraction * float(np.median(np.abs(np.diff(np.sort(xs)))))
-            band = max(band, params.row_band_min_px)
-        else:
-            band = params.row_band_min_px
-        if dist[nearest] > band:
-            keep.append(b)
-    return keep
+    cx = np.array([b.centroid_xy[0] for b in blobs])
+    cy = np.array([b.centroid_xy[1] for b in blobs])
+    xs = np.stack([np.atleast_1d(r.x_at(cy)) for r in rows.rows])  # rows × blobs
+    dist = np.abs(xs - cx).min(axis=0)
+    if len(rows.rows) >= 2:
+        band = params.row_band_fraction * np.median(np.abs(np.diff(np.sort(xs, axis=0), axis=0)), axis=0)
+        band = np.maximum(band, params.row_band_min_px)
+    else:
+        band = np.full(len(blobs), params.row_band_min_px)
+    return [b for b, d, k in zip(blobs, dist, band) if d > k]
 
 
 def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stats: np.ndarray,
