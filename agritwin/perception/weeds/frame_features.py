@@ -74,10 +74,11 @@ def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats:
     area = stats[:, cv2.CC_STAT_AREA].astype(float)
     safe_area = np.maximum(area, 1.0)
     box = np.maximum(stats[:, cv2.CC_STAT_WIDTH] * stats[:, cv2.CC_STAT_HEIGHT], 1).astype(float)
-    dist = cv2.distanceTransform(np.pad(mask, 1), cv2.DIST_L2, 3)[1:-1, 1:-1]
+    # Distance to soil with soil all round the frame (one pixel of border), read at an offset of one pixel.
+    dist = cv2.distanceTransform(cv2.copyMakeBorder(mask, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0), cv2.DIST_L2, 3)
     if opened is None:
         opened = opening_stack(mask, params.opening_radii_px)
-    dsum, mom, kept = vegetation_sums(labels, want, np.ascontiguousarray(dist), opened, stats, safe_area)
+    dsum, mom, kept = vegetation_sums(labels, want, dist, opened, stats, safe_area)
     thickness = dsum / safe_area / np.sqrt(safe_area)
     cxx, cyy, cxy = mom[0] / safe_area, mom[1] / safe_area, mom[2] / safe_area
     half_trace, det_root = (cxx + cyy) / 2, np.sqrt(np.maximum(((cxx - cyy) / 2) ** 2 + cxy ** 2, 0.0))

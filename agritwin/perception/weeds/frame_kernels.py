@@ -70,7 +70,7 @@ def edge_continuity(gx: np.ndarray, gy: np.ndarray, labels: np.ndarray, want: np
 @njit(cache=True, nogil=True)
 def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, opened: np.ndarray,
                     stats: np.ndarray, safe_area: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per wanted label, in one pass over its pixels: Σ distance to soil, the second central moments (xx, yy, xy;
+    """Per wanted label, in one pass over its pixels: Σ distance to soil (dist has one pixel of border), the second central moments (xx, yy, xy;
     3 × n, around the label's mean = Σ / safe_area) and per opening radius the pixels that survive it (R × n).
     The moments are summed around each label's box corner (stats' x, y), so the raw sums stay small and
     subtracting the mean loses nothing that matters (about 1e−13 of the value)."""
@@ -85,7 +85,7 @@ def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, open
             lab = labels[y, x]
             if lab == 0 or not want[lab]:
                 continue
-            dsum[lab] += dist[y, x]
+            dsum[lab] += dist[y + 1, x + 1]
             u = float(x - stats[lab, 0])
             v = float(y - stats[lab, 1])
             raw[0, lab] += u
@@ -168,3 +168,51 @@ def piece_sums(thin_lab: np.ndarray, labels: np.ndarray, thick: np.ndarray, exg:
             if hit:
                 near[q] += 1
     return parent, near, exg_sum
+
+
+@njit(cache=True, nogil=True)
+def _find(parent: np.ndarray, i: int) -> int:
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@njit(cache=True, nogil=True)
+def label_sparse(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """8-connected labels (1 … m−1) of the few non-zero pixels of a uint8 image, numbered as
+    cv2.connectedComponentsWithStats numbers them (by the first 2×2 block, in raster order, that holds a pixel of
+    the component: its block-based labelling meets them in that order). Returns the label image (int32) and the
+    pixel count per label (index 0 unused). A union–find over the pixels themselves, so a frame with a few dozen
+    thin pixels costs a few dozen steps, not a labelling of the whole frame."""
+    h, w = img.shape
+    ys, xs = np.nonzero(img)
+    k = len(ys)
+    index = np.full((h, w), -1, np.int64)
+    parent = np.arange(k)
+    for i in range(k):
+        y, x = ys[i], xs[i]
+        index[y, x] = i
+        for dy, dx in ((0, -1), (-1, -1), (-1, 0), (-1, 1)):
+            yy, xx = y + dy, x + dx
+            if 0 <= yy < h and 0 <= xx < w and index[yy, xx] >= 0:
+                a, b = _find(parent, i), _find(parent, index[yy, xx])
+                if a != b:
+                    parent[max(a, b)] = min(a, b)
+    first_block = np.full(k, np.iinfo(np.int64).max)
+    blocks_per_row = (w + 1) // 2
+    for i in range(k):
+        r = _find(parent, i)
+        first_block[r] = min(first_block[r], (ys[i] // 2) * blocks_per_row + xs[i] // 2)
+    roots = np.flatnonzero(parent == np.arange(k))
+    order = roots[np.argsort(first_block[roots], kind="mergesort")]
+    label_of_root = np.zeros(k, np.int32)
+    for j in range(len(order)):
+        label_of_root[order[j]] = j + 1
+    out = np.zeros((h, w), np.int32)
+    area = np.zeros(len(order) + 1, np.int64)
+    for i in range(k):
+        q = label_of_root[_find(parent, i)]
+        out[ys[i], xs[i]] = q
+        area[q] += 1
+    return out, area

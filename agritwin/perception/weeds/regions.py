@@ -9,7 +9,7 @@ import numpy as np
 
 from agritwin.perception.greenness import excess_green
 from agritwin.perception.rows import RowDetection
-from agritwin.perception.weeds.frame_kernels import piece_sums, thin_candidates
+from agritwin.perception.weeds.frame_kernels import label_sparse, piece_sums, thin_candidates
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,7 @@ def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stat
     blobs (of the labels `only`, default all) relabelled n, n+1, …; and the labels whose pixels changed (the
     pieces and the blobs they left). thick: the mask opened with the disc of params.thick_radius_px, when the
     caller has it (detect_weeds' features open the mask with the same disc). One opening, one pass over the
-    frame (frame_kernels.thin_candidates), then the labelling of the thin pieces inside their bounding box."""
+    frame (frame_kernels.thin_candidates), then the labelling of the few thin pixels (frame_kernels.label_sparse)."""
     n = len(stats)
     none = np.zeros(0, dtype=np.int64)
     if not params.enabled or n < 2:
@@ -143,21 +143,21 @@ def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stat
     if x0 < 0:
         return labels, stats, centroids, none
     # The crop reaches near_thick_px beyond the thin pixels (the nearness test looks there) and starts on even
-    # coordinates: OpenCV labels 2×2 blocks in raster order, so the pieces keep the order a whole-frame labelling
-    # gives them.
+    # coordinates, so the pieces are numbered as a labelling of the whole frame numbers them (by 2×2 blocks).
     h, w = labels.shape
     k = params.near_thick_px
     x0, y0 = max(x0 - k, 0) & ~1, max(y0 - k, 0) & ~1
     x1, y1 = min(x1 + k, w), min(y1 + k, h)
-    m, thin_lab, pstats, _ = cv2.connectedComponentsWithStats(thin[y0:y1, x0:x1], connectivity=8)
+    thin_lab, piece_area = label_sparse(thin[y0:y1, x0:x1])
+    m = len(piece_area)
     parent, near_count, exg_sum = piece_sums(thin_lab, labels[y0:y1, x0:x1], thick[y0:y1, x0:x1],
                                              exg[y0:y1, x0:x1], m, k)
-    big = np.flatnonzero(pstats[:, cv2.CC_STAT_AREA] >= params.min_thin_px)
+    big = np.flatnonzero(piece_area >= params.min_thin_px)
     big = big[big > 0]
-    big = big[near_count[big] <= params.max_near_thick_share * pstats[big, cv2.CC_STAT_AREA]]
+    big = big[near_count[big] <= params.max_near_thick_share * piece_area[big]]
     if len(big) and params.min_exg_contrast_grey > 0:
         thick_mean = thick_exg / np.maximum(thick_area, 1)
-        piece_mean = exg_sum / np.maximum(pstats[:, 4], 1)
+        piece_mean = exg_sum / np.maximum(piece_area, 1)
         big = big[np.abs(piece_mean[big] - thick_mean[parent[big]]) >= params.min_exg_contrast_grey]
     if len(big) == 0:
         return labels, stats, centroids, none

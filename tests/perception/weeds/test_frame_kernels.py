@@ -1,0 +1,86 @@
+"""The numba loops of the whole-frame features give what the plain numpy/OpenCV definitions give."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from agritwin.perception.weeds.continuity import STEPS, ANGLES_DEG
+from agritwin.perception.weeds.filters import scale_kernels, sum_kernels
+from agritwin.perception.weeds.frame_kernels import edge_continuity, label_sparse, vegetation_sums
+
+
+def _blobs(rng, h=48, w=64):
+    mask = (cv2.GaussianBlur(rng.random((h, w)).astype(np.float32), (0, 0), 2.0) > 0.52).astype(np.uint8)
+    rgb = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    return rgb, mask, n, labels, stats
+
+
+def _reference_continuity(edges, lab_near, n, max_steps):
+    """The former numpy version: shifted ANDs of the whole edge image, summed per label with np.bincount."""
+    h, w = edges.shape
+    k = max_steps
+    padded = np.zeros((h + 2 * k, w + 2 * k), bool)
+    padded[k:k + h, k:k + w] = edges
+    ys, xs = np.nonzero(edges)
+    lab = lab_near[ys, xs].astype(np.int64)
+    count = np.bincount(lab, minlength=n)[:n].astype(float)
+    sums = np.zeros((4, n))
+    for i, a in enumerate(ANGLES_DEG):
+        dy, dx = STEPS[a]
+        run, steps = edges.copy(), np.zeros(edges.shape, int)
+        for j in range(1, k + 1):
+            run &= padded[k + j * dy:k + j * dy + h, k + j * dx:k + j * dx + w]
+            steps += run
+        sums[i] = np.bincount(lab, weights=steps[ys, xs], minlength=n)[:n]
+    return count, sums
+
+
+def test_edges_and_continuity_equal_the_shifted_and_definition():
+    rng = np.random.default_rng(3)
+    for scale in ("a", "b", "c"):
+        rgb, mask, n, labels, stats = _blobs(rng)
+        grey = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY) * mask
+        horizontal, vertical = scale_kernels(scale)
+        gx = cv2.filter2D(grey.astype(np.float32), cv2.CV_32F, horizontal, borderType=cv2.BORDER_REPLICATE)
+        gy = cv2.filter2D(grey.astype(np.float32), cv2.CV_32F, vertical, borderType=cv2.BORDER_REPLICATE)
+        lab_near = cv2.dilate(labels.astype(np.uint16), np.ones((3, 3), np.uint8))
+        threshold = 24.0 if scale != "b" else 24.5  # b's 1/3 is not exact in float32: stay off the ties
+        edges = (np.maximum(np.abs(gx), np.abs(gy)) > threshold) & (lab_near > 0)
+        want_count, want_sums = _reference_continuity(edges, lab_near, n, 8)
+        h_int, v_int, n_px = sum_kernels(scale)
+        sx = cv2.filter2D(grey, cv2.CV_16S, h_int, borderType=cv2.BORDER_REPLICATE)
+        sy = cv2.filter2D(grey, cv2.CV_16S, v_int, borderType=cv2.BORDER_REPLICATE)
+        want = np.ones(n, bool)
+        want[0] = False
+        count, sums = edge_continuity(sx, sy, labels, want, int(np.floor(threshold * n_px)), 8)
+        assert np.array_equal(count[1:], want_count[1:]) and np.array_equal(sums[:, 1:], want_sums[:, 1:])
+        assert count[1:].sum() > 50  # the frames have edges to compare
+
+
+def test_sparse_labels_equal_opencv_numbering():
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        h, w = rng.integers(5, 50, 2)
+        img = (rng.random((h, w)) < rng.uniform(0.02, 0.5)).astype(np.uint8)
+        _, labels, stats, _ = cv2.connectedComponentsWithStats(img, connectivity=8)
+        mine, area = label_sparse(img)
+        assert np.array_equal(mine, labels) and np.array_equal(area[1:], stats[1:, cv2.CC_STAT_AREA])
+
+
+def test_blob_sums_equal_numpy_moments():
+    rng = np.random.default_rng(9)
+    _, mask, n, labels, stats = _blobs(rng)
+    dist = cv2.distanceTransform(np.pad(mask, 1), cv2.DIST_L2, 3)
+    opened = np.stack([mask, cv2.erode(mask, np.ones((3, 3), np.uint8))])
+    area = np.maximum(stats[:, cv2.CC_STAT_AREA].astype(float), 1.0)
+    want = np.ones(n, bool)
+    want[0] = False
+    dsum, mom, kept = vegetation_sums(labels, want, dist, opened, stats, area)
+    for lab in range(1, n):
+        ys, xs = np.nonzero(labels == lab)
+        dx, dy = xs - xs.mean(), ys - ys.mean()
+        assert np.allclose(mom[:, lab], [np.sum(dx * dx), np.sum(dy * dy), np.sum(dx * dy)], rtol=1e-9, atol=1e-9)
+        assert np.isclose(dsum[lab], dist[1:-1, 1:-1][ys, xs].sum())
+        assert kept[1, lab] == opened[1][ys, xs].sum()
