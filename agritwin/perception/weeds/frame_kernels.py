@@ -108,65 +108,61 @@ def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, open
 @njit(cache=True, nogil=True)
 def thin_candidates(labels: np.ndarray, thick: np.ndarray, exg: np.ndarray, allowed: np.ndarray,
                     min_thick_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The splitting's first passes: per label the thick pixels (count, Σ excess green); then the thin pixels
-    (vegetation the opening removed) of the allowed labels holding at least min_thick_px thick pixels, as a uint8
-    image, and their bounding box (x0, y0, x1, y1 exclusive; x0 = −1 when there are none)."""
+    """The splitting's pass over the frame: per label the thick pixels (count, Σ excess green), and the thin
+    pixels (vegetation the opening removed) of the allowed labels holding at least min_thick_px thick pixels, as
+    row and column lists in raster order. Thin pixels are few: they are collected in the same pass and the
+    labels that turn out too thin are dropped from the list afterwards."""
     h, w = labels.shape
     n = len(allowed)
     thick_area = np.zeros(n, np.int64)
     thick_exg = np.zeros(n)
+    ys = np.empty(h * w, np.int64)
+    xs = np.empty(h * w, np.int64)
+    k = 0
     for y in range(h):
         for x in range(w):
             lab = labels[y, x]
-            if lab != 0 and thick[y, x] != 0:
+            if lab == 0:
+                continue
+            if thick[y, x] != 0:
                 thick_area[lab] += 1
                 thick_exg[lab] += exg[y, x]
-    may = np.zeros(n, np.bool_)
-    for lab in range(n):
-        may[lab] = allowed[lab] and thick_area[lab] >= min_thick_px
-    thin = np.zeros((h, w), np.uint8)
-    box = np.array([-1, -1, -1, -1], np.int64)
-    for y in range(h):
-        for x in range(w):
-            lab = labels[y, x]
-            if lab != 0 and thick[y, x] == 0 and may[lab]:
-                thin[y, x] = 1
-                if box[0] < 0:
-                    box[0], box[1], box[2], box[3] = x, y, x + 1, y + 1
-                else:
-                    box[0] = min(box[0], x)
-                    box[2] = max(box[2], x + 1)
-                    box[3] = y + 1
-    return thick_area, thick_exg, thin, box
+            elif allowed[lab]:
+                ys[k] = y
+                xs[k] = x
+                k += 1
+    j = 0
+    for i in range(k):
+        if thick_area[labels[ys[i], xs[i]]] >= min_thick_px:
+            ys[j] = ys[i]
+            xs[j] = xs[i]
+            j += 1
+    return thick_area, thick_exg, ys[:j].copy(), xs[:j].copy()
 
 
 @njit(cache=True, nogil=True)
-def piece_sums(thin_lab: np.ndarray, labels: np.ndarray, thick: np.ndarray, exg: np.ndarray, m: int,
-               near_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per thin piece (labels 1..m−1 of thin_lab, a crop whose top-left pixel is labels' (0, 0) — the caller
-    passes views): the blob it lies in, how many of its pixels lie within near_px (Chebyshev) of a thick pixel,
-    and Σ excess green."""
-    h, w = thin_lab.shape
+def piece_sums(ys: np.ndarray, xs: np.ndarray, piece: np.ndarray, labels: np.ndarray, thick: np.ndarray,
+               exg: np.ndarray, m: int, near_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per thin piece (piece[i] in 1..m−1 for the thin pixel ys[i], xs[i]): the blob it lies in, how many of its
+    pixels lie within near_px (Chebyshev) of a thick pixel, and Σ excess green."""
+    h, w = labels.shape
     parent = np.zeros(m, np.int64)
     near = np.zeros(m, np.int64)
     exg_sum = np.zeros(m)
-    for y in range(h):
-        for x in range(w):
-            q = thin_lab[y, x]
-            if q == 0:
-                continue
-            parent[q] = labels[y, x]
-            exg_sum[q] += exg[y, x]
-            hit = False
-            for yy in range(max(y - near_px, 0), min(y + near_px + 1, h)):
-                for xx in range(max(x - near_px, 0), min(x + near_px + 1, w)):
-                    if thick[yy, xx] != 0:
-                        hit = True
-                        break
-                if hit:
+    for i in range(len(ys)):
+        y, x, q = ys[i], xs[i], piece[i]
+        parent[q] = labels[y, x]
+        exg_sum[q] += exg[y, x]
+        hit = False
+        for yy in range(max(y - near_px, 0), min(y + near_px + 1, h)):
+            for xx in range(max(x - near_px, 0), min(x + near_px + 1, w)):
+                if thick[yy, xx] != 0:
+                    hit = True
                     break
             if hit:
-                near[q] += 1
+                break
+        if hit:
+            near[q] += 1
     return parent, near, exg_sum
 
 
@@ -179,14 +175,12 @@ def _find(parent: np.ndarray, i: int) -> int:
 
 
 @njit(cache=True, nogil=True)
-def label_sparse(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """8-connected labels (1 … m−1) of the few non-zero pixels of a uint8 image, numbered as
+def label_points(ys: np.ndarray, xs: np.ndarray, h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """8-connected labels (1 … m−1) of a few pixels of an h × w image, given in raster order, numbered as
     cv2.connectedComponentsWithStats numbers them (by the first 2×2 block, in raster order, that holds a pixel of
-    the component: its block-based labelling meets them in that order). Returns the label image (int32) and the
-    pixel count per label (index 0 unused). A union–find over the pixels themselves, so a frame with a few dozen
-    thin pixels costs a few dozen steps, not a labelling of the whole frame."""
-    h, w = img.shape
-    ys, xs = np.nonzero(img)
+    the component: its block-based labelling meets them in that order). Returns each pixel's label and the pixel
+    count per label (index 0 unused). A union–find over the pixels themselves, so a frame with a few dozen thin
+    pixels costs a few dozen steps, not a labelling of the whole frame."""
     k = len(ys)
     index = np.full((h, w), -1, np.int64)
     parent = np.arange(k)
@@ -209,10 +203,19 @@ def label_sparse(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     label_of_root = np.zeros(k, np.int32)
     for j in range(len(order)):
         label_of_root[order[j]] = j + 1
-    out = np.zeros((h, w), np.int32)
+    piece = np.zeros(k, np.int32)
     area = np.zeros(len(order) + 1, np.int64)
     for i in range(k):
         q = label_of_root[_find(parent, i)]
-        out[ys[i], xs[i]] = q
+        piece[i] = q
         area[q] += 1
+    return piece, area
+
+
+def label_sparse(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """label_points of an image's non-zero pixels, as a label image (int32) and the pixel count per label."""
+    ys, xs = np.nonzero(img)
+    piece, area = label_points(ys.astype(np.int64), xs.astype(np.int64), img.shape[0], img.shape[1])
+    out = np.zeros(img.shape, np.int32)
+    out[ys, xs] = piece
     return out, area

@@ -9,7 +9,7 @@ import numpy as np
 
 from agritwin.perception.greenness import excess_green
 from agritwin.perception.rows import RowDetection
-from agritwin.perception.weeds.frame_kernels import label_sparse, piece_sums, thin_candidates
+from agritwin.perception.weeds.frame_kernels import label_points, piece_sums, thin_candidates
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,7 @@ def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stat
     blobs (of the labels `only`, default all) relabelled n, n+1, …; and the labels whose pixels changed (the
     pieces and the blobs they left). thick: the mask opened with the disc of params.thick_radius_px, when the
     caller has it (detect_weeds' features open the mask with the same disc). One opening, one pass over the
-    frame (frame_kernels.thin_candidates), then the labelling of the few thin pixels (frame_kernels.label_sparse)."""
+    frame (frame_kernels.thin_candidates), then the labelling of the few thin pixels (frame_kernels.label_points)."""
     n = len(stats)
     none = np.zeros(0, dtype=np.int64)
     if not params.enabled or n < 2:
@@ -138,20 +138,12 @@ def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stat
     if only is not None:
         allowed[:] = False
         allowed[np.asarray(only, dtype=np.int64)] = True
-    thick_area, thick_exg, thin, (x0, y0, x1, y1) = thin_candidates(labels, thick, exg, allowed,
-                                                                    params.min_thick_px)
-    if x0 < 0:
+    thick_area, thick_exg, ys, xs = thin_candidates(labels, thick, exg, allowed, params.min_thick_px)
+    if len(ys) == 0:
         return labels, stats, centroids, none
-    # The crop reaches near_thick_px beyond the thin pixels (the nearness test looks there) and starts on even
-    # coordinates, so the pieces are numbered as a labelling of the whole frame numbers them (by 2×2 blocks).
-    h, w = labels.shape
-    k = params.near_thick_px
-    x0, y0 = max(x0 - k, 0) & ~1, max(y0 - k, 0) & ~1
-    x1, y1 = min(x1 + k, w), min(y1 + k, h)
-    thin_lab, piece_area = label_sparse(thin[y0:y1, x0:x1])
+    piece, piece_area = label_points(ys, xs, *labels.shape)
     m = len(piece_area)
-    parent, near_count, exg_sum = piece_sums(thin_lab, labels[y0:y1, x0:x1], thick[y0:y1, x0:x1],
-                                             exg[y0:y1, x0:x1], m, k)
+    parent, near_count, exg_sum = piece_sums(ys, xs, piece, labels, thick, exg, m, params.near_thick_px)
     big = np.flatnonzero(piece_area >= params.min_thin_px)
     big = big[big > 0]
     big = big[near_count[big] <= params.max_near_thick_share * piece_area[big]]
@@ -164,9 +156,9 @@ def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stat
     remap = np.zeros(m, dtype=np.int32)
     remap[big] = np.arange(n, n + len(big), dtype=np.int32)
     out = labels.copy()
-    moved = remap[thin_lab]
-    view = out[y0:y1, x0:x1]
-    view[moved > 0] = moved[moved > 0]
+    moved = remap[piece]
+    sel = moved > 0
+    out[ys[sel], xs[sel]] = moved[sel]
     return restat_split(out, stats, centroids, parent[big])
 
 
