@@ -3,8 +3,8 @@
 The per-patch features (`features.py`: each plant resized to 96 px, FFT high-pass, five scales, eight openings)
 cost about 4 ms per blob. Here every stage runs once over the whole frame and the per-blob values are sums over
 each blob's pixels (numba loops over the label image, frame_kernels.py): the paper's kernels at a few scales on
-the masked greyscale, CE along the four angles, and the blob's shape (fill, thickness, elongation, solidity, log area and
-the share surviving openings with discs of a few pixels). No resizing: the classifier that reads these features
+the masked greyscale, CE along the four angles, and the blob's shape (fill, thickness, elongation, solidity, log
+area and the share surviving openings with discs of a few pixels). No resizing: the classifier that reads these features
 is trained on blobs of rendered frames, at the sizes the camera sees them.
 """
 

@@ -1,11 +1,10 @@
-"""The per-pixel loops of frame_features.py compiled with numba: one pass for the edges, one walk per edge pixel for
-continuity, one pass over the vegetation for the sums per blob.
+"""The per-pixel loops of detect_weeds compiled with numba: edges and continuity in one pass, the per-blob sums
+in one pass, and the splitting's thin pixels collected in one pass and labelled by a union–find over them alone.
 
 Before, each per-blob sum was an `np.bincount` over the gathered vegetation pixels and continuity eight shifted
-ANDs of the whole frame per angle: a dozen full-frame passes and temporaries (16 ms a frame on a quiet machine,
-most of detect_weeds). Here only the pixels of the blobs asked for are visited, and the results are the same
-numbers: the edge test is exact in integers (the kernels' mean difference of grey levels is a multiple of 1/n)
-and the sums run over the same pixels in the same raster order as `np.bincount` did.
+ANDs of the whole frame per angle: a dozen full-frame passes and temporaries. Here only the blobs asked for are
+summed, and the results are the same numbers: the edge test is exact in integers (the kernels' sums of grey-level
+differences), the continuity counts are integers, and the moments agree to about 1e−13.
 """
 
 from __future__ import annotations
@@ -70,10 +69,10 @@ def edge_continuity(gx: np.ndarray, gy: np.ndarray, labels: np.ndarray, want: np
 @njit(cache=True, nogil=True)
 def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, opened: np.ndarray,
                     stats: np.ndarray, safe_area: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per wanted label, in one pass over its pixels: Σ distance to soil (dist has one pixel of border), the second central moments (xx, yy, xy;
-    3 × n, around the label's mean = Σ / safe_area) and per opening radius the pixels that survive it (R × n).
-    The moments are summed around each label's box corner (stats' x, y), so the raw sums stay small and
-    subtracting the mean loses nothing that matters (about 1e−13 of the value)."""
+    """Per wanted label, in one pass over its pixels: Σ distance to soil (dist has one pixel of border), the
+    second central moments (xx, yy, xy; 3 × n, around the label's mean = Σ / safe_area) and per opening radius the
+    pixels that survive it (R × n). The moments are summed around each label's box corner (stats' x, y), so the
+    raw sums stay small and subtracting the mean loses nothing that matters (about 1e−13 of the value)."""
     h, w = labels.shape
     r = opened.shape[0]
     n = len(safe_area)
