@@ -9,6 +9,7 @@ import numpy as np
 
 from agritwin.perception.greenness import excess_green
 from agritwin.perception.rows import RowDetection
+from agritwin.perception.weeds.frame_kernels import label_points, piece_sums, thin_candidates
 
 
 @dataclass(frozen=True)
@@ -100,68 +101,64 @@ def vegetation_blobs(mask: np.ndarray, *, params: RegionParams) -> tuple[list[Bl
 
 
 def off_row(blobs: list[Blob], rows: RowDetection | None, *, params: RegionParams) -> list[Blob]:
-    """The blobs whose centroid is not on a detected crop-row line (all of them without rows)."""
-    if rows is None or not rows.rows:
+    """The blobs whose centroid is not on a detected crop-row line (all of them without rows). All blobs at once:
+    every row's centre column at every blob's centroid row, the local spacing the median gap between them."""
+    if rows is None or not rows.rows or not blobs:
         return list(blobs)
-    keep = []
-    for b in blobs:
-        cx, cy = b.centroid_xy
-        xs = np.array([r.x_at(cy) for r in rows.rows])
-        dist = np.abs(xs - cx)
-        nearest = int(np.argmin(dist))
-        if len(xs) >= 2:
-            band = params.row_band_fraction * float(np.median(np.abs(np.diff(np.sort(xs)))))
-            band = max(band, params.row_band_min_px)
-        else:
-            band = params.row_band_min_px
-        if dist[nearest] > band:
-            keep.append(b)
-    return keep
+    cx = np.array([b.centroid_xy[0] for b in blobs])
+    cy = np.array([b.centroid_xy[1] for b in blobs])
+    xs = np.stack([np.atleast_1d(r.x_at(cy)) for r in rows.rows])  # rows × blobs
+    dist = np.abs(xs - cx).min(axis=0)
+    if len(rows.rows) >= 2:
+        band = params.row_band_fraction * np.median(np.abs(np.diff(np.sort(xs, axis=0), axis=0)), axis=0)
+        band = np.maximum(band, params.row_band_min_px)
+    else:
+        band = np.full(len(blobs), params.row_band_min_px)
+    return [b for b, d, k in zip(blobs, dist, band) if d > k]
 
 
 def split_thin_parts(mask: np.ndarray, exg: np.ndarray, labels: np.ndarray, stats: np.ndarray,
-                     centroids: np.ndarray, *, params: SplitParams, only: np.ndarray | None = None):
+                     centroids: np.ndarray, *, params: SplitParams, only: np.ndarray | None = None,
+                     thick: np.ndarray | None = None):
     """Labels, stats and centroids (as cv2.connectedComponentsWithStats gives them) with the thin pieces of thick
     blobs (of the labels `only`, default all) relabelled n, n+1, …; and the labels whose pixels changed (the
-    pieces and the blobs they left). One
-    opening and one labelling over the frame, then per changed blob its own box only."""
+    pieces and the blobs they left). thick: the mask opened with the disc of params.thick_radius_px, when the
+    caller has it (detect_weeds' features open the mask with the same disc). One opening, one pass over the
+    frame (frame_kernels.thin_candidates), then the labelling of the few thin pixels (frame_kernels.label_points)."""
     n = len(stats)
     none = np.zeros(0, dtype=np.int64)
     if not params.enabled or n < 2:
         return labels, stats, centroids, none
-    r = params.thick_radius_px
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
-    thick = cv2.morphologyEx(mask, cv2.MORPH_OPEN, disc) > 0
-    thick_area = np.bincount(labels[thick], minlength=n)
-    may_split = thick_area >= params.min_thick_px
+    if thick is None:
+        r = params.thick_radius_px
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        thick = cv2.morphologyEx(mask, cv2.MORPH_OPEN, disc)
+    labels = np.ascontiguousarray(labels, dtype=np.int32)
+    allowed = np.ones(n, dtype=np.bool_)
     if only is not None:
-        may_split &= np.isin(np.arange(n), only)
-    thin = (mask > 0) & ~thick & may_split[labels]
-    if not thin.any():
+        allowed[:] = False
+        allowed[np.asarray(only, dtype=np.int64)] = True
+    thick_area, thick_exg, ys, xs = thin_candidates(labels, thick, exg, allowed, params.min_thick_px)
+    if len(ys) == 0:
         return labels, stats, centroids, none
-    m, thin_lab, pstats, _ = cv2.connectedComponentsWithStats(thin.astype(np.uint8), connectivity=8)
-    sel = thin_lab > 0
-    parent = np.zeros(m, dtype=np.int64)
-    parent[thin_lab[sel]] = labels[sel]  # a piece lies inside one blob
-    big = np.flatnonzero(pstats[:, cv2.CC_STAT_AREA] >= params.min_thin_px)
+    piece, piece_area = label_points(ys, xs, *labels.shape)
+    m = len(piece_area)
+    parent, near_count, exg_sum = piece_sums(ys, xs, piece, labels, thick, exg, m, params.near_thick_px)
+    big = np.flatnonzero(piece_area >= params.min_thin_px)
     big = big[big > 0]
-    if len(big):
-        k = 2 * params.near_thick_px + 1
-        near = cv2.dilate(thick.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
-        near_count = np.bincount(thin_lab[sel & near], minlength=m)
-        big = big[near_count[big] <= params.max_near_thick_share * pstats[big, cv2.CC_STAT_AREA]]
+    big = big[near_count[big] <= params.max_near_thick_share * piece_area[big]]
     if len(big) and params.min_exg_contrast_grey > 0:
-        e = exg.astype(float)
-        thick_mean = np.bincount(labels[thick], weights=e[thick], minlength=n) / np.maximum(thick_area, 1)
-        piece_mean = np.bincount(thin_lab[sel], weights=e[sel], minlength=m) / np.maximum(pstats[:, 4], 1)
+        thick_mean = thick_exg / np.maximum(thick_area, 1)
+        piece_mean = exg_sum / np.maximum(piece_area, 1)
         big = big[np.abs(piece_mean[big] - thick_mean[parent[big]]) >= params.min_exg_contrast_grey]
     if len(big) == 0:
         return labels, stats, centroids, none
     remap = np.zeros(m, dtype=np.int32)
     remap[big] = np.arange(n, n + len(big), dtype=np.int32)
     out = labels.copy()
-    moved = remap[thin_lab]
-    out[moved > 0] = moved[moved > 0]
+    moved = remap[piece]
+    sel = moved > 0
+    out[ys[sel], xs[sel]] = moved[sel]
     return restat_split(out, stats, centroids, parent[big])
 
 

@@ -1,0 +1,220 @@
+"""The per-pixel loops of detect_weeds compiled with numba: edges and continuity in one pass, the per-blob sums
+in one pass, and the splitting's thin pixels collected in one pass and labelled by a union–find over them alone.
+
+Before, each per-blob sum was an `np.bincount` over the gathered vegetation pixels and continuity eight shifted
+ANDs of the whole frame per angle: a dozen full-frame passes and temporaries. Here only the blobs asked for are
+summed, and the results are the same numbers: the edge test is exact in integers (the kernels' sums of grey-level
+differences), the continuity counts are integers, and the moments agree to about 1e−13.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# (row step, column step) per angle, in continuity.ANGLES_DEG order (0°, 45°, 90°, 135°; rows grow downwards).
+ANGLE_STEPS = np.array([[0, 1], [-1, 1], [-1, 0], [-1, -1]], dtype=np.int64)
+
+
+@njit(cache=True, nogil=True)
+def edge_continuity(gx: np.ndarray, gy: np.ndarray, labels: np.ndarray, want: np.ndarray, threshold_sum: int,
+                    max_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Edges and their continuity in one pass. gx, gy: the kernels' sums of differences (int16, unnormalised);
+    an edge is a pixel where either exceeds threshold_sum and that lies on or next to vegetation; it belongs to
+    the largest label in its 3×3 neighbourhood (what cv2.dilate of the label image gives). Returns per label the
+    edge-pixel count and, per angle, the summed steps its edge pixels continue (4 × n), for the wanted labels.
+
+    Every run looks right (0°) or into the row above (45°, 90°, 135°). Visiting the rows top to bottom and each
+    row right to left, the run length (capped at max_steps) of the next pixel along each angle is known already:
+    a pixel's own run is one more than it, so each pixel costs four lookups instead of four walks."""
+    h, w = labels.shape
+    n = len(want)
+    count = np.zeros(n)
+    sums = np.zeros((4, n))
+    # Run lengths of edges along each angle, for this row and the row above (index y & 1).
+    run = np.zeros((2, 4, w + 2), np.int64)
+    for y in range(h):
+        cur, up = y & 1, (y + 1) & 1
+        for a in range(4):
+            run[cur, a, :] = 0
+        for x in range(w - 1, -1, -1):
+            if abs(gx[y, x]) <= threshold_sum and abs(gy[y, x]) <= threshold_sum:
+                continue
+            lab = 0
+            for yy in range(max(y - 1, 0), min(y + 2, h)):
+                for xx in range(max(x - 1, 0), min(x + 2, w)):
+                    lab = max(lab, labels[yy, xx])
+            if lab == 0:
+                continue
+            # Column c of the run buffers is pixel x = c − 1 (one pad column each side: outside is no edge).
+            c = x + 1
+            r0 = run[cur, 0, c + 1]
+            r45 = run[up, 1, c + 1] if y > 0 else 0
+            r90 = run[up, 2, c] if y > 0 else 0
+            r135 = run[up, 3, c - 1] if y > 0 else 0
+            run[cur, 0, c] = min(r0 + 1, max_steps)
+            run[cur, 1, c] = min(r45 + 1, max_steps)
+            run[cur, 2, c] = min(r90 + 1, max_steps)
+            run[cur, 3, c] = min(r135 + 1, max_steps)
+            if not want[lab]:
+                continue
+            count[lab] += 1.0
+            sums[0, lab] += r0
+            sums[1, lab] += r45
+            sums[2, lab] += r90
+            sums[3, lab] += r135
+    return count, sums
+
+
+@njit(cache=True, nogil=True)
+def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, opened: np.ndarray,
+                    stats: np.ndarray, safe_area: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per wanted label, in one pass over its pixels: Σ distance to soil (dist has one pixel of border), the
+    second central moments (xx, yy, xy; 3 × n, around the label's mean = Σ / safe_area) and per opening radius the
+    pixels that survive it (R × n). The moments are summed around each label's box corner (stats' x, y), so the
+    raw sums stay small and subtracting the mean loses nothing that matters (about 1e−13 of the value)."""
+    h, w = labels.shape
+    r = opened.shape[0]
+    n = len(safe_area)
+    dsum = np.zeros(n)
+    raw = np.zeros((5, n))  # Σx, Σy, Σx², Σy², Σxy around the box corner
+    kept = np.zeros((r, n))
+    for y in range(h):
+        for x in range(w):
+            lab = labels[y, x]
+            if lab == 0 or not want[lab]:
+                continue
+            dsum[lab] += dist[y + 1, x + 1]
+            u = float(x - stats[lab, 0])
+            v = float(y - stats[lab, 1])
+            raw[0, lab] += u
+            raw[1, lab] += v
+            raw[2, lab] += u * u
+            raw[3, lab] += v * v
+            raw[4, lab] += u * v
+            for i in range(r):
+                kept[i, lab] += opened[i, y, x]
+    mom = np.zeros((3, n))
+    for lab in range(n):
+        a = safe_area[lab]
+        mu, mv = raw[0, lab] / a, raw[1, lab] / a
+        mom[0, lab] = raw[2, lab] - a * mu * mu
+        mom[1, lab] = raw[3, lab] - a * mv * mv
+        mom[2, lab] = raw[4, lab] - a * mu * mv
+    return dsum, mom, kept
+
+
+@njit(cache=True, nogil=True)
+def thin_candidates(labels: np.ndarray, thick: np.ndarray, exg: np.ndarray, allowed: np.ndarray,
+                    min_thick_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The splitting's pass over the frame: per label the thick pixels (count, Σ excess green), and the thin
+    pixels (vegetation the opening removed) of the allowed labels holding at least min_thick_px thick pixels, as
+    row and column lists in raster order. Thin pixels are few: they are collected in the same pass and the
+    labels that turn out too thin are dropped from the list afterwards."""
+    h, w = labels.shape
+    n = len(allowed)
+    thick_area = np.zeros(n, np.int64)
+    thick_exg = np.zeros(n)
+    ys = np.empty(h * w, np.int64)
+    xs = np.empty(h * w, np.int64)
+    k = 0
+    for y in range(h):
+        for x in range(w):
+            lab = labels[y, x]
+            if lab == 0:
+                continue
+            if thick[y, x] != 0:
+                thick_area[lab] += 1
+                thick_exg[lab] += exg[y, x]
+            elif allowed[lab]:
+                ys[k] = y
+                xs[k] = x
+                k += 1
+    j = 0
+    for i in range(k):
+        if thick_area[labels[ys[i], xs[i]]] >= min_thick_px:
+            ys[j] = ys[i]
+            xs[j] = xs[i]
+            j += 1
+    return thick_area, thick_exg, ys[:j].copy(), xs[:j].copy()
+
+
+@njit(cache=True, nogil=True)
+def piece_sums(ys: np.ndarray, xs: np.ndarray, piece: np.ndarray, labels: np.ndarray, thick: np.ndarray,
+               exg: np.ndarray, m: int, near_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per thin piece (piece[i] in 1..m−1 for the thin pixel ys[i], xs[i]): the blob it lies in, how many of its
+    pixels lie within near_px (Chebyshev) of a thick pixel, and Σ excess green."""
+    h, w = labels.shape
+    parent = np.zeros(m, np.int64)
+    near = np.zeros(m, np.int64)
+    exg_sum = np.zeros(m)
+    for i in range(len(ys)):
+        y, x, q = ys[i], xs[i], piece[i]
+        parent[q] = labels[y, x]
+        exg_sum[q] += exg[y, x]
+        hit = False
+        for yy in range(max(y - near_px, 0), min(y + near_px + 1, h)):
+            for xx in range(max(x - near_px, 0), min(x + near_px + 1, w)):
+                if thick[yy, xx] != 0:
+                    hit = True
+                    break
+            if hit:
+                break
+        if hit:
+            near[q] += 1
+    return parent, near, exg_sum
+
+
+@njit(cache=True, nogil=True)
+def _find(parent: np.ndarray, i: int) -> int:
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@njit(cache=True, nogil=True)
+def label_points(ys: np.ndarray, xs: np.ndarray, h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """8-connected labels (1 … m−1) of a few pixels of an h × w image, given in raster order, numbered as
+    cv2.connectedComponentsWithStats numbers them (by the first 2×2 block, in raster order, that holds a pixel of
+    the component: its block-based labelling meets them in that order). Returns each pixel's label and the pixel
+    count per label (index 0 unused). A union–find over the pixels themselves, so a frame with a few dozen thin
+    pixels costs a few dozen steps, not a labelling of the whole frame."""
+    k = len(ys)
+    index = np.full((h, w), -1, np.int64)
+    parent = np.arange(k)
+    for i in range(k):
+        y, x = ys[i], xs[i]
+        index[y, x] = i
+        for dy, dx in ((0, -1), (-1, -1), (-1, 0), (-1, 1)):
+            yy, xx = y + dy, x + dx
+            if 0 <= yy < h and 0 <= xx < w and index[yy, xx] >= 0:
+                a, b = _find(parent, i), _find(parent, index[yy, xx])
+                if a != b:
+                    parent[max(a, b)] = min(a, b)
+    first_block = np.full(k, np.iinfo(np.int64).max)
+    blocks_per_row = (w + 1) // 2
+    for i in range(k):
+        r = _find(parent, i)
+        first_block[r] = min(first_block[r], (ys[i] // 2) * blocks_per_row + xs[i] // 2)
+    roots = np.flatnonzero(parent == np.arange(k))
+    order = roots[np.argsort(first_block[roots], kind="mergesort")]
+    label_of_root = np.zeros(k, np.int32)
+    for j in range(len(order)):
+        label_of_root[order[j]] = j + 1
+    piece = np.zeros(k, np.int32)
+    area = np.zeros(len(order) + 1, np.int64)
+    for i in range(k):
+        q = label_of_root[_find(parent, i)]
+        piece[i] = q
+        area[q] += 1
+    return piece, area
+
+
+def label_sparse(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """label_points of an image's non-zero pixels, as a label image (int32) and the pixel count per label."""
+    ys, xs = np.nonzero(img)
+    piece, area = label_points(ys.astype(np.int64), xs.astype(np.int64), img.shape[0], img.shape[1])
+    out = np.zeros(img.shape, np.int32)
+    out[ys, xs] = piece
+    return out, area
