@@ -16,6 +16,7 @@ from agritwin.camera_model import CameraModel
 from agritwin.sim.camera_effects import CameraEffects, EffectsState
 from agritwin.sim.sun_shadows import SunShadowParams, render_sun_view, shade_frame, sun_light_share, sun_view
 from agritwin.sim.surroundings import draw_beyond
+from agritwin.sim.terrain_relief import ReliefParams, apply_relief, hidden_objects, relief_view
 from agritwin.sim.terrain_view import Plane, plane_height, plane_homography, ray_distance, view_plane
 from agritwin.sim.world import World
 
@@ -39,6 +40,8 @@ class CameraParams:
     min_sun_share: float = 0.03  # below this share of direct light (overcast) shadows are not worth drawing
     # Camera effects; the defaults are an ideal camera (scenarios get realistic ones from their appearance).
     effects: CameraEffects = CameraEffects()
+    # On terrain: the relief drawn over the plane-drawn ground (agritwin.sim.terrain_relief).
+    relief: ReliefParams = ReliefParams()
 
 
 class SimCamera:
@@ -180,13 +183,16 @@ class SimCamera:
             far_eye = eye if plane is None else np.array([eye[0], eye[1], eye[2] - plane_height(plane, eye[0], eye[1])])
             draw_beyond(out, beyond, rays, far_eye, look=world.appearance, lighting=world.lighting,
                         soil_rgb=world.ground.soil_rgb, crop_cover=cover, max_range_m=self.params.max_ground_range_m)
-        world.ground.draw(out, self.ground_homography(eye, r_wc, plane=plane), fp)
+        h_ground = self.ground_homography(eye, r_wc, plane=plane)
+        world.ground.draw(out, h_ground, fp)
         # OpenCV's channel drop and masked copy: the same bytes as numpy's, without its slow 3-wide inner loops.
         objects = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)
         if look is not None and look.leaf_texture > 0:
             # Leaves are not flat colour: veins, speckle and gloss give their pixels fine contrast.
             objects = cv2.add(objects, self._leaf_texture(), dtype=cv2.CV_8U)
         objects_mask = seg >= 0
+        if plane is not None:
+            out, objects_mask = self._draw_relief(out, objects_mask, depth, eye, r_wc, plane, h_ground)
         cv2.copyTo(objects, objects_mask.view(np.uint8), out)
         if look is None:
             return self._expose_classic(out)
@@ -194,13 +200,33 @@ class SimCamera:
             self._cast_shadows(out, objects_mask, depth, eye, r_wc, fp, plane=plane)
         return self._expose(out, self._image_speed_px(eye, r_wc, plane=plane))
 
+    def _draw_relief(self, out: np.ndarray, objects_mask: np.ndarray, depth, eye: np.ndarray, r_wc: np.ndarray,
+                     plane: Plane, h_ground: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The ground resampled onto the terrain's relief and shaded by it; plants behind a ridge hidden."""
+        lt = self.world.lighting
+        view = relief_view(self.world.field.terrain, eye, self._pixel_rays_cam @ r_wc.T, plane, h_ground,
+                           sun_vector=lt.sun_vector(), ambient=lt.ambient, max_range_m=self.params.max_ground_range_m,
+                           params=self.params.relief)
+        if view is None:
+            return out, objects_mask
+        out = apply_relief(out, view)
+        if objects_mask.any():
+            objects_mask = objects_mask & ~hidden_objects(objects_mask, self._object_depth(depth), view,
+                                                          params=self.params.relief)
+        return out, objects_mask
+
+    def _object_depth(self, depth) -> np.ndarray:
+        """Camera-z distance (m) per pixel from TinyRenderer's depth buffer."""
+        m = self.model
+        d = np.asarray(depth, dtype=np.float32).reshape(m.height_px, m.width_px)
+        return m.far_m * m.near_m / (m.far_m - (m.far_m - m.near_m) * d)
+
     def _cast_shadows(self, out: np.ndarray, objects_mask: np.ndarray, depth, eye: np.ndarray, r_wc: np.ndarray,
                       footprint_xy: np.ndarray, *, plane=None) -> None:
         m, sp, world = self.model, self.params.sun_shadows, self.world
         sv = sun_view(world.lighting, footprint_xy, params=sp)
         sun_mask, sun_depth = render_sun_view(world.client, sv, params=sp)
-        d = np.asarray(depth, dtype=np.float32).reshape(m.height_px, m.width_px)
-        z = m.far_m * m.near_m / (m.far_m - (m.far_m - m.near_m) * d)
+        z = self._object_depth(depth)
         img_to_ground = np.linalg.inv(self.ground_homography(eye, r_wc, plane=plane))
         shade_frame(out, objects_mask, z, self._pixel_rays_cam, eye, r_wc, img_to_ground, sv, sun_mask, sun_depth,
                     lighting=world.lighting, params=sp)
