@@ -204,7 +204,7 @@ class SimCamera:
                      plane: Plane, h_ground: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The ground resampled onto the terrain's relief and shaded by it; plants behind a ridge hidden."""
         lt = self.world.lighting
-        view = relief_view(self.world.field.terrain, eye, self._pixel_rays_cam @ r_wc.T, plane, h_ground,
+        view = relief_view(self.world.field.terrain, eye, self._pixel_rays_cam, r_wc, plane, h_ground,
                            sun_vector=lt.sun_vector(), ambient=lt.ambient, max_range_m=self.params.max_ground_range_m,
                            params=self.params.relief)
         if view is None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Optional
 
 import numpy as np
@@ -120,6 +121,13 @@ class Terrain:
         ny, nx = self.heights_m.shape
         return (self.x0_m, self.x0_m + (nx - 1) * self.resolution_m,
                 self.y0_m, self.y0_m + (ny - 1) * self.resolution_m)
+
+    @cached_property
+    def max_step_m(self) -> float:
+        """The largest height difference between neighbouring grid points (m; computed once, the grid is fixed)."""
+        h = self.heights_m
+        steps = [np.abs(np.diff(h, axis=ax)).max() if h.shape[ax] > 1 else 0.0 for ax in (0, 1)]
+        return float(max(steps))
 
     def height_at(self, xy: np.ndarray) -> np.ndarray:
         """Bilinear height (m) at N×2 points (or one point); outside the grid the nearest edge value."""

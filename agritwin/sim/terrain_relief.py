@@ -17,18 +17,21 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numba import njit
 
 from agritwin.sim.terrain import Terrain
 from agritwin.sim.terrain_view import Plane, ray_distance
 
 
+
 @dataclass(frozen=True)
 class ReliefParams:
-    # The march runs on every step_px-th pixel; the result is interpolated bilinearly between (relief varies over
-    # centimetres, a pixel at 1 m covers ~3 mm, so a coarse grid loses only the sharpness of occlusion edges).
-    step_px: int = 4
-    march_steps: int = 24
-    refine_steps: int = 2
+    # The march runs on every step_px-th pixel; the result is interpolated bilinearly between (6 px is 2 cm of
+    # ground at the image centre, half the heightmap's 4 cm cell: a coarse grid loses only the sharpness of
+    # occlusion edges).
+    step_px: int = 6
+    march_steps: int = 16
+    refine_steps: int = 3
     # Normals by central differences over two grid cells of the heightmap (the physics' own triangle scale).
     normal_baseline_cells: float = 2.0
     # Below this deviation from the plane over the footprint the plane is the surface (no pass at all).
@@ -58,8 +61,9 @@ def _unit_normals(grad: np.ndarray) -> np.ndarray:
     return n / np.linalg.norm(n, axis=1, keepdims=True)
 
 
-def _max_deviation(terrain: Terrain, plane: Plane, points_xy: np.ndarray) -> float:
-    """The largest |terrain − plane| over the grid points in the bounding box of `points_xy`."""
+def _max_deviation(terrain: Terrain, plane: Plane, points_xy: np.ndarray, *, stride: int = 2) -> float:
+    """The largest |terrain − plane| over the grid points in the bounding box of `points_xy`: on every `stride`-th
+    point, plus the most the surface can rise between them (the largest step between neighbours, times stride)."""
     x0, x1, y0, y1 = terrain.extent_m
     res = terrain.resolution_m
     lo = np.clip(points_xy.min(axis=0), (x0, y0), (x1, y1))
@@ -69,10 +73,56 @@ def _max_deviation(terrain: Terrain, plane: Plane, points_xy: np.ndarray) -> flo
     block = terrain.heights_m[j0:j1, i0:i1]
     if block.size == 0:
         return 0.0
-    gx = x0 + res * np.arange(i0, i0 + block.shape[1])
-    gy = y0 + res * np.arange(j0, j0 + block.shape[0])
+    sub = block[::stride, ::stride]
+    gx = x0 + res * np.arange(i0, i0 + block.shape[1], stride)
+    gy = y0 + res * np.arange(j0, j0 + block.shape[0], stride)
     a, b, c = plane
-    return float(np.abs(block - (a + b * gx[None, :] + c * gy[:, None])).max())
+    step = terrain.max_step_m * stride
+    return float(np.abs(sub - (a + b * gx[None, :] + c * gy[:, None])).max()) + step
+
+
+@njit(cache=True, nogil=True)
+def _march_kernel(heights, x0, y0, res, eye, rays, s0, s1, steps, refine):  # pragma: no cover - compiled
+    """Per ray: the first sign change of height-above-surface over `steps` equal steps from s0 to s1, then
+    regula falsi `refine` times; inf where none. Bilinear heights clamped to the grid (as Terrain.height_at)."""
+    ny, nx = heights.shape
+    out = np.full(rays.shape[0], np.inf)
+    for n in range(rays.shape[0]):
+        a = s0[n]
+        fa = _above(heights, x0, y0, res, nx, ny, eye, rays, n, a)
+        if fa <= 0.0:
+            out[n] = a
+            continue
+        for k in range(1, steps + 1):
+            b = s0[n] + (s1[n] - s0[n]) * k / steps
+            fb = _above(heights, x0, y0, res, nx, ny, eye, rays, n, b)
+            if fb <= 0.0:
+                for _ in range(refine):
+                    m = a + (b - a) * fa / max(fa - fb, 1e-12)
+                    fm = _above(heights, x0, y0, res, nx, ny, eye, rays, n, m)
+                    if fm > 0.0:
+                        a, fa = m, fm
+                    else:
+                        b, fb = m, fm
+                out[n] = a + (b - a) * fa / max(fa - fb, 1e-12)
+                break
+            a, fa = b, fb
+    return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _above(heights, x0, y0, res, nx, ny, eye, rays, n, s):  # pragma: no cover - compiled
+    px = eye[0] + s * rays[n, 0]
+    py = eye[1] + s * rays[n, 1]
+    gx = min(max((px - x0) / res, 0.0), nx - 1.000001)
+    gy = min(max((py - y0) / res, 0.0), ny - 1.000001)
+    i = int(gx)
+    j = int(gy)
+    fx = gx - i
+    fy = gy - j
+    h = ((1 - fx) * (1 - fy) * heights[j, i] + fx * (1 - fy) * heights[j, i + 1]
+         + (1 - fx) * fy * heights[j + 1, i] + fx * fy * heights[j + 1, i + 1])
+    return eye[2] + s * rays[n, 2] - h
 
 
 def march(terrain: Terrain, eye: np.ndarray, rays: np.ndarray, plane: Plane, *, max_range_m: float,
@@ -93,45 +143,24 @@ def march(terrain: Terrain, eye: np.ndarray, rays: np.ndarray, plane: Plane, *, 
     s0 = np.maximum(ray_distance(eye, rays, (a + dev, b, c)), 0.0)
     s1 = np.minimum(ray_distance(eye, rays, (a - dev, b, c)), s_far)
     live = np.isfinite(s0) & (s0 < s1)
-    r, e0, e1 = rays[live], s0[live], s1[live]
-    k = params.march_steps
-    t = np.linspace(0.0, 1.0, k + 1)
-    s = e0[:, None] + (e1 - e0)[:, None] * t[None, :]                       # n × (k+1)
-    xyz = eye[None, None, :] + s[..., None] * r[:, None, :]
-    above = xyz[..., 2] - terrain.height_at(xyz[..., :2].reshape(-1, 2)).reshape(s.shape)
-    below = above <= 0.0
-    first = np.argmax(below, axis=1)
-    hit = below[np.arange(len(r)), first] & (first > 0)
-    idx = np.nonzero(hit)[0]
-    f0, f1 = above[idx, first[idx] - 1], above[idx, first[idx]]
-    sa, sb = s[idx, first[idx] - 1], s[idx, first[idx]]
-    # Regula falsi inside the bracketing step: a step is centimetres, a crest's curvature shows within it.
-    for _ in range(params.refine_steps):
-        sm = sa + (sb - sa) * f0 / np.maximum(f0 - f1, 1e-12)
-        pm = eye[None, :] + sm[:, None] * r[idx]
-        fm = pm[:, 2] - terrain.height_at(pm[:, :2])
-        lower = fm > 0.0
-        sa, f0 = np.where(lower, sm, sa), np.where(lower, fm, f0)
-        sb, f1 = np.where(lower, sb, sm), np.where(lower, f1, fm)
-    res = np.full(len(r), np.inf)
-    res[idx] = sa + (sb - sa) * f0 / np.maximum(f0 - f1, 1e-12)
-    # A ray already under the surface at its start (a cliff taller than the bracket cannot be: the bracket holds
-    # every height) is at the bracket's start.
-    res[below[:, 0]] = e0[below[:, 0]]
+    res = _march_kernel(terrain.heights_m, terrain.x0_m, terrain.y0_m, terrain.resolution_m,
+                        np.ascontiguousarray(eye, dtype=np.float64), np.ascontiguousarray(rays[live], dtype=np.float64),
+                        s0[live], s1[live], params.march_steps, params.refine_steps)
     out[live] = res
     return out
 
 
-def relief_view(terrain: Terrain, eye: np.ndarray, pixel_rays_world: np.ndarray, plane: Plane,
+def relief_view(terrain: Terrain, eye: np.ndarray, pixel_rays_cam: np.ndarray, r_world_cam: np.ndarray, plane: Plane,
                 h_world_to_img: np.ndarray, *, sun_vector: np.ndarray, ambient: float, max_range_m: float,
                 params: ReliefParams = ReliefParams()) -> ReliefView | None:
-    """The relief for one frame (pixel_rays_world: H×W×3, camera-z 1 per unit); None when the ground under the
-    footprint is its plane to within min_relief_m (nothing to draw)."""
-    h, w = pixel_rays_world.shape[:2]
+    """The relief for one frame (pixel_rays_cam: H×W×3 camera-frame rays with z = 1; r_world_cam: the camera's
+    rotation to the world); None when the ground under the footprint is its plane to within min_relief_m (nothing
+    to draw)."""
+    h, w = pixel_rays_cam.shape[:2]
     st = params.step_px
     us = np.unique(np.append(np.arange(0, w, st), w - 1))
     vs = np.unique(np.append(np.arange(0, h, st), h - 1))
-    coarse = pixel_rays_world[np.ix_(vs, us)].reshape(-1, 3)
+    coarse = pixel_rays_cam[np.ix_(vs, us)].reshape(-1, 3) @ r_world_cam.T
     s_plane = ray_distance(eye, coarse, plane)
     seen = np.isfinite(s_plane)
     if not seen.any():

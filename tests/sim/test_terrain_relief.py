@@ -40,15 +40,15 @@ def camera():
     k = np.array([[F, 0, (W - 1) / 2], [0, F, (H - 1) / 2], [0, 0, 1.0]])
     vv, uu = np.mgrid[0:H, 0:W]
     rays_cam = np.stack([(uu - k[0, 2]) / F, (vv - k[1, 2]) / F, np.ones((H, W))], -1)
-    return k, r_wc, rays_cam @ r_wc.T
+    return k, r_wc, rays_cam
 
 
 def view(sun, params=ReliefParams(step_px=1)) -> tuple[ReliefView, np.ndarray]:
-    k, r_wc, rays = camera()
-    v = relief_view(ridge_terrain(), EYE, rays, PLANE, plane_homography(k, EYE, r_wc, PLANE), sun_vector=sun,
+    k, r_wc, rays_cam = camera()
+    v = relief_view(ridge_terrain(), EYE, rays_cam, r_wc, PLANE, plane_homography(k, EYE, r_wc, PLANE), sun_vector=sun,
                     ambient=AMBIENT, max_range_m=8.0, params=params)
     assert v is not None
-    return v, rays
+    return v, rays_cam @ r_wc.T
 
 
 def visible_by_geometry(x):
@@ -134,8 +134,8 @@ def test_coarse_march_matches_the_full_one_and_a_flat_ground_draws_nothing():
     both = np.isfinite(fine.depth_m) & np.isfinite(coarse.depth_m)
     assert (np.abs(fine.depth_m[both] - coarse.depth_m[both]) < 0.05 * fine.depth_m[both]).mean() > 0.9
     flat = Terrain(x0_m=-1.0, y0_m=-3.0, resolution_m=0.05, heights_m=np.zeros((121, 141)))
-    k, r_wc, rays = camera()
-    assert relief_view(flat, EYE, rays, PLANE, plane_homography(k, EYE, r_wc, PLANE), sun_vector=SUN_WEST_LOW,
+    k, r_wc, rays_cam = camera()
+    assert relief_view(flat, EYE, rays_cam, r_wc, PLANE, plane_homography(k, EYE, r_wc, PLANE), sun_vector=SUN_WEST_LOW,
                        ambient=AMBIENT, max_range_m=8.0) is None
     ground = np.full((H, W, 3), 100, dtype=np.uint8)
     lit = apply_relief(ground, fine)
