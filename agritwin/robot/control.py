@@ -102,6 +102,12 @@ class ControlParams:
     projection_window_m: float = 2.0
     # Issue 18: project the image onto the ground with the IMU's roll and pitch relative to the ground (needs an IMU).
     attitude_aided_projection: bool = False
+    # Issue 18: integral action on the row's lateral error while vision steers. A persistent side force holds the
+    # proportional law off the row: wheels running in the furrows of beds formed on the planned lines while the
+    # plants stand centimetres off them, a side slope. The integral (time constant row_integral_time_s; 0: off)
+    # adds the lateral error's running mean, at most row_integral_limit_m, and is reset at each row.
+    row_integral_time_s: float = 0.0
+    row_integral_limit_m: float = 0.05
 
     def __post_init__(self) -> None:
         if not self.rate_hz > 0:

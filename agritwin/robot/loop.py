@@ -97,6 +97,7 @@ class OnboardLoop:
         # the headland turn and the next row start from where vision says the robot is, not from drifted odometry.
         self._corr_rad, self._corr_xy = 0.0, np.zeros(2)
         self._vision = VisionCorrection(params, self._window_x, start_s_m=self._s)
+        self._lateral_integral_ms = 0.0  # ∫ lateral error dt over this row while vision steers (ControlParams)
 
     @property
     def done(self) -> bool:
@@ -315,7 +316,14 @@ class OnboardLoop:
             # Arrive at the turn at the speed it will be driven, so the first arc is not overshot.
             v = min(v, turn_entry_speed(self.turn_plans, self._leg, p))
         kappa = self._paths[self._leg].curvature(self._s + v * p.curvature_preview_s)
-        yaw_rate = tracking_yaw_rate(lateral, heading, curvature_1pm=kappa, speed_mps=v, gains=p.row_gains)
+        steer_lateral = lateral
+        if p.row_integral_time_s > 0:
+            if self._mode == "row" and source == "vision":
+                # Integrated only on what vision measures: on odometry alone the error is unknown, not zero.
+                bound = p.row_integral_limit_m * p.row_integral_time_s
+                self._lateral_integral_ms = min(max(self._lateral_integral_ms + lateral / p.rate_hz, -bound), bound)
+            steer_lateral = lateral + self._lateral_integral_ms / p.row_integral_time_s
+        yaw_rate = tracking_yaw_rate(steer_lateral, heading, curvature_1pm=kappa, speed_mps=v, gains=p.row_gains)
         return Command(speed_mps=v, yaw_rate_radps=yaw_rate, mode=self._mode, row_id=row_id, guidance=guidance,
                        steer_source=source, leg_index=self._leg, progress_m=self._s, lateral_m=lateral,
                        heading_rad=heading)
@@ -387,6 +395,7 @@ class OnboardLoop:
                                                      window_back_m=p.projection_window_m,
                                                      window_ahead_m=p.projection_window_m).s_m
             self._vision.reset(self._s)
+            self._lateral_integral_ms = 0.0
             self._last_stamp = None
             return None
         return turn_command(path, self._turn_s, pose, foot.offset_m, foot.heading_rad,

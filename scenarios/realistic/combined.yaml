@@ -22,6 +22,9 @@ field:
     weeds: {density_per_m2: 6.0}
 lighting: {sun_elevation_deg: 15, sun_azimuth_deg: 270}
 appearance: {}
+# Integral action on the row's lateral error (agritwin.robot.control): beds, ruts and slopes push the robot off the
+# plant line; 2 s chosen on ridged-beds and tyre-tracks at seed 1 among 0, 2, 5 s (docs/terrain.md).
+control: {row_integral_time_s: 2.0}
 robots:
   - id: r1
     start_row: 2

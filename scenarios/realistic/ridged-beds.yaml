@@ -14,6 +14,9 @@ field:
       beds: {height_m: 0.10}
       roughness: {rms_m: 0.008, wavelength_min_m: 0.25, wavelength_max_m: 1.0}
 lighting: {sun_elevation_deg: 45, sun_azimuth_deg: 120}
+# Integral action on the row's lateral error (agritwin.robot.control): beds, ruts and slopes push the robot off the
+# plant line; 2 s chosen on ridged-beds and tyre-tracks at seed 1 among 0, 2, 5 s (docs/terrain.md).
+control: {row_integral_time_s: 2.0}
 robots:
   - id: r1
     start_row: 2

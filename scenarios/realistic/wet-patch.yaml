@@ -15,6 +15,9 @@ field:
       soil_patches:
         - {polygon: [[3.0, -3.0], [6.0, -3.0], [6.0, 6.0], [3.0, 6.0]], slip: 0.25, sinkage_m: 0.02}
 lighting: {sun_elevation_deg: 40, sun_azimuth_deg: 160}
+# Integral action on the row's lateral error (agritwin.robot.control): beds, ruts and slopes push the robot off the
+# plant line; 2 s chosen on ridged-beds and tyre-tracks at seed 1 among 0, 2, 5 s (docs/terrain.md).
+control: {row_integral_time_s: 2.0}
 robots:
   - id: r1
     start_row: 2

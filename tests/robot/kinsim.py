@@ -102,9 +102,11 @@ def run(legs_lines: list[np.ndarray], *, speed_mps: float, headland_m: float = 3
         yaw_scale: float = 1.0, delay_s: float = 0.05, seed: int = 0, vision: SynthVision | None = None,
         rows: list[np.ndarray] | None = None, params: ControlParams = KINEMATIC_PARAMS, max_time_s: float = 200.0,
         odom_offset: tuple[float, float, float] = (0.0, 0.0, 0.0), dispatched: bool = False,
-        turn_zone_m: float | None = None, on_tick=None) -> tuple[Trace, OnboardLoop]:
+        turn_zone_m: float | None = None, on_tick=None, side_drift_mps: float = 0.0) -> tuple[Trace, OnboardLoop]:
     """Drive the mission's legs (given in driving order) until done or max_time_s; returns every loop tick.
-    dispatched: on_tick(loop, t) is called before each loop step (to release rows, as a fleet harness does)."""
+    dispatched: on_tick(loop, t) is called before each loop step (to release rows, as a fleet harness does).
+    side_drift_mps: the body slides to its left at this speed while it drives (a side slope, wheels held by furrows);
+    odometry does not see it."""
     legs = tuple(RowLeg(row_id=i, centerline=l) for i, l in enumerate(legs_lines))
     mission = Mission("r1", legs, speed_mps=speed_mps, headland_width_m=headland_m)
     if start is None:
@@ -147,8 +149,9 @@ def run(legs_lines: list[np.ndarray], *, speed_mps: float, headland_m: float = 3
         while pending and pending[0][0] <= t + 1e-9:
             applied = pending.popleft()[1]
         v, w = applied[0], applied[1] * yaw_scale
-        x += v * math.cos(yaw) * SIM_DT_S
-        y += v * math.sin(yaw) * SIM_DT_S
+        drift = side_drift_mps if v != 0.0 else 0.0
+        x += (v * math.cos(yaw) - drift * math.sin(yaw)) * SIM_DT_S
+        y += (v * math.sin(yaw) + drift * math.cos(yaw)) * SIM_DT_S
         yaw += w * SIM_DT_S
     return trace, loop
 

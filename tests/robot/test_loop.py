@@ -156,3 +156,18 @@ def test_default_navigation_unit_runs_on_a_camera_frame():
     cmd = loop.step(0.0, Frame(rgb=rgb.astype(np.uint8), stamp_s=0.0), Pose2D(0.0, 0.0, 0.0))
     assert cmd.mode == "row" and cmd.guidance is not None and cmd.guidance.confidence >= 0.5
     assert cmd.steer_source == "vision" and cmd.lateral_m == pytest.approx(0.03, abs=0.015) and cmd.yaw_rate_radps > 0
+
+
+def test_integral_action_takes_out_a_persistent_side_drift():
+    """A body sliding 2 cm/s sideways (a side slope, wheels held by furrows) holds the proportional law a few
+    centimetres off the row; the integral action (row_integral_time_s) brings the second half of the row back."""
+    line = straight_row(10.0)
+    errors = {}
+    for ti in (0.0, 2.0):
+        params = ControlParams(turn_slip_m=0.0, row_integral_time_s=ti)
+        trace, loop = run([line], speed_mps=0.5, seed=3, params=params, side_drift_mps=0.02)
+        e = cross_track(trace, line, row_id=0, skip_m=5.0)
+        errors[ti] = float(np.mean(e))
+        assert loop.done
+    assert abs(errors[0.0]) > 0.01
+    assert abs(errors[2.0]) < 0.3 * abs(errors[0.0])
