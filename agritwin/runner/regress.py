@@ -26,6 +26,9 @@ CASES: dict[str, float] = {
     "long-field": 25.0,
     # The whole run: what it guards is the row starts after its two U-turns.
     "u-turns": 110.0,
+    # Issue 18's terrain (scenarios/realistic/): the first 10 s, 4 m of row over clods and a slope, to keep it under
+    # 20 s of CPU (the heightfield, the relief pass and the 3-D IMU cost; docs/terrain.md).
+    "realistic/rough-zero-till": 10.0,
 }
 GUARDED = ("cte_rms_m", "cte_p95_m", "cte_max_m")
 
