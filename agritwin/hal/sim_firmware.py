@@ -15,7 +15,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .board import (STANDARD_GRAVITY_MPS2, ArduinoBoard, BoardDrive, BoardEncoders, BoardGps, BoardImu, BoardSprayer,
+from .board import (ArduinoBoard, BoardDrive, BoardEncoders, BoardGps, BoardImu, BoardSprayer,
                     DriveParams)
 from .protocol import SPRAY_MAX_MS
 from .firmware_board import FirmwareBoard, FirmwareParams, SensorInput
@@ -23,7 +23,7 @@ from .port import ReconnectingPort
 from .samples import TruthState
 from .sim_encoders import SimEncoderParams, encoder_counts
 from .sim_gps import SimGps
-from .sim_imu import SimImuParams
+from .sim_imu import DeviceErrors, SimImuParams, true_rate_dps, true_specific_force_g
 
 # The harness is stepped once this much world time has gathered (each step is a round trip through two processes
 # and a pty, which costs more than the physics step). With the world's 240 Hz physics that is every third step
@@ -33,14 +33,19 @@ from .sim_imu import SimImuParams
 FIRMWARE_STEP_S = 0.01
 
 
-def sensed(truth: TruthState, *, params: SimImuParams, rng: np.random.Generator) -> SensorInput:
-    """What the ITG-3200 and ADXL345 physically sense: the true motion (flat field) plus each chip's bias and white
-    noise of its datasheet density over its bandwidth, as `sim_imu.imu_counts` draws them."""
+def sensed(truth: TruthState, *, params: SimImuParams, rng: np.random.Generator,
+           errors: Optional[DeviceErrors] = None) -> SensorInput:
+    """What the ITG-3200 and ADXL345 physically sense: the true motion in three axes (on terrain the body's rates
+    and its specific force with gravity, on a flat field yaw rate, forward and centripetal acceleration and 1 g up)
+    plus each chip's bias and white noise of its datasheet density over its bandwidth, as `sim_imu.imu_counts`
+    draws them (with the device's own sensitivity errors and wandering gyro bias when it has them)."""
     g, a = params.gyro, params.accel
-    rate = np.array([0.0, 0.0, math.degrees(truth.yaw_rate_radps)]) + np.asarray(g.bias_dps) + \
-        rng.normal(0.0, g.noise_std_dps, 3)
-    force = np.array([truth.accel_fwd_mps2, truth.speed_mps * truth.yaw_rate_radps,
-                      STANDARD_GRAVITY_MPS2]) / STANDARD_GRAVITY_MPS2
+    rate = true_rate_dps(truth)
+    force = true_specific_force_g(truth)
+    if errors is not None:
+        rate = rate * errors.gyro_scale + errors.gyro_drift_dps
+        force = force * errors.accel_scale
+    rate = rate + np.asarray(g.bias_dps) + rng.normal(0.0, g.noise_std_dps, 3)
     force = force + np.asarray(a.bias_mg) * 1e-3 + rng.normal(0.0, 1.0, 3) * a.noise_std_g
     return SensorInput(rate_dps=tuple(float(x) for x in rate), specific_force_g=tuple(float(x) for x in force),
                        temperature_c=params.temperature_c)
@@ -50,7 +55,7 @@ class FirmwareSimBoard:
     def __init__(self, board: FirmwareBoard, *, imu: SimImuParams, rng: np.random.Generator,
                  gps: Optional[SimGps] = None, encoders: SimEncoderParams = SimEncoderParams(),
                  on_drive: Optional[Callable[[int, int], None]] = None,
-                 on_spray_s: Optional[Callable[[int, float], None]] = None, step_s: float = FIRMWARE_STEP_S) -> None:
+                 on_spray_s: Optional[Callable[[int, float], None]] = None, step_s: Optional[float] = None) -> None:
         self.board = board
         self.imu = imu
         self.rng = rng
@@ -58,8 +63,10 @@ class FirmwareSimBoard:
         self.encoders = encoders
         self.on_drive = on_drive
         self.on_spray_s = on_spray_s
-        self.step_s = step_s
+        self.step_s = FIRMWARE_STEP_S if step_s is None else step_s
         self._t_s = 0.0
+        self.errors = DeviceErrors(imu, rng) if imu.datasheet_errors else None
+        self._error_ticks = 0
         self._drive = (0, 0)
         self._valves = 0
 
@@ -73,7 +80,9 @@ class FirmwareSimBoard:
         # body's motion: a count made up from speed and yaw rate through the nominal track would be exactly the
         # odometry model the robot dead-reckons with, and the board's odometry better than any real robot's.
         left, right = encoder_counts(truth, params=self.encoders)
-        pins = self.board.step(dt_s, sensed(truth, params=self.imu, rng=self.rng), left_ticks=left, right_ticks=right)
+        self._step_errors(truth.stamp_s)
+        pins = self.board.step(dt_s, sensed(truth, params=self.imu, rng=self.rng, errors=self.errors),
+                               left_ticks=left, right_ticks=right)
         self._t_s = truth.stamp_s
         drive = (pins.left_permille, pins.right_permille)
         if drive != self._drive:
@@ -82,6 +91,15 @@ class FirmwareSimBoard:
                 self.on_drive(*drive)
         if pins.valve_mask != self._valves:
             self._valves_changed(pins.valve_mask)
+
+    def _step_errors(self, t_s: float) -> None:
+        # The wandering gyro bias moves once per 100 Hz sample, as in `sim_imu`, however often the harness steps.
+        if self.errors is None:
+            return
+        ticks = math.floor(t_s * self.imu.rate_hz + 1e-9)
+        while self._error_ticks < ticks:
+            self.errors.step(self.rng)
+            self._error_ticks += 1
 
     def _valves_changed(self, mask: int) -> None:
         # The world's valves follow the board's valve pins: a pin that rises opens its valve until it falls (the

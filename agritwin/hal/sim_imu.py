@@ -90,13 +90,13 @@ class DeviceErrors:
         self.gyro_drift_dps = self._decay * self.gyro_drift_dps + rng.normal(0.0, self._drive_dps, 3)
 
 
-def _true_rate_dps(truth: TruthState) -> np.ndarray:
+def true_rate_dps(truth: TruthState) -> np.ndarray:
     if truth.body_rate_radps is not None:
         return np.degrees(np.asarray(truth.body_rate_radps, dtype=float))
     return np.array([0.0, 0.0, math.degrees(truth.yaw_rate_radps)])
 
 
-def _true_specific_force_g(truth: TruthState) -> np.ndarray:
+def true_specific_force_g(truth: TruthState) -> np.ndarray:
     if truth.specific_force_mps2 is not None:
         return np.asarray(truth.specific_force_mps2, dtype=float) / STANDARD_GRAVITY_MPS2
     return np.array([truth.accel_fwd_mps2, truth.speed_mps * truth.yaw_rate_radps,
@@ -107,8 +107,8 @@ def imu_counts(truth: TruthState, *, params: SimImuParams, rng: np.random.Genera
                errors: DeviceErrors | None = None) -> np.ndarray:
     """Raw int16 counts (gyro x y z, accel x y z, temperature) of one sample of the true motion."""
     g, a = params.gyro, params.accel
-    rate_dps = _true_rate_dps(truth)
-    specific_force_g = _true_specific_force_g(truth)
+    rate_dps = true_rate_dps(truth)
+    specific_force_g = true_specific_force_g(truth)
     if errors is not None:
         errors.step(rng)
         rate_dps = rate_dps * errors.gyro_scale + errors.gyro_drift_dps

@@ -92,6 +92,10 @@ class AttitudeEstimator:
             roll_a, pitch_a, norm = self._tilt(s.accel_mps2, forward_accel_mps2=forward_accel_mps2,
                                                centripetal_mps2=centripetal_mps2)
             if not self._initialised:
+                # Not on a jolt, nor on the zeros a board sends before its accelerometer's first conversion
+                # (found through the firmware in simavr): from there the filter takes several 3 s time constants to converge.
+                if abs(norm - STANDARD_GRAVITY_MPS2) > p.jolt_tolerance_mps2:
+                    continue
                 self.roll_rad, self.pitch_rad = roll_a, pitch_a
                 self.ground_roll_rad, self.ground_pitch_rad = roll_a, pitch_a
                 self._initialised = True
