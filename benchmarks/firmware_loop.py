@@ -1,12 +1,14 @@
 """gnss-ekf with each transport, back to back: cross-track error, pose estimate and CPU time (Python and the
 firmware harness process apart), e.g. `PYTHONPATH=. python benchmarks/firmware_loop.py 80 direct firmware`.
-`--seed N` runs another seed, `--rows straight` the same robot on straight rows (a second scenario).
+`--seed N` runs another seed, `--rows straight` the same robot on straight rows (a second scenario),
+`--firmware-step-ms 10` steps the harness as before session 3 (every third physics step).
 Needs `make firmware` for the firmware transport. CPU times, not wall-clock, compare on a shared machine."""
 
 import argparse
 import resource
 import time
 
+import agritwin.hal.sim_firmware as sim_firmware
 from agritwin.runner.simrun import run_scenario
 from agritwin.scenario import load_scenario
 
@@ -26,7 +28,12 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=None, help="the scenario's own seed unless given")
     parser.add_argument("--rows", choices=("scenario", "straight"), default="scenario",
                         help="straight: the field's rows straight (the scenario's row length kept)")
+    parser.add_argument("--firmware-step-ms", type=float, default=None,
+                        help="step the harness once this much world time has gathered (default: "
+                             "sim_firmware.FIRMWARE_STEP_S, 0 = every physics step)")
     args = parser.parse_args()
+    if args.firmware_step_ms is not None:
+        sim_firmware.FIRMWARE_STEP_S = args.firmware_step_ms / 1000.0
     scenario, field = load_scenario(args.scenario)
     if args.rows == "straight":
         field = field.model_copy(update={"rows": field.rows.model_copy(update={"shape": "straight"})})

@@ -25,12 +25,12 @@ from .sim_encoders import SimEncoderParams, encoder_counts
 from .sim_gps import SimGps
 from .sim_imu import DeviceErrors, SimImuParams, true_rate_dps, true_specific_force_g
 
-# The harness is stepped once this much world time has gathered (each step is a round trip through two processes
-# and a pty, which costs more than the physics step). With the world's 240 Hz physics that is every third step
-# (12.5 ms, 80 Hz): a quarter of the board's 100 Hz IMU samples read the chips' input of the step before (one noise
-# draw per step; the gyro's white noise is 0.19 °/s, too small for that to show in the pose), and a DRIVE frame
-# waits at most 12.5 ms before the board reads it (about a USB serial link's latency).
-FIRMWARE_STEP_S = 0.01
+# The harness is stepped once this much world time has gathered. 0: at every physics step, in lockstep with the
+# world's 240 Hz (4.2 ms): the chips' input is the truth of the step, and a DRIVE frame written at a control tick
+# reaches the wheels one physics step later (the order of the world loop; about a USB serial link's latency). At
+# 10 ms (every third step, 80 Hz) a quarter of the board's IMU samples read the input of the step before and a
+# DRIVE frame waited up to 12.5 ms: cheaper, but a board that answers later than the real one.
+FIRMWARE_STEP_S = 0.0
 
 
 def sensed(truth: TruthState, *, params: SimImuParams, rng: np.random.Generator,
@@ -72,7 +72,7 @@ class FirmwareSimBoard:
 
     def feed(self, truth: TruthState) -> None:
         dt_s = truth.stamp_s - self._t_s
-        if dt_s < self.step_s - 1e-9:
+        if dt_s <= 0.0 or dt_s < self.step_s - 1e-9:
             return
         if self.gps is not None:
             self.board.send_gps(self.gps.feed(truth))

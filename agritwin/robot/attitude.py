@@ -93,7 +93,7 @@ class AttitudeEstimator:
                                                centripetal_mps2=centripetal_mps2)
             if not self._initialised:
                 # Not on a jolt, nor on the zeros a board sends before its accelerometer's first conversion
-                # (found through the firmware in simavr): from there the filter takes several 3 s time constants to converge.
+                # (found through the firmware in simavr): from there the filter takes several time constants.
                 if abs(norm - STANDARD_GRAVITY_MPS2) > p.jolt_tolerance_mps2:
                     continue
                 self.roll_rad, self.pitch_rad = roll_a, pitch_a
