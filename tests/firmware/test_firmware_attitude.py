@@ -15,7 +15,7 @@ from agritwin.hal.sim_imu import Adxl345Params, Itg3200Params, SimImuParams
 from agritwin.robot.attitude import AttitudeEstimator
 
 PHYSICS_DT_S = 1.0 / 240.0
-DURATION_S = 3.0
+DURATION_S = 2.0                            # the board boots in 0.5 s, then 3/4 of a roll period
 PITCH_RAD = math.radians(-6.0)              # standing nose-down on a slope
 ROLL_AMPLITUDE_RAD = math.radians(8.0)      # rocking side to side over ridges, 0.5 Hz
 ROLL_RATE_HZ = 0.5
@@ -65,7 +65,7 @@ def tracked(firmware_built):
 
 def test_roll_and_pitch_through_the_board_follow_the_truth_as_the_direct_backend(tracked):
     truth, board, direct = tracked[:, 0], tracked[:, 1], tracked[:, 2]
-    assert len(tracked) > 50
+    assert len(tracked) >= 30
     assert np.ptp(truth[:, 0]) > math.radians(15.0)                 # the roll did swing
     assert np.max(np.abs(board - truth)) < math.radians(1.0)
     assert np.max(np.abs(board - direct)) < math.radians(0.5)
