@@ -8,7 +8,8 @@ direct backend and one of the firmware path's models put into it at a time, e.g.
 - `pwm`: wheel commands through the board's integer path (‰ of full PWM, then the sketch's 0..255 duty, truncated,
   read back as ‰), instead of exact floats;
 - `latency`: a wheel command takes effect at the next harness step (`sim_firmware.FIRMWARE_STEP_S` of world time
-  gathered: every third 240 Hz physics step), as the firmware path's board reads it, instead of at once.
+  gathered: since session 3 the next 240 Hz physics step, before it every third), as the firmware path's board
+  reads it, instead of at once.
 """
 
 import argparse
