@@ -89,6 +89,7 @@ def main() -> None:
     parser.add_argument("variants", nargs="+", choices=("none", "body", "pwm", "latency", "body+pwm",
                                                             "pwm+latency"))
     parser.add_argument("--scenario", default="scenarios/gnss-ekf.yaml")
+    parser.add_argument("--seed", type=int, default=None, help="the scenario's own seed unless given")
     args = parser.parse_args()
     scenario, field = load_scenario(args.scenario)
     encoders, opener = sim_direct.DirectEncoders, sim_direct.open_sim_hal
@@ -97,7 +98,8 @@ def main() -> None:
         sim_direct.DirectEncoders = BodyMotionEncoders if "body" in parts else encoders
         onboard.open_sim_hal = board_drive(opener, pwm="pwm" in parts, latency="latency" in parts)
         cpu0 = resource.getrusage(resource.RUSAGE_SELF).ru_utime
-        m = run_scenario(scenario.model_copy(update={"transport": "direct"}), field,
+        seed = {} if args.seed is None else {"seed": args.seed}
+        m = run_scenario(scenario.model_copy(update={"transport": "direct", **seed}), field,
                          duration_s=args.duration_s).metrics()["robots"]["r1"]
         cpu = resource.getrusage(resource.RUSAGE_SELF).ru_utime - cpu0
         print(f"direct + {variant}: cpu {cpu:.1f} s", {k: m[k] for k in KEYS}, flush=True)
