@@ -8,7 +8,8 @@ direct backend and one of the firmware path's models put into it at a time, e.g.
 - `pwm`: wheel commands through the board's integer path (‰ of full PWM, then the sketch's 0..255 duty, truncated,
   read back as ‰), instead of exact floats;
 - `latency`: a wheel command takes effect at the next harness step (`sim_firmware.FIRMWARE_STEP_S` of world time
-  gathered: every third 240 Hz physics step), as the firmware path's board reads it, instead of at once.
+  gathered: since session 3 the next 240 Hz physics step, before it every third), as the firmware path's board
+  reads it, instead of at once.
 """
 
 import argparse
@@ -88,6 +89,7 @@ def main() -> None:
     parser.add_argument("variants", nargs="+", choices=("none", "body", "pwm", "latency", "body+pwm",
                                                             "pwm+latency"))
     parser.add_argument("--scenario", default="scenarios/gnss-ekf.yaml")
+    parser.add_argument("--seed", type=int, default=None, help="the scenario's own seed unless given")
     args = parser.parse_args()
     scenario, field = load_scenario(args.scenario)
     encoders, opener = sim_direct.DirectEncoders, sim_direct.open_sim_hal
@@ -96,7 +98,8 @@ def main() -> None:
         sim_direct.DirectEncoders = BodyMotionEncoders if "body" in parts else encoders
         onboard.open_sim_hal = board_drive(opener, pwm="pwm" in parts, latency="latency" in parts)
         cpu0 = resource.getrusage(resource.RUSAGE_SELF).ru_utime
-        m = run_scenario(scenario.model_copy(update={"transport": "direct"}), field,
+        seed = {} if args.seed is None else {"seed": args.seed}
+        m = run_scenario(scenario.model_copy(update={"transport": "direct", **seed}), field,
                          duration_s=args.duration_s).metrics()["robots"]["r1"]
         cpu = resource.getrusage(resource.RUSAGE_SELF).ru_utime - cpu0
         print(f"direct + {variant}: cpu {cpu:.1f} s", {k: m[k] for k in KEYS}, flush=True)
