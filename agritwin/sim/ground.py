@@ -46,6 +46,7 @@ class GroundParams:
     classic_residue_width_px: tuple[int, int] = (1, 3)
     sky_rgb: tuple[int, int, int] = (170, 190, 215)
     min_tyre_tracks: float = 0.05  # fainter wheel marks are not drawn
+    object_tone_levels: int = 8  # clods, stones and straws share this many tones (one draw call per tone)
 
 
 # The classic look's soil when the field file names none (SoilSpec's defaults before issue 16).
@@ -88,6 +89,54 @@ def _value_noise(seed: int, x0: float, y0: float, n_px: int, res: float, lattice
     top = v00 + (v10 - v00) * fx[None, :]
     bot = v01 + (v11 - v01) * fx[None, :]
     return (top + (bot - top) * fy[:, None]).astype(np.float32)
+
+
+def _value_noise_fast(seed: int, x0: float, y0: float, n_px: int, res: float, lattice_m: float,
+                      salt: int) -> np.ndarray:
+    """The same bilinear value noise as _value_noise, interpolated separably (along x on the few lattice rows,
+    then along y by whole-row gathers) in float32 instead of four n×n fancy-index gathers in float64: several
+    times cheaper. Equal to it up to float32 rounding, so only the realistic look uses it (the classic look's
+    tiles stay main's bit for bit)."""
+    coords = (np.arange(n_px) + 0.5) * res
+    gx, gy = (x0 + coords) / lattice_m, (y0 + coords) / lattice_m
+    ix0, iy0 = np.floor(gx).astype(np.int64), np.floor(gy).astype(np.int64)
+    fx = (gx - ix0).astype(np.float32)
+    fy = (gy - iy0).astype(np.float32)
+    fx, fy = fx * fx * (3 - 2 * fx), fy * fy * (3 - 2 * fy)
+    lx = np.arange(ix0[0], ix0[-1] + 2)
+    ly = np.arange(iy0[0], iy0[-1] + 2)
+    lat = (_hash_uniform(seed, lx[None, :], ly[:, None], salt) * 2 - 1).astype(np.float32)
+    ax, ay = ix0 - lx[0], iy0 - ly[0]
+    along_x = lat[:, ax] + (lat[:, ax + 1] - lat[:, ax]) * fx[None, :]  # lattice rows × n_px
+    top, bot = along_x[ay], along_x[ay + 1]
+    bot -= top
+    bot *= fy[:, None]
+    bot += top
+    return bot
+
+
+def _quantise(x: np.ndarray, lo: float, hi: float, levels: int) -> np.ndarray:
+    """x snapped to `levels` evenly spaced values over [lo, hi], so that objects share a few colours and can be
+    drawn in one OpenCV call per colour."""
+    step = (hi - lo) / max(levels - 1, 1)
+    return lo + np.clip(np.round((x - lo) / step), 0, levels - 1) * step
+
+
+def _dabs(img: np.ndarray, p1_px: np.ndarray, p2_px: np.ndarray, thickness_px: np.ndarray,
+          colour: np.ndarray) -> None:
+    """Antialiased strokes from p1 to p2 (N×2 tile pixels; p1 = p2 draws a round dot of that diameter), grouped
+    by colour and thickness: one cv2.polylines call per group instead of one call per object."""
+    if len(p1_px) == 0:
+        return
+    segs = np.stack([p1_px, p2_px], axis=1).astype(np.int32)
+    keys = np.concatenate([colour, thickness_px[:, None]], axis=1)
+    uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+    inv = inv.reshape(-1)
+    order = np.argsort(inv, kind="stable")
+    bounds = np.searchsorted(inv[order], np.arange(len(uniq) + 1))
+    for k, key in enumerate(uniq):
+        idx = order[bounds[k]:bounds[k + 1]]
+        cv2.polylines(img, segs[idx], False, tuple(float(v) for v in key[:3]), max(1, int(key[3])), cv2.LINE_AA)
 
 
 class GroundRenderer:
@@ -144,13 +193,13 @@ class GroundRenderer:
         x0, y0 = tx * tile_m - TILE_PAD_PX * res, ty * tile_m - TILE_PAD_PX * res
         seed = self.field.seed
         shade = 1.0 + self.texture * (
-            0.55 * _value_noise(seed, x0, y0, n, res, p.lattice_coarse_m, 1)
-            + 0.30 * _value_noise(seed, x0, y0, n, res, p.lattice_fine_m, 2)
-            + 0.15 * _value_noise(seed, x0, y0, n, res, p.lattice_crumb_m, 3)
+            0.55 * _value_noise_fast(seed, x0, y0, n, res, p.lattice_coarse_m, 1)
+            + 0.30 * _value_noise_fast(seed, x0, y0, n, res, p.lattice_fine_m, 2)
+            + 0.15 * _value_noise_fast(seed, x0, y0, n, res, p.lattice_crumb_m, 3)
         )
         if look.soil_moisture > 0:
             # Moist patches: darker; wetness above a threshold of low-frequency noise, soft edges.
-            wet = np.clip(_value_noise(seed, x0, y0, n, res, p.lattice_moisture_m, 4) * 2.0, 0.0, 1.0)
+            wet = np.clip(_value_noise_fast(seed, x0, y0, n, res, p.lattice_moisture_m, 4) * 2.0, 0.0, 1.0)
             shade *= 1.0 - p.moisture_darkening * look.soil_moisture * wet
         img = shade[:, :, None] * self.soil_rgb[None, None, :]
         rng = self._objects_rng(tx, ty)
@@ -173,6 +222,7 @@ class GroundRenderer:
         tile_area = p.tile_m**2
         scale = 1.0 / p.resolution_m_per_px
         base = self.soil_rgb
+        origin = np.array([x0, y0])
         # Clods: a lit face towards the sun over a shaded one, so they read as lumps, not discs.
         sun = self.lighting.sun_vector()[:2]
         n_clods = rng.poisson(self.clod_density_per_m2 * tile_area)
@@ -181,24 +231,28 @@ class GroundRenderer:
         cr = rng.uniform(*p.clod_radius_m, n_clods)
         tone = rng.uniform(0.75, 1.15, n_clods)
         near = self._near_tile(cx, cy, x0, y0, p.clod_radius_m[1])
-        for x, y, r, t in zip(cx[near], cy[near], cr[near], tone[near]):
-            c = np.array([(x - x0) * scale, (y - y0) * scale])
-            rad = max(1, int(r * scale))
-            off = sun * rad * 0.35
-            cv2.circle(img, tuple(int(v) for v in c - off), rad, tuple(float(v) for v in base * t * 0.7), -1, cv2.LINE_AA)
-            cv2.circle(img, tuple(int(v) for v in c + off * 0.5), max(1, int(rad * 0.75)),
-                       tuple(float(v) for v in base * t * 1.15), -1, cv2.LINE_AA)
+        c = (np.stack([cx[near], cy[near]], axis=1) - origin) * scale
+        rad = np.maximum(1, (cr[near] * scale).astype(int))
+        off = sun[None, :] * rad[:, None] * 0.35
+        t = _quantise(tone[near], 0.75, 1.15, p.object_tone_levels)
+        _dabs(img, c - off, c - off, 2 * rad, t[:, None] * 0.7 * base[None, :])
+        _dabs(img, c + off * 0.5, c + off * 0.5, 2 * np.maximum(1, (rad * 0.75).astype(int)),
+              t[:, None] * 1.15 * base[None, :])
         n_stones = rng.poisson(look.stone_density_per_m2 * tile_area)
         sx = ox * p.tile_m + rng.uniform(0, p.tile_m, n_stones)
         sy = oy * p.tile_m + rng.uniform(0, p.tile_m, n_stones)
         sr = rng.uniform(*p.stone_radius_m, n_stones)
-        s_ang = rng.uniform(0, 180, n_stones)
+        s_ang = np.radians(rng.uniform(0, 180, n_stones))
         s_grey = rng.uniform(130, 230, n_stones)  # flint and limestone: pale and neutral, as in crdld's fields
         near = self._near_tile(sx, sy, x0, y0, p.stone_radius_m[1])
-        for x, y, r, a, g in zip(sx[near], sy[near], sr[near], s_ang[near], s_grey[near]):
-            c = (int((x - x0) * scale), int((y - y0) * scale))
-            axes = (max(1, int(r * scale)), max(1, int(r * scale * 0.65)))
-            cv2.ellipse(img, c, axes, float(a), 0, 360, (g, g * 0.98, g), -1, cv2.LINE_AA)
+        # A stone is a capsule 1 x 0.65 of its length: a thick short stroke, so all stones of a tone and
+        # thickness go in one OpenCV call.
+        c = (np.stack([sx[near], sy[near]], axis=1) - origin) * scale
+        r = np.maximum(1.0, sr[near] * scale)
+        thick = np.maximum(1, np.round(1.3 * r).astype(int))
+        half = (r - 0.5 * thick)[:, None] * np.stack([np.cos(s_ang[near]), np.sin(s_ang[near])], axis=1)
+        g = _quantise(s_grey[near], 130, 230, p.object_tone_levels)
+        _dabs(img, c - half, c + half, thick, g[:, None] * np.array([1.0, 0.98, 1.0])[None, :])
         self._draw_residue(img, rng, ox, oy, x0, y0)
 
     def _draw_residue(self, img: np.ndarray, rng: np.random.Generator, ox: int, oy: int, x0: float, y0: float) -> None:
@@ -219,22 +273,23 @@ class GroundRenderer:
         grey = rng.uniform(0.0, 1.0, n)  # weathered straw goes grey
         buried = rng.random(n) < p.residue_buried_fraction
         near = self._near_tile(sx, sy, x0, y0, hi)
-        soil_mean = float(self.soil_rgb.mean())
-        for x, y, ln, a, w, t, g, bur in zip(sx[near], sy[near], length[near], ang[near], width[near], tone[near],
-                                               grey[near], buried[near]):
-            col = self.residue_rgb * t
-            col = col + g * 0.5 * (col.mean() - col)
-            col = col + (bur * 0.35) * (soil_mean - col)
-            dx, dy = 0.5 * ln * math.cos(a), 0.5 * ln * math.sin(a)
-            p1 = np.array([x - dx - x0, y - dy - y0]) * scale
-            p2 = np.array([x + dx - x0, y + dy - y0]) * scale
-            colour = tuple(float(v) for v in col)
-            if bur:  # a buried straw shows in two pieces
-                mid1, mid2 = p1 + (p2 - p1) * 0.4, p1 + (p2 - p1) * 0.65
-                cv2.line(img, tuple(int(v) for v in p1), tuple(int(v) for v in mid1), colour, int(w), cv2.LINE_AA)
-                cv2.line(img, tuple(int(v) for v in mid2), tuple(int(v) for v in p2), colour, int(w), cv2.LINE_AA)
-            else:
-                cv2.line(img, tuple(int(v) for v in p1), tuple(int(v) for v in p2), colour, int(w), cv2.LINE_AA)
+        if not near.any():
+            return
+        t = _quantise(tone[near], 0.65, 1.2, p.object_tone_levels)[:, None]
+        g = _quantise(grey[near], 0.0, 1.0, p.object_tone_levels // 2)[:, None]
+        bur = buried[near]
+        col = self.residue_rgb[None, :] * t
+        col = col + g * 0.5 * (col.mean(axis=1, keepdims=True) - col)
+        col = col + (bur[:, None] * 0.35) * (float(self.soil_rgb.mean()) - col)
+        d = 0.5 * length[near][:, None] * np.stack([np.cos(ang[near]), np.sin(ang[near])], axis=1)
+        mid = np.stack([sx[near], sy[near]], axis=1)
+        p1, p2 = (mid - d - (x0, y0)) * scale, (mid + d - (x0, y0)) * scale
+        w = width[near]
+        # A buried straw shows in two pieces (0-40 % and 65-100 % of its length).
+        q1, q2 = p1 + (p2 - p1) * 0.4, p1 + (p2 - p1) * 0.65
+        whole = ~bur
+        _dabs(img, np.concatenate([p1[whole], p1[bur], q2[bur]]), np.concatenate([p2[whole], q1[bur], p2[bur]]),
+              np.concatenate([w[whole], w[bur], w[bur]]), np.concatenate([col[whole], col[bur], col[bur]]))
 
     def _make_tile_classic(self, tx: int, ty: int) -> np.ndarray:
         """The soil as main drew it before issue 16 (the closed-loop baselines were measured on it)."""
