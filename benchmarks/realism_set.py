@@ -24,15 +24,42 @@ import yaml
 
 CROPS = ("maize", "soybean", "sunflower", "sugar_beet")
 
+# A photo set's own appearance ranges (--profile), chosen from realism.py's statistics of the set's FIT half only
+# (even positions of the sorted file names; benchmarks/realism_diagnose.py against a set rendered with the default
+# ranges): each knob's range moved so the rendered median and spread approach the fit half's (docs/realism.md,
+# round i16d). The odd half is held out for reporting. Knobs not named here keep the default range of
+# agritwin.sim.appearance.KNOBS (drawn by the scenario's seed).
+PROFILES: dict[str, dict[str, tuple[float, float]]] = {
+    # Grey-violet to blue-grey soil (soil hue 104-160, saturation 9-56 from p10 to p90, red - blue -10..8),
+    # coarse and fine texture stronger than the defaults draw (soil brightness IQR 35 vs 25, block contrast 23 vs
+    # 16, gradient 86 vs 68), noisier (22 vs 18.5), leaves a wider range of hues. Second pass (a 22-frame set
+    # with white balance -0.14..0.03, defocus 0.4-1.0 px, read noise 4-8): red - blue -13.5 (too blue), sharpness
+    # 0.26, gradient 58, block contrast 15, noise 14 (the blur took the texture and the noise): white balance
+    # narrower, defocus back to the default, more clods and stones, more read noise.
+    "crdld": {"soil_warmth": (-0.4, 0.15), "white_balance_shift": (-0.06, 0.02), "soil_texture": (0.15, 0.4),
+              "soil_grain_std": (28.0, 48.0), "soil_moisture": (0.0, 1.0), "clod_density_per_m2": (300.0, 1500.0),
+              "stone_density_per_m2": (40.0, 200.0), "read_noise_std": (6.0, 11.0), "leaf_texture": (12.0, 24.0),
+              "plant_hue_deg": (76.0, 116.0)},
+    # Warm brown, brighter soil (soil brightness 143 vs 126, red-blue 19-47), saturated leaves (plant saturation
+    # 92 vs 64), sharper and noisier frames (sharpness 0.49 vs 0.36, noise 24 vs 18).
+    "crbd": {"soil_warmth": (0.5, 1.4), "soil_value": (120.0, 170.0), "plant_saturation": (0.32, 0.55),
+             "white_balance_shift": (-0.04, 0.06), "read_noise_std": (4.5, 8.0), "leaf_texture": (10.0, 22.0),
+             "defocus_sigma_px": (0.05, 0.4)},
+}
 
-def scenario_variants(n: int, seed: int, soil_warmth: tuple[float, float] | None = None) -> list[dict]:
+
+def scenario_variants(n: int, seed: int, soil_warmth: tuple[float, float] | None = None, *,
+                      profile: str | None = None, min_growth: float = 0.5) -> list[dict]:
     rng = np.random.default_rng(seed)
-    # A photo set's own soil range, drawn per scenario from a stream of its own (the other variations stay put).
+    # A photo set's own ranges, drawn per scenario from a stream of their own (the other variations stay put).
     soil_rng = np.random.default_rng([seed, 0x5011])
+    ranges = dict(PROFILES[profile]) if profile else {}
+    if soil_warmth is not None:
+        ranges["soil_warmth"] = soil_warmth
     out = []
     for k in range(n):
-        growth = float(rng.uniform(0.5, 1.0))  # share of the largest plant size: emergence .. near canopy closure
-        appearance = {} if soil_warmth is None else {"soil_warmth": round(float(soil_rng.uniform(*soil_warmth)), 3)}
+        growth = float(rng.uniform(min_growth, 1.0))  # share of the largest plant size: emergence .. canopy closure
+        appearance = {name: round(float(soil_rng.uniform(*r)), 3) for name, r in ranges.items()}
         out.append({
             "name": f"realism{k:02d}",
             "seed": int(rng.integers(0, 2**31)),
@@ -60,11 +87,16 @@ def main(argv=None) -> int:
     ap.add_argument("--soil-warmth", type=float, nargs=2, metavar=("LO", "HI"),
                     help="draw each scenario's soil_warmth from this range (a photo set's soils) instead of the "
                          "default range")
+    ap.add_argument("--profile", choices=sorted(PROFILES),
+                    help="draw the knobs of this photo set's profile from its ranges (fitted on its even half)")
+    ap.add_argument("--min-growth", type=float, default=0.5,
+                    help="smallest plant size as a share of the largest (default 0.5)")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     fields = Path(__file__).resolve().parents[1] / "assets" / "fields"
     with tempfile.TemporaryDirectory() as tmp:
-        for sc in scenario_variants(args.scenarios, args.seed, args.soil_warmth):
+        for sc in scenario_variants(args.scenarios, args.seed, args.soil_warmth, profile=args.profile,
+                                    min_growth=args.min_growth):
             sc["field"]["file"] = str(fields / sc["field"]["file"])
             path = Path(tmp) / f"{sc['name']}.yaml"
             path.write_text(yaml.safe_dump(sc, sort_keys=False))

@@ -50,6 +50,11 @@ KNOBS: dict[str, tuple[float, float, tuple[float, float], str]] = {
                                       "smoother, darker soil with tread marks); 0: none"),
     "rolling_shutter_ms": (0, 60, (0.0, 30.0), "sensor readout time top to bottom (rolling shutter skews "
                                                "moving scenes); 0: global shutter"),
+    # Added by i16d, last for the same reason. Real cameras' auto white balance misses: crdld's photos range
+    # from blue-grey to violet soil under one sky (realism.py's soil hue and saturation spread, fit half).
+    "white_balance_shift": (-0.5, 0.5, (-0.12, 0.06), "error of the camera's white balance: red gain 1 + s, "
+                                                       "blue gain 1 - s at equal brightness (negative: a cold, "
+                                                       "blue cast; positive: warm)"),
 }
 
 
@@ -82,6 +87,7 @@ class AppearanceSpec(StrictModel):
     overcast: float | None = None
     tyre_tracks: float | None = None
     rolling_shutter_ms: float | None = None
+    white_balance_shift: float | None = None
 
 
 # Bounds and descriptions live once, in KNOBS; pydantic gets them field by field here.
@@ -120,6 +126,7 @@ class Appearance:
     overcast: float
     tyre_tracks: float
     rolling_shutter_ms: float
+    white_balance_shift: float = 0.0
     seed: int = 0
 
     # Chromaticity of soil (channel / mean) at the two ends of soil_warmth, from the photos' soil medians: grey

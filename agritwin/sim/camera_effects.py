@@ -30,6 +30,7 @@ class CameraEffects:
     vignetting: float = 0.0  # share of brightness lost in the corners (cos⁴-like radial fall-off)
     jpeg_quality: int = 100  # 100: no compression
     rolling_shutter_ms: float = 0.0  # readout time, top row to bottom row; 0: global shutter
+    white_balance_shift: float = 0.0  # red gain 1 + s, blue 1 - s (normalised to keep the luma)
     # A pose change faster than this between frames is a jump (a new scene), not motion.
     max_speed_mps: float = 3.0
     min_blur_px: float = 0.5  # motion shorter than this is not worth a filter pass
@@ -38,7 +39,18 @@ class CameraEffects:
 def effects_from_appearance(look) -> CameraEffects:
     return CameraEffects(shot_noise_gain=look.shot_noise_gain, defocus_sigma_px=look.defocus_sigma_px,
                          exposure_time_ms=look.exposure_time_ms, vignetting=look.vignetting,
-                         jpeg_quality=int(round(look.jpeg_quality)), rolling_shutter_ms=look.rolling_shutter_ms)
+                         jpeg_quality=int(round(look.jpeg_quality)), rolling_shutter_ms=look.rolling_shutter_ms,
+                         white_balance_shift=look.white_balance_shift)
+
+
+# Rec. 601 luma weights (R, G, B): white balance moves the colour, not the brightness auto-exposure aimed at.
+LUMA_RGB = (0.299, 0.587, 0.114)
+
+
+def white_balance_gains(shift: float) -> np.ndarray:
+    """Per-channel gains of a white balance off by `shift` (red 1 + s, blue 1 - s), scaled to luma 1."""
+    g = np.array([1.0 + shift, 1.0, 1.0 - shift], dtype=np.float32)
+    return g / float(np.dot(LUMA_RGB, g))
 
 
 def vignetting_map(model: CameraModel, strength: float) -> np.ndarray:
@@ -76,10 +88,14 @@ class EffectsState:
         self.rng = rng
         self._vig = None
         if effects.vignetting > 0:
-            self._vig = np.repeat(vignetting_map(model, effects.vignetting), 3, axis=2)
+            # As uint8 (gain × 255): OpenCV's integer multiply with a scale is several times cheaper than a
+            # uint8 × float32 one, and 1/255 steps of gain are below the noise.
+            vig = np.repeat(vignetting_map(model, effects.vignetting), 3, axis=2)
+            self._vig = np.clip(vig * 255.0 + 0.5, 0, 255).astype(np.uint8)
         self._maps = distortion_maps(model)
         self._bank: np.ndarray | None = None
         self._levels = np.arange(256, dtype=np.float32)
+        self._wb = white_balance_gains(effects.white_balance_shift)
 
     def _noise(self, h: int, w: int) -> np.ndarray:
         if self._bank is None:
@@ -95,7 +111,7 @@ class EffectsState:
         e = self.effects
         out = img
         if self._vig is not None:
-            out = cv2.multiply(out, self._vig, dtype=cv2.CV_8U)
+            out = cv2.multiply(out, self._vig, scale=1.0 / 255.0)
         if self._maps is not None:
             out = cv2.remap(out, self._maps[0], self._maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         if e.rolling_shutter_ms > 0:
@@ -106,7 +122,7 @@ class EffectsState:
         if e.defocus_sigma_px > 0.05:
             out = cv2.GaussianBlur(out, (0, 0), e.defocus_sigma_px)
         # Exposure: one table per channel maps scene level to the sensor's clipped level.
-        gain = np.asarray(gain_rgb, dtype=np.float32)
+        gain = np.asarray(gain_rgb, dtype=np.float32) * self._wb
         lut = np.clip(self._levels[:, None] * gain[None, :] + 0.5, 0, 255).astype(np.uint8)
         out = cv2.LUT(np.ascontiguousarray(out), lut.reshape(256, 1, 3))
         if read_noise_std > 0 or e.shot_noise_gain > 0:

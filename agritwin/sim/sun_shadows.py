@@ -26,6 +26,7 @@ class SunShadowParams:
     size_px: int = 160  # the sun's view, square; a few cm per pixel over a near camera footprint
     distance_m: float = 200.0  # the sun camera's distance: rays parallel within a fraction of a degree
     depth_span_m: float = 8.0  # near/far planes this far either side of the ground point aimed at
+    background_depth: float = 0.9999  # normalised depth at and beyond which the sun's view saw nothing
     margin_m: float = 0.5  # sun view's reach beyond the footprint (casters just outside the frame)
     max_extent_m: float = 12.0  # the sun view never covers more than this (the far footprint of a tilted camera)
     blocked_share: float = 0.75  # share of the direct light a plant or robot blocks (leaves let some through)
@@ -71,12 +72,14 @@ def sun_view(lighting: LightingSpec, footprint_xy: np.ndarray, *, params: SunSha
 def render_sun_view(client: int, sv: SunView, *, params: SunShadowParams) -> tuple[np.ndarray, np.ndarray]:
     """The sun's view: (silhouette mask uint8 0/255, depth along the ray in metres), each size_px square."""
     n = params.size_px
-    _, _, _, depth, seg = p.getCameraImage(n, n, viewMatrix=sv.view, projectionMatrix=sv.proj, shadow=0,
-                                           renderer=p.ER_TINY_RENDERER, physicsClientId=client)
-    seg = np.asarray(seg).reshape(n, n)
+    # No segmentation buffer (TinyRenderer skips a pass): a silhouette is wherever something is nearer than the
+    # far plane, which the ground (drawn without PyBullet) never is.
+    _, _, _, depth, _ = p.getCameraImage(n, n, viewMatrix=sv.view, projectionMatrix=sv.proj, shadow=0,
+                                         renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
+                                         physicsClientId=client)
     d = np.asarray(depth, dtype=np.float32).reshape(n, n)
     z = sv.far_m * sv.near_m / (sv.far_m - (sv.far_m - sv.near_m) * d)
-    mask = ((seg >= 0).astype(np.uint8)) * np.uint8(255)
+    mask = ((d < params.background_depth).astype(np.uint8)) * np.uint8(255)
     return mask, z.astype(np.float32)
 
 
@@ -129,4 +132,4 @@ def shade_frame(out: np.ndarray, objects_mask: np.ndarray, frame_depth_m: np.nda
     soft = cv2.GaussianBlur(ground, (0, 0), params.penumbra_sigma_px)
     # Light kept per pixel as 0-255, applied to the three channels in one saturating uint8 multiply.
     kept = cv2.convertScaleAbs(soft, alpha=-share, beta=255.0)
-    out[:] = cv2.multiply(out, cv2.merge([kept, kept, kept]), scale=1.0 / 255.0)
+    cv2.multiply(out, cv2.merge([kept, kept, kept]), dst=out, scale=1.0 / 255.0)

@@ -119,3 +119,42 @@ def test_the_realistic_look_is_opt_in(tmp_path):
         frames[look] = cv2.imread(str(out))
     assert frames["scenario"].shape == frames["realistic"].shape
     assert np.abs(frames["scenario"].astype(int) - frames["realistic"].astype(int)).mean() > 5
+
+
+def test_white_balance_moves_colour_not_brightness():
+    from agritwin.sim.camera_effects import LUMA_RGB, white_balance_gains
+
+    assert np.allclose(white_balance_gains(0.0), 1.0)
+    cold, warm = white_balance_gains(-0.1), white_balance_gains(0.1)
+    assert cold[2] > cold[0] and warm[0] > warm[2]
+    for g in (cold, warm):
+        assert abs(float(np.dot(LUMA_RGB, g)) - 1.0) < 1e-6
+    grey = np.full((300, 400, 3), 120, np.uint8)
+    out = _apply(CameraEffects(white_balance_shift=-0.1), grey).astype(float).mean(axis=(0, 1))
+    assert out[2] > out[0] + 15  # a cold cast: blue above red
+
+
+def test_fast_soil_noise_is_the_classic_noise():
+    from agritwin.sim.ground import _value_noise, _value_noise_fast
+
+    for lattice_m in (0.016, 0.1, 0.5, 1.6):
+        for x0, y0 in ((-0.004, -0.004), (3.996, -6.004)):
+            a = _value_noise(7, x0, y0, 300, 0.004, lattice_m, 3)
+            b = _value_noise_fast(7, x0, y0, 300, 0.004, lattice_m, 3)
+            assert np.abs(a - b).max() < 1e-5
+
+
+def test_soil_tiles_are_deterministic_and_seamless_enough():
+    from agritwin.scenario import load_field_spec
+    from agritwin.sim.field import build_field
+    from agritwin.sim.ground import GroundRenderer
+    from agritwin.sim.lighting import LightingSpec
+
+    spec = load_field_spec("assets/fields/demo-6rows.yaml", {"soil": {"residue_fraction": 0.2}})
+    field = build_field(spec, rng=np.random.default_rng(0), seed=0)
+    look = draw_appearance(AppearanceSpec(stone_density_per_m2=100, clod_density_per_m2=800), 3)
+    tiles = [GroundRenderer(field, LightingSpec(), look)._make_tile(2, 1) for _ in range(2)]
+    assert np.array_equal(tiles[0], tiles[1])
+    right = GroundRenderer(field, LightingSpec(), look)._make_tile(3, 1)
+    # Neighbouring tiles overlap by two pixels (the pad): objects drawn across the border match there.
+    assert np.abs(tiles[0][:, -2:].astype(int) - right[:, :2].astype(int)).mean() < 12
