@@ -41,13 +41,10 @@ PROFILES: dict[str, dict[str, tuple[float, float]]] = {
               "stone_density_per_m2": (40.0, 200.0), "read_noise_std": (6.0, 11.0), "leaf_texture": (12.0, 24.0),
               "plant_hue_deg": (76.0, 116.0)},
     # Warm brown, brighter soil (soil brightness 143 vs 126, red-blue 19-47), saturated leaves (plant saturation
-    # 92 vs 64), sharper and noisier frames (sharpness 0.49 vs 0.36, noise 24 vs 18). Second pass (a 40-frame set
-    # of the first ranges, fit half: 0.856 / 0.78 / 0.57): soil hue 20 vs 23.5 (too red), sharpness 0.38 vs 0.49,
-    # leaves too dark (value 120 vs 134), soil 134 vs 143, red - blue spread twice the real one: less warm white
-    # balance, less blur, brighter leaves and soil, a narrower warmth range.
-    "crbd": {"soil_warmth": (0.65, 1.3), "soil_value": (130.0, 175.0), "plant_saturation": (0.32, 0.55),
-             "plant_value": (0.48, 0.70), "white_balance_shift": (-0.06, 0.02), "read_noise_std": (4.5, 8.0),
-             "leaf_texture": (10.0, 22.0), "defocus_sigma_px": (0.0, 0.2)},
+    # 92 vs 64), sharper and noisier frames (sharpness 0.49 vs 0.36, noise 24 vs 18).
+    "crbd": {"soil_warmth": (0.5, 1.4), "soil_value": (120.0, 170.0), "plant_saturation": (0.32, 0.55),
+             "white_balance_shift": (-0.04, 0.06), "read_noise_std": (4.5, 8.0), "leaf_texture": (10.0, 22.0),
+             "defocus_sigma_px": (0.05, 0.4)},
 }
 
 
