@@ -8,7 +8,11 @@ The scenario variations are drawn from a fixed generator (--seed), so the set is
 an appearance knob unless --soil-warmth is given: each scenario has an empty `appearance: {}` (the realistic look,
 opt-in since the classic look stays the default for closed-loop runs), so what the frames look like is what that
 look draws from the seed. With --soil-warmth LO HI each scenario's soil warmth is drawn from that range (a photo
-set's own soils: grey loam for crdld, warm brown for crbd), every other knob still by the seed.
+set's own soils: grey loam for crdld, warm brown for crbd), every other knob still by the seed. With --profile
+crdld|crbd the knobs of that photo set's profile (PROFILES, chosen on the set's even half) are drawn from its
+ranges and written into each scenario's `appearance:`; the rest still by the seed. Round i16d's sets:
+
+    python benchmarks/realism_set.py --out /tmp/i16d/v2_crdld --scenarios 20 --frames 2 --profile crdld --min-growth 0.25
 """
 
 from __future__ import annotations
