@@ -40,9 +40,9 @@ def main() -> int:
                               interpolation=cv2.INTER_AREA) for p in paths]
     methods = {"grid (default)": RowParams(), "paper": replace(RowParams(), method="paper"),
                "pencil (FIELD_PARAMS)": FIELD_PARAMS,
-               # Round 2's field setting, to show what round 3's Tukey weights in a wider band cost.
-               "pencil (round 2)": replace(FIELD_PARAMS, pencil=replace(FIELD_PARAMS.pencil, band_frac=0.2,
-                                                                        own_tukey=False)),
+               # The detector alone: FIELD_PARAMS' calibrated confidence without its stability re-detections.
+               "pencil (no stability)": replace(FIELD_PARAMS, confidence=replace(FIELD_PARAMS.confidence,
+                                                                                 perturbations=())),
                # Round 3: the box-blur shrink alone (the same setting otherwise).
                "pencil (box_linear)": replace(FIELD_PARAMS, pencil=replace(FIELD_PARAMS.pencil, shrink="box_linear")),
                "auto": replace(FIELD_PARAMS, method="auto")}
@@ -59,7 +59,7 @@ def main() -> int:
     base = np.median(times["grid (default)"])
     print(f"{len(frames)} frames {WIDTH_PX}×{HEIGHT_PX}, {args.frames} calls each, 1 OpenCV thread")
     for name, t in times.items():
-        print(f"  {name:22s} median {1e3 * np.median(t):.2f} ms   ×{np.median(t) / base:.2f} of grid")
+        print(f"  {name:24s} median {1e3 * np.median(t):.2f} ms   ×{np.median(t) / base:.2f} of grid")
     return 0
 
 

@@ -176,20 +176,52 @@ def shrink_frame(rgb: np.ndarray, size: tuple[int, int], *, method: str) -> np.n
     raise ValueError(f"pencil shrink must be 'area' or 'box_linear', got {method!r}")
 
 
-def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | None = None) -> Pencil | None:
-    """The row pencil of an H×W×3 uint8 frame, or None when there is no lattice (no plants, no rows)."""
+# The fields of PencilParams that the frame → mask → pencil → comb stages read; the others (FIT_FIELDS) act only
+# after the comb. Re-detections of one frame that differ only in FIT_FIELDS share the first stages (`cache`).
+SHRINK_FIELDS = ("work_width_px", "shrink")
+MASK_FIELDS = SHRINK_FIELDS + ("index", "threshold", "min_index", "chroma_floor_grey", "min_bend_pixels")
+SEARCH_FIELDS = MASK_FIELDS + ("region_frac", "n_slant", "slant_max", "n_converge", "converge_max", "max_vp_frac",
+                               "fine_steps", "slant_penalty", "spacing_min_frac", "spacing_max_frac",
+                               "min_coverage_frac")
+FIT_FIELDS = ("band_frac", "fit_region_frac", "refine_rounds", "shared_bend", "own_degree", "own_prior_weight",
+              "own_region_frac", "own_depth_power", "own_tukey", "own_band_frac", "lattice_depth_power",
+              "support_bands")
+
+
+def _key(stage: str, params: PencilParams, fields: tuple[str, ...], *extra) -> tuple:
+    return (stage,) + tuple(getattr(params, f) for f in fields) + extra
+
+
+def _cached(cache: dict | None, key: tuple, compute):
+    if cache is None:
+        return compute()
+    if key not in cache:
+        cache[key] = compute()
+    return cache[key]
+
+
+def _mask_pixels(rgb: np.ndarray, params: PencilParams, cache: dict | None):
+    """The shrunk frame's vegetation mask and its pixels (x, u above the bottom row), or None: too few pixels."""
     height, width = rgb.shape[:2]
     ws = max(8, min(width, params.work_width_px))
-    scale = width / ws
-    hs = max(8, int(round(height / scale)))
-    small = shrink_frame(rgb, (ws, hs), method=params.shrink)
+    hs = max(8, int(round(height / (width / ws))))
+    small = _cached(cache, _key("shrink", params, SHRINK_FIELDS),
+                    lambda: shrink_frame(rgb, (ws, hs), method=params.shrink))
     mask = vegetation_mask(small, params=params)
     ys, xs = np.nonzero(mask)
-    cover = float(len(xs)) / (ws * hs)
     if len(xs) < params.min_bend_pixels:
         return None
-    u = (hs - 1 - ys).astype(np.float64)
-    x = xs.astype(np.float64)
+    return mask, xs.astype(np.float64), (hs - 1 - ys).astype(np.float64)
+
+
+def _search(rgb: np.ndarray, params: PencilParams, prior: RowPrior | None, cache: dict | None):
+    """The stages up to the comb: (mask, x, u, slant, convergence, spacing, phase, contrast, own_b), or None."""
+    pixels = _cached(cache, _key("mask", params, MASK_FIELDS), lambda: _mask_pixels(rgb, params, cache))
+    if pixels is None:
+        return None
+    mask, x, u = pixels
+    hs, ws = mask.shape
+    scale = rgb.shape[1] / ws
     cx = (ws - 1) / 2.0
     u_region = params.region_frac * (hs - 1)
     slants = np.linspace(-params.slant_max, params.slant_max, params.n_slant)
@@ -217,7 +249,24 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
     lattice = best_lattice(share, float(ws), spacing_lo, spacing_hi, own_b)
     if lattice is None:
         return None
-    spacing, phase, contrast = lattice
+    return (mask, x, u, a, g) + tuple(lattice) + (own_b,)
+
+
+def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | None = None,
+                  cache: dict | None = None) -> Pencil | None:
+    """The row pencil of an H×W×3 uint8 frame, or None when there is no lattice (no plants, no rows).
+    cache: a dict kept for re-detections of this same frame (the stages before the comb are shared by settings
+    that agree on their fields), or None."""
+    height, width = rgb.shape[:2]
+    found = _cached(cache, _key("search", params, SEARCH_FIELDS, prior), lambda: _search(rgb, params, prior, cache))
+    if found is None:
+        return None
+    mask, x, u, a, g, spacing, phase, contrast, own_b = found
+    hs, ws = mask.shape
+    scale = width / ws
+    cx = (ws - 1) / 2.0
+    u_region = params.region_frac * (hs - 1)
+    cover = float(len(x)) / (ws * hs)
     # The lattice as the linear model x_k(u) = A + k·B + u·(C + k·D) + E·u², refined through the pixels.
     model0 = np.array([phase, spacing, a + g * cx - g * phase, -g * spacing, 0.0])
     u_top = min(float(hs - 1), params.max_vp_frac / g if g > 0 else float(hs - 1))

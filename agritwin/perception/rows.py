@@ -152,35 +152,54 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
     spacing (`pencil.prior_from_camera`), so its own row is looked for where rows must be (pencil method only)."""
     p = params or _DEFAULT_PARAMS
     rgb = _check_rgb(rgb)
-    if p.method == "pencil":
-        det = _pencil_rows(rgb, p, prior)
-    elif p.method in ("grid", "paper"):
-        det = _strip_rows(rgb, p)
-    elif p.method == "auto":
-        # Both detectors; the pencil's answer when its lattice holds clearly more contrast on its own mask.
-        exg = excess_green(rgb)
-        pencil = _pencil_rows(rgb, p, prior, exg=exg)
-        if p.confidence.grid is not None:
-            # Each detection by its own calibrated confidence (row_fallback.py), the grid as method "grid" has it.
-            return row_fallback.choose(rgb, pencil, _strip_rows(rgb, replace(p, method="grid"), exg=exg), p,
-                                       detect_rows)
-        grid = _strip_rows(rgb, p, exg=exg)
-        det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
-        det = replace(det, agreement=center_agreement(grid, pencil))
-    else:
-        raise ValueError(f"RowParams.method must be 'auto', 'pencil', 'grid' or 'paper', got {p.method!r}")
+    # Stage results of this frame, shared by the re-detections of the confidence's stability feature (the
+    # pencil's shrunk frame, mask and search, the full frame's excess green), so a perturbation pays only for
+    # the stages it changes.
+    cache: dict = {}
+
+    def again(rgb2: np.ndarray, p2: RowParams) -> RowDetection:
+        return _detect(rgb2, p2, None, cache if rgb2 is rgb else None)
+
+    if p.method == "auto" and p.confidence.grid is not None:
+        # Each detection by its own calibrated confidence (row_fallback.py), the grid as method "grid" has it.
+        pencil = _pencil_rows(rgb, p, prior, cache)
+        grid = _strip_rows(rgb, replace(p, method="grid"), exg=_exg(rgb, cache))
+        return row_fallback.choose(rgb, pencil, grid, p, again)
+    det = _detect(rgb, p, prior, cache)
     if any(p.confidence.weights):
-        det = row_fallback.scored(rgb, det, p, detect_rows, p.confidence)
+        det = row_fallback.scored(rgb, det, p, again, p.confidence)
     return det
 
 
-def _pencil_rows(rgb: np.ndarray, p: RowParams, prior: RowPrior | None, *,
-                 exg: np.ndarray | None = None) -> RowDetection:
+def _exg(rgb: np.ndarray, cache: dict | None) -> np.ndarray:
+    if cache is None:
+        return excess_green(rgb)
+    if "exg" not in cache:
+        cache["exg"] = excess_green(rgb)
+    return cache["exg"]
+
+
+def _detect(rgb: np.ndarray, p: RowParams, prior: RowPrior | None, cache: dict | None) -> RowDetection:
+    """One detection without its calibrated confidence; cache: stage results of this same frame, or None."""
+    if p.method == "pencil":
+        return _pencil_rows(rgb, p, prior, cache)
+    if p.method in ("grid", "paper"):
+        return _strip_rows(rgb, p, exg=_exg(rgb, cache))
+    if p.method == "auto":
+        # Both detectors; the pencil's answer when its lattice holds clearly more contrast on its own mask.
+        pencil = _pencil_rows(rgb, p, prior, cache)
+        grid = _strip_rows(rgb, p, exg=_exg(rgb, cache))
+        det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
+        return replace(det, agreement=center_agreement(grid, pencil))
+    raise ValueError(f"RowParams.method must be 'auto', 'pencil', 'grid' or 'paper', got {p.method!r}")
+
+
+def _pencil_rows(rgb: np.ndarray, p: RowParams, prior: RowPrior | None, cache: dict | None) -> RowDetection:
     height, width = rgb.shape[:2]
-    exg = excess_green(rgb) if exg is None else exg
+    exg = _exg(rgb, cache)
     bounds = np.array([0, height], np.int64)
     empty = LocalizationPoints(np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.zeros(0))
-    pencil = detect_pencil(rgb, params=p.pencil, prior=prior)
+    pencil = detect_pencil(rgb, params=p.pencil, prior=prior, cache=cache)
     if pencil is None:
         return RowDetection([], None, 0.0, width, height, bounds, empty, exg)
     rows = []

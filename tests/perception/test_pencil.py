@@ -179,3 +179,31 @@ def test_box_linear_shrink_is_close_to_the_area_average():
     assert np.mean(np.abs(fast - area)) < 3.0
     with pytest.raises(ValueError, match="shrink"):
         shrink_frame(img, size, method="nearest")
+
+
+def test_stage_fields_cover_every_pencil_param():
+    """A new PencilParams field must say which stage reads it, or re-detections would share a stale search."""
+    from dataclasses import fields
+
+    from agritwin.perception.pencil import FIT_FIELDS, SEARCH_FIELDS
+
+    names = {f.name for f in fields(PencilParams)}
+    assert set(SEARCH_FIELDS) | set(FIT_FIELDS) == names
+    assert not set(SEARCH_FIELDS) & set(FIT_FIELDS)
+
+
+def test_shared_stage_cache_gives_the_same_pencils():
+    from dataclasses import replace
+
+    from agritwin.perception.pencil import detect_pencil
+
+    img = _shadow(render(ROWS, rng=np.random.default_rng(5)), None)
+    base = PencilParams(index="exg", own_tukey=True, band_frac=0.3, slant_penalty=1.0)
+    settings = [base, replace(base, band_frac=0.15), replace(base, index="nexg"), replace(base, own_degree=2), base]
+    cache: dict = {}
+    for s in settings:
+        shared, alone = detect_pencil(img, params=s, cache=cache), detect_pencil(img, params=s)
+        np.testing.assert_array_equal(shared.rows_u, alone.rows_u)
+        np.testing.assert_array_equal(shared.model, alone.model)
+        assert (shared.center, shared.support, shared.contrast) == (alone.center, alone.support, alone.contrast)
+    assert sum(k[0] == "search" for k in cache) == 2  # exg and nexg: the band and degree changes reused a search
