@@ -94,7 +94,8 @@ def confidence_features(det, *, stability: float = 0.0) -> np.ndarray:
     if len(x_bottom) > 1 and np.ptp(x_bottom) > 1.0:
         # Rows through one vanishing point v above the bottom have dx/dy = (x_bottom − x_vp) / v: the slope's
         # change across the frame is 1 / v, and height / v says how far up the frame they meet.
-        converge = float(np.polyfit(x_bottom, slopes, 1)[0]) * det.height_px
+        xc = x_bottom - x_bottom.mean()
+        converge = float(np.dot(xc, slopes - slopes.mean()) / np.dot(xc, xc)) * det.height_px
     return np.array([det.support, det.contrast, det.cover, min(len(det.rows), MAX_ROWS_FEATURE) / MAX_ROWS_FEATURE,
                      min(off, 1.0), det.agreement, min(abs(float(slopes[c])), MAX_LEAN),
                      float(np.clip(converge, *CONVERGE_RANGE)), float(stability)])

@@ -74,30 +74,41 @@ PERTURBATIONS: dict[str, Callable] = {
 }
 
 
+def _slope(y: np.ndarray, x: np.ndarray) -> float:
+    """dx/dy of the least-squares line through (y, x) (np.polyfit's degree-1 slope, without its overhead)."""
+    yc = y - y.mean()
+    return float(np.dot(yc, x - x.mean()) / np.dot(yc, yc))
+
+
 def _centre_line(det, y: np.ndarray):
-    """The centre row's columns at heights y, and the bottom row spacing (the frame width with one row)."""
+    """The centre row's columns at heights y, its slope there, and the bottom row spacing (the frame width with
+    one row)."""
     xs = np.asarray(det.center.x_at(y), float)
     bottom = [r.x_at(det.height_px - 1.0) for r in det.rows]
     spacing = float(np.median(np.diff(bottom))) if len(bottom) > 1 else float(det.width_px)
-    return xs, max(spacing, 1.0)
+    return xs, _slope(y, xs), max(spacing, 1.0)
 
 
-def agrees(det, other, *, y: np.ndarray, xmap=None, ymap=None, params: StabilityParams = StabilityParams()) -> bool:
-    """Whether `other` (a detection of a perturbed frame; xmap / ymap map its columns back and the frame's heights
-    into it) has a row on det's centre row."""
-    if det.center is None or other.center is None:
+def _agrees_with(line, other, y: np.ndarray, xmap, ymap, params: StabilityParams) -> bool:
+    if other.center is None:
         return False
-    x0, spacing = _centre_line(det, y)
+    x0, slope0, spacing = line
     yy = y if ymap is None else ymap(y)
     xs = np.stack([np.asarray(r.x_at(yy), float) for r in other.rows])
     if xmap is not None:
         xs = xmap(xs)
     dev = np.mean(np.abs(xs - x0[None]), axis=1)
     j = int(np.argmin(dev))
-    slope0 = np.polyfit(y, x0, 1)[0]
-    slope1 = np.polyfit(y, xs[j], 1)[0]
-    angle = abs(np.degrees(np.arctan(slope0) - np.arctan(slope1)))
+    angle = abs(np.degrees(np.arctan(slope0) - np.arctan(_slope(y, xs[j]))))
     return bool(dev[j] <= params.max_offset_spacing_frac * spacing and angle <= params.max_angle_deg)
+
+
+def agrees(det, other, *, y: np.ndarray, xmap=None, ymap=None, params: StabilityParams = StabilityParams()) -> bool:
+    """Whether `other` (a detection of a perturbed frame; xmap / ymap map its columns back and the frame's heights
+    into it) has a row on det's centre row."""
+    if det.center is None:
+        return False
+    return _agrees_with(_centre_line(det, y), other, y, xmap, ymap, params)
 
 
 def stability(rgb: np.ndarray, det, row_params, detect: Callable, *, names: tuple[str, ...],
@@ -111,11 +122,12 @@ def stability(rgb: np.ndarray, det, row_params, detect: Callable, *, names: tupl
         raise ValueError(f"unknown stability perturbation(s) {', '.join(unknown)} (have: {', '.join(PERTURBATIONS)})")
     h = det.height_px
     y = np.linspace(h - 1.0, (1.0 - params.region_frac) * (h - 1.0), params.n_samples)
+    line = _centre_line(det, y)
     base = replace(row_params, confidence=ConfidenceParams())
     votes = 0
     for name in names:
         rgb2, p2, xmap, ymap = PERTURBATIONS[name](rgb, base, params)
-        votes += agrees(det, detect(rgb2, p2), y=y, xmap=xmap, ymap=ymap, params=params)
+        votes += _agrees_with(line, detect(rgb2, p2), y, xmap, ymap, params)
     return votes / len(names)
 
 

@@ -62,7 +62,12 @@ def eval_curve(coeffs: np.ndarray, y, y_range_px: tuple[float, float]):
     """x(y) of a row: the polynomial inside the fitted y range, its end tangents outside (no wild extrapolation).
     Value and slope by one Horner pass (np.polyval + np.polyder cost more than the arithmetic)."""
     lo, hi = y_range_px
-    if np.ndim(y) == 0:
+    # np.ndim costs more than the arithmetic on the many scalar calls; lists and tuples are arrays.
+    if isinstance(y, np.ndarray):
+        scalar = y.ndim == 0
+    else:
+        scalar = not isinstance(y, (list, tuple))
+    if scalar:
         yf = float(y)
         inside = min(max(yf, lo), hi)
     else:
