@@ -227,6 +227,12 @@ def candidates() -> dict[str, RowParams]:
     })
     for name, pp in variants.items():
         out[name] = replace(base, method="pencil", pencil=pp)
+    # Round 4 (i14e): the detection most of its re-detections agree with (row_fallback.consensus), on r3-tk-b0.3.
+    field3 = out["r3-tk-b0.3"]
+    for name, names in (("r4-cons-idx", ("nexg", "exgr")), ("r4-cons-4", ("exgr", "band0.15", "nexg", "paper")),
+                        ("r4-cons-6", ("exgr", "band0.15", "nexg", "paper", "slant0", "region0.5")),
+                        ("r4-cons-3", ("exgr", "band0.15", "nexg"))):
+        out[name] = replace(field3, consensus=names)
     out["grid-norepair"] = replace(base, grid=replace(base.grid, profile_below_contrast=-1.0))
     field_pencil = replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=2.0,
                            lattice_depth_power=1.0)

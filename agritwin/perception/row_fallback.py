@@ -123,12 +123,38 @@ def stability(rgb: np.ndarray, det, row_params, detect: Callable, *, names: tupl
     h = det.height_px
     y = np.linspace(h - 1.0, (1.0 - params.region_frac) * (h - 1.0), params.n_samples)
     line = _centre_line(det, y)
-    base = replace(row_params, confidence=ConfidenceParams())
+    base = replace(row_params, confidence=ConfidenceParams(), consensus=())
     votes = 0
     for name in names:
         rgb2, p2, xmap, ymap = PERTURBATIONS[name](rgb, base, params)
         votes += _agrees_with(line, detect(rgb2, p2), y, xmap, ymap, params)
     return votes / len(names)
+
+
+def consensus(rgb: np.ndarray, det, row_params, detect: Callable, *, names: tuple[str, ...],
+              params: StabilityParams = StabilityParams()):
+    """Of det and its re-detections under the perturbations `names` (settings of the same frame only: another
+    index, band, method...), the detection whose centre row most of the others agree with; det on a tie. A
+    setting that fails on one frame (a shadow that one index reads as soil) is outvoted by those that do not."""
+    if not names:
+        return det
+    unknown = [n for n in names if n not in PERTURBATIONS]
+    if unknown:
+        raise ValueError(f"unknown consensus perturbation(s) {', '.join(unknown)} (have: {', '.join(PERTURBATIONS)})")
+    h = det.height_px
+    y = np.linspace(h - 1.0, (1.0 - params.region_frac) * (h - 1.0), params.n_samples)
+    base = replace(row_params, confidence=ConfidenceParams(), consensus=())
+    dets = [det]
+    for name in names:
+        rgb2, p2, xmap, ymap = PERTURBATIONS[name](rgb, base, params)
+        if rgb2 is not rgb or xmap is not None or ymap is not None:
+            raise ValueError(f"consensus perturbation {name!r} changes the frame; use a setting perturbation")
+        dets.append(detect(rgb, p2))
+    lines = [_centre_line(d, y) if d.center is not None else None for d in dets]
+    votes = [0 if lines[i] is None else sum(_agrees_with(lines[i], dets[j], y, None, None, params)
+                                            for j in range(len(dets)) if j != i) for i in range(len(dets))]
+    best = int(np.argmax(votes))  # the first of the most agreed: det on a tie
+    return dets[best]
 
 
 def scored(rgb: np.ndarray, det, row_params, detect: Callable, conf: ConfidenceParams):

@@ -34,10 +34,13 @@ class RowParams:
     "pencil" the perspective detector (`pencil.py`); "grid" the strips → Hough → row grid pipeline;
     "paper" the paper's pipeline alone (strips → Hough, one straight row per line). confidence: the calibrated
     model that turns a detection's features into its confidence (all weights 0: the share of strips / height
-    bands where the centre row was seen, uncalibrated)."""
+    bands where the centre row was seen, uncalibrated). consensus: names of setting perturbations
+    (`row_fallback.PERTURBATIONS`: another index, band, method) re-run on the frame; the detection whose centre
+    row most of the others agree with is kept (`row_fallback.consensus`; none: the detection as it is)."""
 
     method: Literal["auto", "pencil", "grid", "paper"] = "grid"
     auto_margin: float = 0.0
+    consensus: tuple[str, ...] = ()
     pencil: PencilParams = field(default_factory=PencilParams)
     confidence: ConfidenceParams = field(default_factory=ConfidenceParams)
 
@@ -158,7 +161,11 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
     cache: dict = {}
 
     def again(rgb2: np.ndarray, p2: RowParams) -> RowDetection:
-        return _detect(rgb2, p2, None, cache if rgb2 is rgb else None)
+        if rgb2 is not rgb:
+            return _detect(rgb2, p2, None, None)
+        if ("detection", p2) not in cache:  # the consensus and the stability may ask for the same setting
+            cache[("detection", p2)] = _detect(rgb2, p2, None, cache)
+        return cache[("detection", p2)]
 
     if p.method == "auto" and p.confidence.grid is not None:
         # Each detection by its own calibrated confidence (row_fallback.py), the grid as method "grid" has it.
@@ -166,6 +173,8 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
         grid = _strip_rows(rgb, replace(p, method="grid"), exg=_exg(rgb, cache))
         return row_fallback.choose(rgb, pencil, grid, p, again)
     det = _detect(rgb, p, prior, cache)
+    if p.consensus:
+        det = row_fallback.consensus(rgb, det, p, again, names=p.consensus)
     if any(p.confidence.weights):
         det = row_fallback.scored(rgb, det, p, again, p.confidence)
     return det

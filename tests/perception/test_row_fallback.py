@@ -85,3 +85,34 @@ def test_auto_keeps_the_more_confident_detector():
     assert to_pencil.confidence == pytest.approx(0.5) and to_grid.confidence == pytest.approx(1 / (1 + np.exp(-2)))
     assert len(to_pencil.rows) == len(pencil.rows) and to_pencil.center.x_at(Y[0]) == pencil.center.x_at(Y[0])
     assert len(to_grid.rows) == len(grid.rows) and to_grid.center.x_at(Y[0]) == grid.center.x_at(Y[0])
+
+
+def test_consensus_outvotes_a_lone_wrong_row():
+    from agritwin.perception.row_fallback import consensus
+
+    rgb = _frame(4)
+    wrong = detect_rows(render(replace(ROWS, shift_px=ROWS.spacing_px / 2), rng=np.random.default_rng(4)), PENCIL)
+    right = detect_rows(rgb, PENCIL)
+    # Every re-detection finds the true rows; the first detection alone was half a spacing off.
+    chosen = consensus(rgb, wrong, PENCIL, lambda rgb2, p2: right, names=("nexg", "exgr", "band0.15"))
+    assert chosen is right
+    # When the re-detections agree with the detection, it is kept as it is.
+    assert consensus(rgb, right, PENCIL, detect_rows, names=("nexg", "exgr")) is right
+    assert consensus(rgb, wrong, PENCIL, detect_rows, names=()) is wrong
+
+
+def test_consensus_takes_only_settings_of_the_same_frame():
+    from agritwin.perception.row_fallback import consensus
+
+    rgb = _frame()
+    det = detect_rows(rgb, PENCIL)
+    with pytest.raises(ValueError, match="changes the frame"):
+        consensus(rgb, det, PENCIL, detect_rows, names=("flip",))
+    with pytest.raises(ValueError, match="unknown consensus perturbation"):
+        consensus(rgb, det, PENCIL, detect_rows, names=("rotate",))
+
+
+def test_consensus_setting_runs_through_detect_rows():
+    rgb = _frame(6)
+    det = detect_rows(rgb, replace(FIELD_PARAMS, consensus=("nexg", "exgr", "band0.15", "paper")))
+    assert det.center is not None and 0.0 <= det.confidence <= 1.0
