@@ -79,7 +79,8 @@ def harvest(root: Path, truth_kind: str) -> dict:
         y = np.linspace(h - 1.0, (1.0 - sp.region_frac) * (h - 1.0), sp.n_samples)
         votes = []
         for name in names:
-            rgb2, p2, xmap, ymap = PERTURBATIONS[name](rgb, base, sp)
+            # As row_fallback.stability: the re-detections without the consensus.
+            rgb2, p2, xmap, ymap = PERTURBATIONS[name](rgb, replace(base, consensus=()), sp)
             votes.append(agrees(det, detect_rows(rgb2, p2), y=y, xmap=xmap, ymap=ymap, params=sp))
         out["feat"].append(confidence_features(det))
         out["own"].append(det.center is not None and nav_cv._crdld_hit(det.center, gt))

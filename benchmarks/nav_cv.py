@@ -39,6 +39,7 @@ CONFIDENT_PRECISION = 0.95
 CRDLD_MAX_ANGLE_DEG = 2.0
 CRDLD_MAX_OFFSET_FRAC = 0.1
 CONDITION_GOOD_FRAC = 0.8
+START_FRAC = 0.9  # the diagnostic truth's start height (--truth start0.9)
 
 
 def datasets_root() -> Path:
@@ -72,7 +73,10 @@ def _read_rgb(path: Path) -> np.ndarray:
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
-def load_photos(root: Path) -> list[Photo]:
+def load_photos(root: Path, truth_kind: str = "scorer") -> list[Photo]:
+    """truth_kind "scorer": crdld.truth as the shared scorer traces it (the official figures); "start0.9": the
+    label's centre run picked at 90 % of the height (a diagnostic: the scorer starts at the lowest labelled row,
+    which is sometimes a neighbour row's; docs/navigation.md)."""
     crdld_tool = _tool(root, "crdld")
     photos = []
     crbd = root / "crbd-train"
@@ -86,6 +90,10 @@ def load_photos(root: Path) -> list[Photo]:
     for i in sorted(int(f.stem) for f in (crdld / "label").glob("*.jpg")):
         label = cv2.imread(str(crdld / "label" / f"{i}.jpg"), cv2.IMREAD_GRAYSCALE)
         gt = crdld_tool.truth(label)
+        if gt is not None and truth_kind == "start0.9":
+            cut = label.copy()
+            cut[int(START_FRAC * label.shape[0]) + 1:] = 0
+            gt = crdld_tool.truth(cut)
         if gt is None:
             continue  # the scorer skips photos whose label it cannot trace
         photos.append(Photo(str(i), "crdld", _read_rgb(crdld / "image" / f"{i}.jpg"), gt, i // 10))
@@ -233,6 +241,15 @@ def candidates() -> dict[str, RowParams]:
                         ("r4-cons-6", ("exgr", "band0.15", "nexg", "paper", "slant0", "region0.5")),
                         ("r4-cons-3", ("exgr", "band0.15", "nexg"))):
         out[name] = replace(field3, consensus=names)
+    # Curved rows (CRBD): a bend shared by the lattice, quadratic own rows pulled to their lattice line.
+    pen3 = field3.pencil
+    for name, pp in (("r4-bend", replace(pen3, shared_bend=True)),
+                     ("r4-d2-pw0.3", replace(pen3, own_degree=2, own_prior_weight=0.3)),
+                     ("r4-d2-pw1", replace(pen3, own_degree=2, own_prior_weight=1.0)),
+                     ("r4-d2-pw3", replace(pen3, own_degree=2, own_prior_weight=3.0)),
+                     ("r4-d2-pw10", replace(pen3, own_degree=2, own_prior_weight=10.0)),
+                     ("r4-bend-d2-pw0.3", replace(pen3, shared_bend=True, own_degree=2, own_prior_weight=0.3))):
+        out[name] = replace(field3, pencil=pp)
     out["grid-norepair"] = replace(base, grid=replace(base.grid, profile_below_contrast=-1.0))
     field_pencil = replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=2.0,
                            lattice_depth_power=1.0)
@@ -328,6 +345,8 @@ def main() -> int:
     parser.add_argument("--fit-confidence", action="store_true",
                         help="also fit the confidence weights of each candidate on all CRDLD photos (the constants "
                              "stored with FIELD_PARAMS come from this)")
+    parser.add_argument("--truth", choices=("scorer", "start0.9"), default="scorer",
+                        help="CRDLD truth: the shared scorer's (official) or the diagnostic centre run at 90 %% height")
     args = parser.parse_args()
     root = args.datasets or datasets_root()
     if not (root / "crbd-train" / "split.txt").is_file() or not (root / "crdld-shared" / "label").is_dir():
@@ -335,9 +354,10 @@ def main() -> int:
         return 2
     cv2.setNumThreads(1)
     crda_fn = _tool(root, "crda").crda
-    photos = load_photos(root)
+    photos = load_photos(root, args.truth)
     names = args.candidates.split(",") if args.candidates else list(candidates())
     results = run_candidates(photos, names, crda_fn)
+    print(f"CRDLD truth: {args.truth}" + (" (diagnostic, not the scorer's)" if args.truth != "scorer" else ""))
     print(f"{len(photos)} photos ({sum(p.dataset == 'crbd' for p in photos)} CRBD, "
           f"{sum(p.dataset == 'crdld' for p in photos)} CRDLD); {args.folds} folds by photo, seed {args.fold_seed}")
     print("each candidate on all photos (not held out; the detector's own confidence):")
