@@ -163,9 +163,13 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
     def again(rgb2: np.ndarray, p2: RowParams) -> RowDetection:
         if rgb2 is not rgb:
             return _detect(rgb2, p2, None, None)
-        if ("detection", p2) not in cache:  # the consensus and the stability may ask for the same setting
-            cache[("detection", p2)] = _detect(rgb2, p2, None, cache)
-        return cache[("detection", p2)]
+        key = ("detection", p2)
+        try:
+            if key not in cache:  # the consensus and the stability may ask for the same setting
+                cache[key] = _detect(rgb2, p2, None, cache)
+        except TypeError:  # params holding an unhashable value (an array): no memo
+            return _detect(rgb2, p2, None, cache)
+        return cache[key]
 
     if p.method == "auto" and p.confidence.grid is not None:
         # Each detection by its own calibrated confidence (row_fallback.py), the grid as method "grid" has it.
