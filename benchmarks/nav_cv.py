@@ -248,6 +248,12 @@ def candidates() -> dict[str, RowParams]:
                      ("r4-d2-pw1", replace(pen3, own_degree=2, own_prior_weight=1.0)),
                      ("r4-d2-pw3", replace(pen3, own_degree=2, own_prior_weight=3.0)),
                      ("r4-d2-pw10", replace(pen3, own_degree=2, own_prior_weight=10.0)),
+                     ("r4-curved0.01", replace(pen3, bend_min_frac=0.01)),
+                     ("r4-curved0.02", replace(pen3, bend_min_frac=0.02)),
+                     ("r4-curved0.04", replace(pen3, bend_min_frac=0.04)),
+                     ("r4-curved0.1", replace(pen3, bend_min_frac=0.1)),
+                     ("r4-curved0.2", replace(pen3, bend_min_frac=0.2)),
+                     ("r4-curved0.35", replace(pen3, bend_min_frac=0.35)),
                      ("r4-bend-d2-pw0.3", replace(pen3, shared_bend=True, own_degree=2, own_prior_weight=0.3))):
         out[name] = replace(field3, pencil=pp)
     out["grid-norepair"] = replace(base, grid=replace(base.grid, profile_below_contrast=-1.0))

@@ -60,6 +60,9 @@ class PencilParams:
     own_tukey: weigh each pixel of a row's own fit by Tukey's biweight of its distance in the band (a leaf at
     the band's edge pulls less than one on the row; False: all alike). own_band_frac: the band of the own fits
     (0: band_frac).
+    bend_min_frac / bend_prior_weight: with bend_min_frac > 0 (and own_degree 1) each row is also fitted as a
+    quadratic (pulled to its lattice line with bend_prior_weight) and the quadratic is kept where it bends away from
+    its chord by more than this fraction of the bottom spacing (curved rows), the straight fit elsewhere.
     min_bend_pixels: fewest pixels for a frame to have rows at all, and for the least squares.
     support_bands: height bands for the support feature (share of bands where the centre row has plants).
     """
@@ -92,6 +95,8 @@ class PencilParams:
     own_tukey: bool = False
     own_band_frac: float = 0.0
     lattice_depth_power: float = 0.0
+    bend_min_frac: float = 0.0
+    bend_prior_weight: float = 0.3
     min_bend_pixels: int = 30
     support_bands: int = 10
 
@@ -185,7 +190,7 @@ SEARCH_FIELDS = MASK_FIELDS + ("region_frac", "n_slant", "slant_max", "n_converg
                                "min_coverage_frac")
 FIT_FIELDS = ("band_frac", "fit_region_frac", "refine_rounds", "shared_bend", "own_degree", "own_prior_weight",
               "own_region_frac", "own_depth_power", "own_tukey", "own_band_frac", "lattice_depth_power",
-              "support_bands")
+              "bend_min_frac", "bend_prior_weight", "support_bands")
 
 
 def _key(stage: str, params: PencilParams, fields: tuple[str, ...], *extra) -> tuple:
@@ -287,6 +292,13 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
         rows_u = own_rows(x, u, model, ks.astype(np.float64), u_own, own_band, int(params.own_degree),
                           params.refine_rounds, params.min_bend_pixels, params.own_prior_weight,
                           params.own_depth_power, params.own_tukey)
+        if params.bend_min_frac > 0 and params.own_degree == 1:
+            bent = own_rows(x, u, model, ks.astype(np.float64), u_own, own_band, 2, params.refine_rounds,
+                            params.min_bend_pixels, params.bend_prior_weight, params.own_depth_power,
+                            params.own_tukey)
+            # A quadratic's largest distance from its chord over [0, u_own] is |r2|·u_own² / 4.
+            curved = np.abs(bent[:, 2]) * u_own * u_own / 4.0 > params.bend_min_frac * model[1]
+            rows_u = np.where(curved[:, None], bent, rows_u)
     else:
         rows_u = np.stack([model[0] + ks * model[1], model[2] + ks * model[3], np.full(len(ks), model[4])], axis=1)
     own = cx if not np.isfinite(own_b) else own_b

@@ -207,3 +207,20 @@ def test_shared_stage_cache_gives_the_same_pencils():
         np.testing.assert_array_equal(shared.model, alone.model)
         assert (shared.center, shared.support, shared.contrast) == (alone.center, alone.support, alone.contrast)
     assert sum(k[0] == "search" for k in cache) == 2  # exg and nexg: the band and degree changes reused a search
+
+
+def test_bend_threshold_picks_the_quadratic_or_the_straight_own_fit():
+    """bend_min_frac keeps a row's quadratic fit only where it bends more than the threshold: near 0 every row is
+    the quadratic (own_degree 2), huge none is (own_degree 1)."""
+    from dataclasses import replace
+
+    from agritwin.perception.pencil import detect_pencil
+
+    img = render(replace(ROWS, bend_px=30.0), rng=np.random.default_rng(9))
+    base = PencilParams(index="exg", own_tukey=True, band_frac=0.3, slant_penalty=1.0, bend_prior_weight=0.1)
+    straight = detect_pencil(img, params=base).rows_u
+    quadratic = detect_pencil(img, params=replace(base, own_degree=2)).rows_u
+    assert np.any(quadratic[:, 2] != 0.0)
+    np.testing.assert_array_equal(detect_pencil(img, params=replace(base, bend_min_frac=1e6)).rows_u, straight)
+    bent = detect_pencil(img, params=replace(base, bend_min_frac=1e-12)).rows_u
+    np.testing.assert_array_equal(bent[bent[:, 2] != 0.0], quadratic[quadratic[:, 2] != 0.0])
