@@ -251,6 +251,8 @@ def candidates() -> dict[str, RowParams]:
                      ("r4-curved0.01", replace(pen3, bend_min_frac=0.01)),
                      ("r4-curved0.02", replace(pen3, bend_min_frac=0.02)),
                      ("r4-curved0.04", replace(pen3, bend_min_frac=0.04)),
+                     ("r4-curved0.06", replace(pen3, bend_min_frac=0.06)),
+                     ("r4-curved0.08", replace(pen3, bend_min_frac=0.08)),
                      ("r4-curved0.1", replace(pen3, bend_min_frac=0.1)),
                      ("r4-curved0.2", replace(pen3, bend_min_frac=0.2)),
                      ("r4-curved0.35", replace(pen3, bend_min_frac=0.35)),

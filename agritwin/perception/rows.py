@@ -128,13 +128,15 @@ _DEFAULT_PARAMS = RowParams()
 
 # The setting chosen by cross-validation over crbd-train ∪ crdld-shared (benchmarks/nav_cv.py, 5 folds by photo,
 # fold seed 14; in round 3, four of five folds chose it (r3-tk-b0.3: Tukey-weighted own rows in a 0.3 band) and the
-# fifth the same with slant_penalty 1.5), for photos of fields and cameras never seen. Its confidence weights are
-# the same procedure's fit on all CRDLD photos (`nav_cv.py --fit-confidence`; docs/navigation.md). RowParams()
+# fifth the same with slant_penalty 1.5); in round 4 every fold chose it with bent rows kept where they bend by more
+# than 0.06 of the spacing (r4-curved0.06), for photos of fields and cameras never seen. Its confidence weights
+# are fitted by benchmarks/nav_confidence_cv.py --write-weights (docs/navigation.md). RowParams()
 # stays the strips/grid pipeline that the robot's loop and the rendered-frame figures were measured with.
 FIELD_PARAMS = RowParams(
     method="pencil",
     pencil=PencilParams(index="exg", threshold="otsu", band_frac=0.3, converge_max=1.1, own_depth_power=3.0,
-                        lattice_depth_power=1.0, slant_penalty=1.0, own_prior_weight=0.03, own_tukey=True),
+                        lattice_depth_power=1.0, slant_penalty=1.0, own_prior_weight=0.03, own_tukey=True,
+                        bend_min_frac=0.06),
     confidence=load_confidence())  # confidence_field.json, from benchmarks/nav_confidence_cv.py --write-weights
 
 

@@ -1,6 +1,6 @@
 """The field setting's confidence on the shared CRDLD photos (skipped without the data sets).
 
-The issue's rule (of the detections with confidence ≥ 0.5, ≥ 95 % own-row hits) is not reached: held out, 69.6 %
+The issue's rule (of the detections with confidence ≥ 0.5, ≥ 95 % own-row hits) is not reached: held out, 70.1 %
 of the confident detections are own-row hits (docs/navigation.md, "Confidence"). What is guarded here is what
 holds: the confidence is a calibrated probability of an own-row hit (its mean matches the hit rate), it ranks hits
 above misses (AUC), and the confident detections are right more often than the rest and at least PRECISION_FLOOR
@@ -22,8 +22,8 @@ DATASETS = Path(os.environ.get("AGRITWIN_DATASETS", REPO.parent / "shared" / "da
 CRDLD = DATASETS / "crdld-shared"
 TOOLS = DATASETS.parent / "tools"
 CALIBRATION_TOLERANCE = 0.05
-AUC_FLOOR = 0.72  # measured 0.758 on every second photo (FIELD_PARAMS with stability, round 3; 0.731 on all 250)
-PRECISION_FLOOR = 0.70  # measured 0.750 of 92 confident photos (0.704 of 189 on all 250)
+AUC_FLOOR = 0.72  # measured 0.766 on every second photo (FIELD_PARAMS with stability, round 4; 0.745 on all 250)
+PRECISION_FLOOR = 0.70  # measured 0.750 of 92 confident photos (0.703 of 185 on all 250)
 PHOTO_STEP = 2
 
 pytestmark = pytest.mark.skipif(not (CRDLD / "label").is_dir() or not (TOOLS / "crdld.py").is_file(),
