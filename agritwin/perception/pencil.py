@@ -60,6 +60,9 @@ class PencilParams:
     own_tukey: weigh each pixel of a row's own fit by Tukey's biweight of its distance in the band (a leaf at
     the band's edge pulls less than one on the row; False: all alike). own_band_frac: the band of the own fits
     (0: band_frac).
+    bend_min_frac / bend_prior_weight: with bend_min_frac > 0 (and own_degree 1) each row is also fitted as a
+    quadratic (pulled to its lattice line with bend_prior_weight) and the quadratic is kept where it bends away from
+    its chord by more than this fraction of the bottom spacing (curved rows), the straight fit elsewhere.
     min_bend_pixels: fewest pixels for a frame to have rows at all, and for the least squares.
     support_bands: height bands for the support feature (share of bands where the centre row has plants).
     """
@@ -92,6 +95,8 @@ class PencilParams:
     own_tukey: bool = False
     own_band_frac: float = 0.0
     lattice_depth_power: float = 0.0
+    bend_min_frac: float = 0.0
+    bend_prior_weight: float = 0.3
     min_bend_pixels: int = 30
     support_bands: int = 10
 
@@ -176,20 +181,52 @@ def shrink_frame(rgb: np.ndarray, size: tuple[int, int], *, method: str) -> np.n
     raise ValueError(f"pencil shrink must be 'area' or 'box_linear', got {method!r}")
 
 
-def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | None = None) -> Pencil | None:
-    """The row pencil of an H×W×3 uint8 frame, or None when there is no lattice (no plants, no rows)."""
+# The fields of PencilParams that the frame → mask → pencil → comb stages read; the others (FIT_FIELDS) act only
+# after the comb. Re-detections of one frame that differ only in FIT_FIELDS share the first stages (`cache`).
+SHRINK_FIELDS = ("work_width_px", "shrink")
+MASK_FIELDS = SHRINK_FIELDS + ("index", "threshold", "min_index", "chroma_floor_grey", "min_bend_pixels")
+SEARCH_FIELDS = MASK_FIELDS + ("region_frac", "n_slant", "slant_max", "n_converge", "converge_max", "max_vp_frac",
+                               "fine_steps", "slant_penalty", "spacing_min_frac", "spacing_max_frac",
+                               "min_coverage_frac")
+FIT_FIELDS = ("band_frac", "fit_region_frac", "refine_rounds", "shared_bend", "own_degree", "own_prior_weight",
+              "own_region_frac", "own_depth_power", "own_tukey", "own_band_frac", "lattice_depth_power",
+              "bend_min_frac", "bend_prior_weight", "support_bands")
+
+
+def _key(stage: str, params: PencilParams, fields: tuple[str, ...], *extra) -> tuple:
+    return (stage,) + tuple(getattr(params, f) for f in fields) + extra
+
+
+def _cached(cache: dict | None, key: tuple, compute):
+    if cache is None:
+        return compute()
+    if key not in cache:
+        cache[key] = compute()
+    return cache[key]
+
+
+def _mask_pixels(rgb: np.ndarray, params: PencilParams, cache: dict | None):
+    """The shrunk frame's vegetation mask and its pixels (x, u above the bottom row), or None: too few pixels."""
     height, width = rgb.shape[:2]
     ws = max(8, min(width, params.work_width_px))
-    scale = width / ws
-    hs = max(8, int(round(height / scale)))
-    small = shrink_frame(rgb, (ws, hs), method=params.shrink)
+    hs = max(8, int(round(height / (width / ws))))
+    small = _cached(cache, _key("shrink", params, SHRINK_FIELDS),
+                    lambda: shrink_frame(rgb, (ws, hs), method=params.shrink))
     mask = vegetation_mask(small, params=params)
     ys, xs = np.nonzero(mask)
-    cover = float(len(xs)) / (ws * hs)
     if len(xs) < params.min_bend_pixels:
         return None
-    u = (hs - 1 - ys).astype(np.float64)
-    x = xs.astype(np.float64)
+    return mask, xs.astype(np.float64), (hs - 1 - ys).astype(np.float64)
+
+
+def _search(rgb: np.ndarray, params: PencilParams, prior: RowPrior | None, cache: dict | None):
+    """The stages up to the comb: (mask, x, u, slant, convergence, spacing, phase, contrast, own_b), or None."""
+    pixels = _cached(cache, _key("mask", params, MASK_FIELDS), lambda: _mask_pixels(rgb, params, cache))
+    if pixels is None:
+        return None
+    mask, x, u = pixels
+    hs, ws = mask.shape
+    scale = rgb.shape[1] / ws
     cx = (ws - 1) / 2.0
     u_region = params.region_frac * (hs - 1)
     slants = np.linspace(-params.slant_max, params.slant_max, params.n_slant)
@@ -217,7 +254,24 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
     lattice = best_lattice(share, float(ws), spacing_lo, spacing_hi, own_b)
     if lattice is None:
         return None
-    spacing, phase, contrast = lattice
+    return (mask, x, u, a, g) + tuple(lattice) + (own_b,)
+
+
+def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | None = None,
+                  cache: dict | None = None) -> Pencil | None:
+    """The row pencil of an H×W×3 uint8 frame, or None when there is no lattice (no plants, no rows).
+    cache: a dict kept for re-detections of this same frame (the stages before the comb are shared by settings
+    that agree on their fields), or None."""
+    height, width = rgb.shape[:2]
+    found = _cached(cache, _key("search", params, SEARCH_FIELDS, prior), lambda: _search(rgb, params, prior, cache))
+    if found is None:
+        return None
+    mask, x, u, a, g, spacing, phase, contrast, own_b = found
+    hs, ws = mask.shape
+    scale = width / ws
+    cx = (ws - 1) / 2.0
+    u_region = params.region_frac * (hs - 1)
+    cover = float(len(x)) / (ws * hs)
     # The lattice as the linear model x_k(u) = A + k·B + u·(C + k·D) + E·u², refined through the pixels.
     model0 = np.array([phase, spacing, a + g * cx - g * phase, -g * spacing, 0.0])
     u_top = min(float(hs - 1), params.max_vp_frac / g if g > 0 else float(hs - 1))
@@ -238,6 +292,13 @@ def detect_pencil(rgb: np.ndarray, *, params: PencilParams, prior: RowPrior | No
         rows_u = own_rows(x, u, model, ks.astype(np.float64), u_own, own_band, int(params.own_degree),
                           params.refine_rounds, params.min_bend_pixels, params.own_prior_weight,
                           params.own_depth_power, params.own_tukey)
+        if params.bend_min_frac > 0 and params.own_degree == 1:
+            bent = own_rows(x, u, model, ks.astype(np.float64), u_own, own_band, 2, params.refine_rounds,
+                            params.min_bend_pixels, params.bend_prior_weight, params.own_depth_power,
+                            params.own_tukey)
+            # A quadratic's largest distance from its chord over [0, u_own] is |r2|·u_own² / 4.
+            curved = np.abs(bent[:, 2]) * u_own * u_own / 4.0 > params.bend_min_frac * model[1]
+            rows_u = np.where(curved[:, None], bent, rows_u)
     else:
         rows_u = np.stack([model[0] + ks * model[1], model[2] + ks * model[3], np.full(len(ks), model[4])], axis=1)
     own = cx if not np.isfinite(own_b) else own_b

@@ -34,10 +34,13 @@ class RowParams:
     "pencil" the perspective detector (`pencil.py`); "grid" the strips → Hough → row grid pipeline;
     "paper" the paper's pipeline alone (strips → Hough, one straight row per line). confidence: the calibrated
     model that turns a detection's features into its confidence (all weights 0: the share of strips / height
-    bands where the centre row was seen, uncalibrated)."""
+    bands where the centre row was seen, uncalibrated). consensus: names of setting perturbations
+    (`row_fallback.PERTURBATIONS`: another index, band, method) re-run on the frame; the detection whose centre
+    row most of the others agree with is kept (`row_fallback.consensus`; none: the detection as it is)."""
 
     method: Literal["auto", "pencil", "grid", "paper"] = "grid"
     auto_margin: float = 0.0
+    consensus: tuple[str, ...] = ()
     pencil: PencilParams = field(default_factory=PencilParams)
     confidence: ConfidenceParams = field(default_factory=ConfidenceParams)
 
@@ -125,13 +128,15 @@ _DEFAULT_PARAMS = RowParams()
 
 # The setting chosen by cross-validation over crbd-train ∪ crdld-shared (benchmarks/nav_cv.py, 5 folds by photo,
 # fold seed 14; in round 3, four of five folds chose it (r3-tk-b0.3: Tukey-weighted own rows in a 0.3 band) and the
-# fifth the same with slant_penalty 1.5), for photos of fields and cameras never seen. Its confidence weights are
-# the same procedure's fit on all CRDLD photos (`nav_cv.py --fit-confidence`; docs/navigation.md). RowParams()
+# fifth the same with slant_penalty 1.5); in round 4 every fold chose it with bent rows kept where they bend by more
+# than 0.06 of the spacing (r4-curved0.06), for photos of fields and cameras never seen. Its confidence weights
+# are fitted by benchmarks/nav_confidence_cv.py --write-weights (docs/navigation.md). RowParams()
 # stays the strips/grid pipeline that the robot's loop and the rendered-frame figures were measured with.
 FIELD_PARAMS = RowParams(
     method="pencil",
     pencil=PencilParams(index="exg", threshold="otsu", band_frac=0.3, converge_max=1.1, own_depth_power=3.0,
-                        lattice_depth_power=1.0, slant_penalty=1.0, own_prior_weight=0.03, own_tukey=True),
+                        lattice_depth_power=1.0, slant_penalty=1.0, own_prior_weight=0.03, own_tukey=True,
+                        bend_min_frac=0.06),
     confidence=load_confidence())  # confidence_field.json, from benchmarks/nav_confidence_cv.py --write-weights
 
 
@@ -152,35 +157,64 @@ def detect_rows(rgb: np.ndarray, params: RowParams | None = None, *, prior: RowP
     spacing (`pencil.prior_from_camera`), so its own row is looked for where rows must be (pencil method only)."""
     p = params or _DEFAULT_PARAMS
     rgb = _check_rgb(rgb)
-    if p.method == "pencil":
-        det = _pencil_rows(rgb, p, prior)
-    elif p.method in ("grid", "paper"):
-        det = _strip_rows(rgb, p)
-    elif p.method == "auto":
-        # Both detectors; the pencil's answer when its lattice holds clearly more contrast on its own mask.
-        exg = excess_green(rgb)
-        pencil = _pencil_rows(rgb, p, prior, exg=exg)
-        if p.confidence.grid is not None:
-            # Each detection by its own calibrated confidence (row_fallback.py), the grid as method "grid" has it.
-            return row_fallback.choose(rgb, pencil, _strip_rows(rgb, replace(p, method="grid"), exg=exg), p,
-                                       detect_rows)
-        grid = _strip_rows(rgb, p, exg=exg)
-        det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
-        det = replace(det, agreement=center_agreement(grid, pencil))
-    else:
-        raise ValueError(f"RowParams.method must be 'auto', 'pencil', 'grid' or 'paper', got {p.method!r}")
+    # Stage results of this frame, shared by the re-detections of the confidence's stability feature (the
+    # pencil's shrunk frame, mask and search, the full frame's excess green), so a perturbation pays only for
+    # the stages it changes.
+    cache: dict = {}
+
+    def again(rgb2: np.ndarray, p2: RowParams) -> RowDetection:
+        if rgb2 is not rgb:
+            return _detect(rgb2, p2, None, None)
+        key = ("detection", p2)
+        try:
+            if key not in cache:  # the consensus and the stability may ask for the same setting
+                cache[key] = _detect(rgb2, p2, None, cache)
+        except TypeError:  # params holding an unhashable value (an array): no memo
+            return _detect(rgb2, p2, None, cache)
+        return cache[key]
+
+    if p.method == "auto" and p.confidence.grid is not None:
+        # Each detection by its own calibrated confidence (row_fallback.py), the grid as method "grid" has it.
+        pencil = _pencil_rows(rgb, p, prior, cache)
+        grid = _strip_rows(rgb, replace(p, method="grid"), exg=_exg(rgb, cache))
+        return row_fallback.choose(rgb, pencil, grid, p, again)
+    det = _detect(rgb, p, prior, cache)
+    if p.consensus:
+        det = row_fallback.consensus(rgb, det, p, again, names=p.consensus)
     if any(p.confidence.weights):
-        det = row_fallback.scored(rgb, det, p, detect_rows, p.confidence)
+        det = row_fallback.scored(rgb, det, p, again, p.confidence)
     return det
 
 
-def _pencil_rows(rgb: np.ndarray, p: RowParams, prior: RowPrior | None, *,
-                 exg: np.ndarray | None = None) -> RowDetection:
+def _exg(rgb: np.ndarray, cache: dict | None) -> np.ndarray:
+    if cache is None:
+        return excess_green(rgb)
+    if "exg" not in cache:
+        cache["exg"] = excess_green(rgb)
+    return cache["exg"]
+
+
+def _detect(rgb: np.ndarray, p: RowParams, prior: RowPrior | None, cache: dict | None) -> RowDetection:
+    """One detection without its calibrated confidence; cache: stage results of this same frame, or None."""
+    if p.method == "pencil":
+        return _pencil_rows(rgb, p, prior, cache)
+    if p.method in ("grid", "paper"):
+        return _strip_rows(rgb, p, exg=_exg(rgb, cache))
+    if p.method == "auto":
+        # Both detectors; the pencil's answer when its lattice holds clearly more contrast on its own mask.
+        pencil = _pencil_rows(rgb, p, prior, cache)
+        grid = _strip_rows(rgb, p, exg=_exg(rgb, cache))
+        det = pencil if pencil.contrast > grid.contrast + p.auto_margin else grid
+        return replace(det, agreement=center_agreement(grid, pencil))
+    raise ValueError(f"RowParams.method must be 'auto', 'pencil', 'grid' or 'paper', got {p.method!r}")
+
+
+def _pencil_rows(rgb: np.ndarray, p: RowParams, prior: RowPrior | None, cache: dict | None) -> RowDetection:
     height, width = rgb.shape[:2]
-    exg = excess_green(rgb) if exg is None else exg
+    exg = _exg(rgb, cache)
     bounds = np.array([0, height], np.int64)
     empty = LocalizationPoints(np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.zeros(0))
-    pencil = detect_pencil(rgb, params=p.pencil, prior=prior)
+    pencil = detect_pencil(rgb, params=p.pencil, prior=prior, cache=cache)
     if pencil is None:
         return RowDetection([], None, 0.0, width, height, bounds, empty, exg)
     rows = []

@@ -179,3 +179,48 @@ def test_box_linear_shrink_is_close_to_the_area_average():
     assert np.mean(np.abs(fast - area)) < 3.0
     with pytest.raises(ValueError, match="shrink"):
         shrink_frame(img, size, method="nearest")
+
+
+def test_stage_fields_cover_every_pencil_param():
+    """A new PencilParams field must say which stage reads it, or re-detections would share a stale search."""
+    from dataclasses import fields
+
+    from agritwin.perception.pencil import FIT_FIELDS, SEARCH_FIELDS
+
+    names = {f.name for f in fields(PencilParams)}
+    assert set(SEARCH_FIELDS) | set(FIT_FIELDS) == names
+    assert not set(SEARCH_FIELDS) & set(FIT_FIELDS)
+
+
+def test_shared_stage_cache_gives_the_same_pencils():
+    from dataclasses import replace
+
+    from agritwin.perception.pencil import detect_pencil
+
+    img = _shadow(render(ROWS, rng=np.random.default_rng(5)), None)
+    base = PencilParams(index="exg", own_tukey=True, band_frac=0.3, slant_penalty=1.0)
+    settings = [base, replace(base, band_frac=0.15), replace(base, index="nexg"), replace(base, own_degree=2), base]
+    cache: dict = {}
+    for s in settings:
+        shared, alone = detect_pencil(img, params=s, cache=cache), detect_pencil(img, params=s)
+        np.testing.assert_array_equal(shared.rows_u, alone.rows_u)
+        np.testing.assert_array_equal(shared.model, alone.model)
+        assert (shared.center, shared.support, shared.contrast) == (alone.center, alone.support, alone.contrast)
+    assert sum(k[0] == "search" for k in cache) == 2  # exg and nexg: the band and degree changes reused a search
+
+
+def test_bend_threshold_picks_the_quadratic_or_the_straight_own_fit():
+    """bend_min_frac keeps a row's quadratic fit only where it bends more than the threshold: near 0 every row is
+    the quadratic (own_degree 2), huge none is (own_degree 1)."""
+    from dataclasses import replace
+
+    from agritwin.perception.pencil import detect_pencil
+
+    img = render(replace(ROWS, bend_px=30.0), rng=np.random.default_rng(9))
+    base = PencilParams(index="exg", own_tukey=True, band_frac=0.3, slant_penalty=1.0, bend_prior_weight=0.1)
+    straight = detect_pencil(img, params=base).rows_u
+    quadratic = detect_pencil(img, params=replace(base, own_degree=2)).rows_u
+    assert np.any(quadratic[:, 2] != 0.0)
+    np.testing.assert_array_equal(detect_pencil(img, params=replace(base, bend_min_frac=1e6)).rows_u, straight)
+    bent = detect_pencil(img, params=replace(base, bend_min_frac=1e-12)).rows_u
+    np.testing.assert_array_equal(bent[bent[:, 2] != 0.0], quadratic[quadratic[:, 2] != 0.0])
