@@ -189,6 +189,7 @@ class RowFollowEnv(gym.Env):
         self._schedule = TickSchedule.from_rates(camera_fps=self.scenario.camera.fps,
                                                  control_rate_hz=self.control_params.rate_hz)
         self._frame: Frame | None = None
+        self._cam_tick = None
         self._guidance: tuple[float, RowGuidance] | None = None
         self.episode += 1
         self._tick()
@@ -266,16 +267,19 @@ class RowFollowEnv(gym.Env):
     def _tick(self) -> bool:
         """The camera's and the loop's ticks at the current time, on the runner's schedule; True on a control tick."""
         if self._schedule.camera_due(self._t):
-            self._cam_tick = (self._t, robot_ground_transform(self._setup.world, self._robot))
+            # The tick before's pose too: a frame's motion blur comes from it (agritwin.sim.camera).
+            before = self._cam_tick[1] if self._cam_tick is not None else None
+            self._cam_tick = (self._t, robot_ground_transform(self._setup.world, self._robot), before)
         return self._schedule.control_due(self._t)
 
     # --- what the agent gets ------------------------------------------------------------------------------------
 
     def frame(self) -> Frame:
         """The camera's latest frame, rendered on first use (from the pose of its tick)."""
-        stamp, pose_t = self._cam_tick
+        stamp, pose_t, before = self._cam_tick
         if self._frame is None or self._frame.stamp_s != stamp:
-            self._frame = Frame(rgb=self._camera.render(pose_t), stamp_s=stamp, camera_id=self.robot_id)
+            self._frame = Frame(rgb=self._camera.render(pose_t, stamp_s=stamp, t_world_robot_before=before),
+                                stamp_s=stamp, camera_id=self.robot_id)
         return self._frame
 
     def guidance(self) -> RowGuidance:

@@ -1,8 +1,10 @@
 """One headless run: physics, cameras and on-board loops on one simulated clock.
 
 Physics steps at its own rate (240 Hz); each camera ticks at its fps and each on-board loop at its control rate.
-A camera frame is a pure function of the pose at its tick, so the runner keeps the pose of every tick and
-renders a frame only when a loop consumes it: at 15 fps and 10 Hz a third of the frames are never looked at.
+A camera frame is a pure function of the pose at its tick (and of the pose one frame earlier, for motion blur),
+its stamp and its camera's noise key, so the runner keeps the poses of every tick and renders a frame only when
+a loop reads it: at 15 fps and 10 Hz a third of the frames are never looked at, and robots that wait, are done,
+park or have failed read none (agritwin.robot.loop.FRAME_MODES).
 """
 
 from __future__ import annotations
@@ -189,26 +191,27 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
     t0_sim = world.time_s
     ctl_period = 1.0 / params.rate_hz
     schedule = TickSchedule.from_rates(camera_fps=scenario.camera.fps, control_rate_hz=params.rate_hz)
-    tick_pose: dict[str, tuple[float, np.ndarray]] = {}
+    # Per robot: (stamp, transform at the newest camera tick, transform one tick before or None).
+    tick_pose: dict[str, tuple[float, np.ndarray, Optional[np.ndarray]]] = {}
     rendered: dict[str, Frame] = {}
     clock = ManualClock(0.0)
     pool = _render_pool(scenario, setup) if scenario.render_workers > 0 else None
     submitted: dict[str, float] = {}
 
     def submit(rid: str) -> None:
-        stamp, pose_t = tick_pose[rid]
-        pool.submit(rid, pose_t, robot_base_poses(world))
+        stamp, pose_t, before = tick_pose[rid]
+        pool.submit(rid, pose_t, robot_base_poses(world), stamp_s=stamp, t_world_robot_before=before)
         submitted[rid] = stamp
 
     def frame_source(rid: str) -> Callable[[], Optional[Frame]]:
         def latest() -> Optional[Frame]:
             if rid not in tick_pose:
                 return None
-            stamp, pose_t = tick_pose[rid]
+            stamp, pose_t, before = tick_pose[rid]
             frame = rendered.get(rid)
             if frame is None or frame.stamp_s != stamp:
                 if pool is None:
-                    rgb = setup.cameras[rid].render(pose_t)
+                    rgb = setup.cameras[rid].render(pose_t, stamp_s=stamp, t_world_robot_before=before)
                 else:
                     if submitted.get(rid) != stamp:
                         submit(rid)
@@ -239,7 +242,8 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                 break
             if schedule.camera_due(t):
                 for rid, robot in setup.robots.items():
-                    tick_pose[rid] = (t, robot_ground_transform(world, robot))
+                    last = tick_pose.get(rid)
+                    tick_pose[rid] = (t, robot_ground_transform(world, robot), None if last is None else last[1])
                 if pool is not None and schedule.control_takes_next_frame():
                     # The next control tick takes this frame: render it in the workers while physics steps on.
                     for rid in setup.robots:
@@ -308,7 +312,7 @@ def _render_pool(scenario: Scenario, setup) -> RenderPool:
     jobs = []
     for rid, robot in setup.robots.items():
         cam = setup.cameras[rid]
-        jobs.append(CameraJob(robot_id=rid, model=cam.model, params=cam.params, rng=cam.rng,
+        jobs.append(CameraJob(robot_id=rid, model=cam.model, params=cam.params, noise_key=cam.noise_key,
                               urdf_path=str(agribot_urdf_path(robot.geometry)),
                               spawn_z_m=robot.geometry.chassis_centre_height_m))
     return RenderPool(setup.field, scenario.lighting, jobs, workers=scenario.render_workers,

@@ -1,6 +1,12 @@
 """The robot camera: plants and robots by PyBullet's TinyRenderer, the ground by GroundRenderer, merged by the
 segmentation mask; then the camera's own effects (agritwin.sim.camera_effects): vignetting, auto-exposure with
 clipping, motion and lens blur, shot and read noise, JPEG.
+
+A frame is a function of the camera, the pose, the time stamp and the camera's noise key only, never of which
+frames were rendered before it: the noise of a frame comes from a generator seeded by (noise key, stamp), the
+auto-exposure is measured on the frame itself, and the motion (blur, rolling shutter) from the pose one frame
+earlier, which the caller passes. So a runner may skip the frames nobody reads and still get the same frames
+for the ones it renders (docs/onboard.md, "Camera frames").
 """
 
 from __future__ import annotations
@@ -20,6 +26,11 @@ from agritwin.sim.terrain_view import Plane, plane_height, plane_homography, ray
 from agritwin.sim.world import World
 
 BORDER_SAMPLES = 24
+# The classic look's noise bank: a frame takes its noise at a seeded offset in a bank this much longer than a frame.
+CLASSIC_NOISE_BANK_EXTRA = 1 << 16
+# Seed-sequence words that set the per-camera banks apart from the per-frame streams (which end in a stamp).
+BANK_STREAM, LEAF_STREAM, EFFECTS_STREAM = 0xBA4C, 0x7E47, 0xEFFC
+STAMP_UNITS_PER_S = 1_000_000  # a frame's stamp enters its seed in microseconds
 
 
 @dataclass(frozen=True)
@@ -28,7 +39,6 @@ class CameraParams:
     auto_exposure: bool = True
     exposure_target_luma: float = 105.0
     exposure_gain_range: tuple[float, float] = (0.6, 2.5)
-    exposure_smoothing: float = 0.5  # share of the new measurement per frame
     cull_margin_px: float = 60.0
     cull_margin_m: float = 0.4
     # Beyond this the ground is drawn as sky: a tilted-up view would otherwise generate dozens of soil tiles a frame.
@@ -43,14 +53,21 @@ class CameraParams:
 
 class SimCamera:
     def __init__(self, world: World, model: CameraModel, *, params: CameraParams = CameraParams(),
-                 rng: np.random.Generator | None = None) -> None:
+                 rng: np.random.Generator | None = None, noise_key: tuple[int, int] | None = None) -> None:
+        """noise_key: the two words that seed this camera's noise (a render worker's copy of a camera gets its
+        owner's); None draws them from rng (default: a fixed generator)."""
         self.world = world
         self.model = model
         self.params = params
-        self.rng = rng if rng is not None else np.random.default_rng(0)
-        self._exposure = 1.0
-        self._effects = EffectsState(model, params.effects, self.rng)
+        if noise_key is None:
+            rng = rng if rng is not None else np.random.default_rng(0)
+            noise_key = tuple(int(v) for v in rng.integers(0, 1 << 32, 2))
+        self.noise_key = tuple(int(v) for v in noise_key)
+        self._effects = EffectsState(model, params.effects, self._stream(EFFECTS_STREAM))
+        # Callers that give no stamps (a render set, a benchmark) get frames numbered in call order.
+        self._unstamped = 0
         self._last_eye: np.ndarray | None = None
+        self._classic_bank: np.ndarray | None = None
         self._leaf_bank: np.ndarray | None = None
         self._fill: np.ndarray | None = None
         proj = list(p.computeProjectionMatrixFOV(model.vfov_deg, model.width_px / model.height_px,
@@ -146,10 +163,31 @@ class SimCamera:
             keep |= (z > 0) & (u > -mg) & (u < m.width_px + mg) & (v > -mg) & (v < m.height_px + mg)
         return cand[keep]
 
-    def render(self, t_world_robot: np.ndarray) -> np.ndarray:
-        """One H×W×3 uint8 RGB frame for the robot ground-frame transform `t_world_robot` (4×4)."""
+    def _stream(self, word: int) -> np.random.Generator:
+        return np.random.default_rng([*self.noise_key, word])
+
+    def frame_rng(self, stamp_s: float) -> np.random.Generator:
+        """The generator of the frame taken at stamp_s: the same for that stamp whatever was rendered before."""
+        if not stamp_s >= 0.0:
+            raise ValueError(f"camera frame stamp must be a time >= 0 s, got {stamp_s}")
+        return np.random.default_rng([*self.noise_key, int(round(stamp_s * STAMP_UNITS_PER_S))])
+
+    def render(self, t_world_robot: np.ndarray, *, stamp_s: float | None = None,
+               t_world_robot_before: np.ndarray | None = None) -> np.ndarray:
+        """One H×W×3 uint8 RGB frame for the robot ground-frame transform `t_world_robot` (4×4) at time stamp_s.
+
+        t_world_robot_before: the transform one frame period (1/fps) earlier, for the image motion during the
+        exposure (blur, rolling shutter); None: standing still. Without a stamp, frames are numbered in call
+        order (k / fps) and the motion is taken from the previous call's pose."""
         m, prm, world = self.model, self.params, self.world
         eye, r_wc = self.pose_world(t_world_robot)
+        if stamp_s is None:
+            stamp_s = self._unstamped / m.fps
+            self._unstamped += 1
+            eye_before, self._last_eye = self._last_eye, eye.copy()
+        else:
+            eye_before = None if t_world_robot_before is None else self.pose_world(t_world_robot_before)[0]
+        rng = self.frame_rng(stamp_s)
         plane = None
         if world.field.terrain is not None:
             plane = view_plane(world.field.terrain, eye, self._border_rays_cam @ r_wc.T,
@@ -185,14 +223,14 @@ class SimCamera:
         objects = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)
         if look is not None and look.leaf_texture > 0:
             # Leaves are not flat colour: veins, speckle and gloss give their pixels fine contrast.
-            objects = cv2.add(objects, self._leaf_texture(), dtype=cv2.CV_8U)
+            objects = cv2.add(objects, self._leaf_texture(rng), dtype=cv2.CV_8U)
         objects_mask = seg >= 0
         cv2.copyTo(objects, objects_mask.view(np.uint8), out)
         if look is None:
-            return self._expose_classic(out)
+            return self._expose_classic(out, rng)
         if lt.shadows and sun_light_share(lt) >= prm.min_sun_share:
             self._cast_shadows(out, objects_mask, depth, eye, r_wc, fp, plane=plane)
-        return self._expose(out, self._image_speed_px(eye, r_wc, plane=plane))
+        return self._expose(out, self._image_speed_px(eye, eye_before, r_wc, plane=plane), rng)
 
     def _cast_shadows(self, out: np.ndarray, objects_mask: np.ndarray, depth, eye: np.ndarray, r_wc: np.ndarray,
                       footprint_xy: np.ndarray, *, plane=None) -> None:
@@ -213,22 +251,24 @@ class SimCamera:
             self._fill[:] = self.world.ground.soil_rgb
         return self._fill
 
-    def _leaf_texture(self) -> np.ndarray:
-        """H×W×3 float32 zero-mean texture for object pixels, a fresh window of a fixed bank each frame."""
+    def _leaf_texture(self, rng: np.random.Generator) -> np.ndarray:
+        """H×W×3 float32 zero-mean texture for object pixels, a fresh window of a fixed bank each frame (placed
+        by the frame's generator rng)."""
         m = self.model
         if self._leaf_bank is None:
-            rng = np.random.default_rng([self.world.appearance.seed & 0xFFFFFFFF, 0x7E47])
-            bank = rng.standard_normal((m.height_px + 32, m.width_px + 32, 1), dtype=np.float32)
+            rng_bank = np.random.default_rng([self.world.appearance.seed & 0xFFFFFFFF, LEAF_STREAM])
+            bank = rng_bank.standard_normal((m.height_px + 32, m.width_px + 32, 1), dtype=np.float32)
             bank = cv2.GaussianBlur(bank, (0, 0), 0.7)[:, :, None]
             bank *= self.world.appearance.leaf_texture / max(float(bank.std()), 1e-6)
             self._leaf_bank = np.ascontiguousarray(np.repeat(bank, 3, axis=2))
-        oy, ox = (int(v) for v in self.rng.integers(0, 32, 2))
+        oy, ox = (int(v) for v in rng.integers(0, 32, 2))
         return self._leaf_bank[oy:oy + m.height_px, ox:ox + m.width_px]
 
-    def _image_speed_px(self, eye: np.ndarray, r_wc: np.ndarray, *, plane: Plane | None = None) -> np.ndarray:
+    def _image_speed_px(self, eye: np.ndarray, last: np.ndarray | None, r_wc: np.ndarray, *,
+                        plane: Plane | None = None) -> np.ndarray:
         """Image motion of the ground at the image centre during one frame (px, as (du, dv)), from the camera's
-        move since the last frame; a jump faster than a robot drives (a new pose) counts as standing still."""
-        last, self._last_eye = self._last_eye, eye.copy()
+        move since one frame earlier (`last`, its centre then); a jump faster than a robot drives (a new pose)
+        counts as standing still."""
         if last is None:
             return np.zeros(2)
         step = eye - last
@@ -253,34 +293,47 @@ class SimCamera:
             return None
         return eye + ray * (-eye[2] / ray[2])
 
-    def _expose_classic(self, img: np.ndarray) -> np.ndarray:
-        """Exposure, colour cast and Gaussian noise as main had them before issue 16 (the classic look)."""
+    def _exposure_gain(self, luma: float) -> float:
+        """Auto-exposure measured on the frame itself (no state carried between frames: a frame must not depend
+        on which frames before it were rendered)."""
+        lo, hi = self.params.exposure_gain_range
+        return float(np.clip(self.params.exposure_target_luma / (luma + 1e-3), lo, hi))
+
+    def _expose_classic(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Exposure, colour cast and Gaussian noise (the classic look): floor(clip(img × gain + N(0, σ²))).
+
+        The noise is a window of a per-camera bank of independent normals at an offset drawn by the frame's
+        generator: within a frame every pixel's noise is a distinct draw, and two frames share a pixel's value
+        only when their offsets coincide (1 in CLASSIC_NOISE_BANK_EXTRA); drawing 360 000 normals a frame cost
+        more than the rest of the exposure."""
         prm = self.params
         h, w = img.shape[:2]
-        # The per-channel gain as one image row (W×3 wide): numpy's products are the same, its inner loop a
-        # whole row long instead of 3 wide (the broadcast over the channel axis cost as much as the rest).
-        gain_row = np.tile(np.asarray(self.world.lighting.gain_rgb(), dtype=np.float32), w)
-        f = (img.reshape(h, w * 3).astype(np.float32) * gain_row).reshape(h, w, 3)
+        gain = np.asarray(self.world.lighting.gain_rgb(), dtype=np.float64)
         if prm.auto_exposure:
-            luma = float(f.mean()) + 1e-3
-            lo, hi = prm.exposure_gain_range
-            target = float(np.clip(prm.exposure_target_luma / luma, lo, hi))
-            self._exposure += prm.exposure_smoothing * (target - self._exposure)
-            f *= self._exposure
-        if prm.noise_std > 0:
-            f += self.rng.standard_normal(f.shape, dtype=np.float32) * prm.noise_std
-        return np.clip(f, 0, 255).astype(np.uint8)
+            # The mean of img × gain over all pixels and channels, from the channel means.
+            gain = gain * self._exposure_gain(float(np.dot(cv2.mean(img)[:3], gain)) / 3.0)
+        # The per-channel gain as one image row (W×3 wide): numpy's inner loop a whole row long, not 3 wide.
+        gain_row = np.tile(gain.astype(np.float32), w)
+        f = img.reshape(h, w * 3).astype(np.float32)
+        f *= gain_row
+        if prm.noise_std <= 0:
+            return np.clip(f, 0, 255).astype(np.uint8).reshape(h, w, 3)
+        n = h * w * 3
+        if self._classic_bank is None or self._classic_bank.size != n + CLASSIC_NOISE_BANK_EXTRA:
+            bank = self._stream(BANK_STREAM).standard_normal(n + CLASSIC_NOISE_BANK_EXTRA, dtype=np.float32)
+            # Pre-scaled, and shifted by half a level: OpenCV's saturating cast rounds, the classic look floors.
+            self._classic_bank = bank * np.float32(prm.noise_std) - np.float32(0.5)
+        o = int(rng.integers(0, CLASSIC_NOISE_BANK_EXTRA))
+        noise = self._classic_bank[o:o + n].reshape(h, w * 3)
+        return cv2.add(f, noise, dtype=cv2.CV_8U).reshape(h, w, 3)
 
-    def _expose(self, img: np.ndarray, motion_px: np.ndarray) -> np.ndarray:
+    def _expose(self, img: np.ndarray, motion_px: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         prm = self.params
         gain = self.world.lighting.gain_rgb()
         if prm.auto_exposure:
-            luma = float(np.mean(cv2.mean(img)[:3])) * float(gain.mean()) + 1e-3
-            lo, hi = prm.exposure_gain_range
-            target = float(np.clip(prm.exposure_target_luma / luma, lo, hi))
-            self._exposure += prm.exposure_smoothing * (target - self._exposure)
-            gain = gain * self._exposure
-        return self._effects.apply(img, gain, motion_px, read_noise_std=prm.noise_std)
+            luma = float(np.mean(cv2.mean(img)[:3])) * float(gain.mean())
+            gain = gain * self._exposure_gain(luma)
+        return self._effects.apply(img, gain, motion_px, read_noise_std=prm.noise_std, frame_rng=rng)
 
 
 def look_transform(x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 
 from agritwin.camera_model import CameraModel
 
-# Noise bank margin: each frame takes the bank at a random offset within it.
+# Noise bank margin: each frame takes the bank at an offset within it drawn by the frame's own generator.
 NOISE_BANK_MARGIN_PX = 32
 
 
@@ -64,7 +64,8 @@ def distortion_maps(model: CameraModel) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 class EffectsState:
-    """One camera's effects with its precomputed maps and its own noise stream.
+    """One camera's effects with its precomputed maps and its noise bank (drawn once from rng); where a frame
+    takes its noise in the bank comes from that frame's generator, so no state moves on from frame to frame.
 
     The per-frame work is done in uint8 through lookup tables and OpenCV's saturating arithmetic: gain and
     clipping by one 3-channel table, the noise level per pixel by another, so a frame with the effects costs
@@ -81,17 +82,18 @@ class EffectsState:
         self._bank: np.ndarray | None = None
         self._levels = np.arange(256, dtype=np.float32)
 
-    def _noise(self, h: int, w: int) -> np.ndarray:
+    def _noise(self, h: int, w: int, frame_rng: np.random.Generator) -> np.ndarray:
         if self._bank is None:
             m = NOISE_BANK_MARGIN_PX
             self._bank = self.rng.standard_normal((h + m, w + m, 3), dtype=np.float32)
-        oy, ox = (int(v) for v in self.rng.integers(0, NOISE_BANK_MARGIN_PX, 2))
+        oy, ox = (int(v) for v in frame_rng.integers(0, NOISE_BANK_MARGIN_PX, 2))
         return self._bank[oy:oy + h, ox:ox + w]
 
     def apply(self, img: np.ndarray, gain_rgb: np.ndarray, motion_px: np.ndarray, *,
-              read_noise_std: float) -> np.ndarray:
+              read_noise_std: float, frame_rng: np.random.Generator | None = None) -> np.ndarray:
         """H×W×3 uint8 scene radiance (0-255 scale) and the exposure gain per channel -> the camera's uint8 RGB
-        frame: vignetting, distortion, blur, exposure with clipping, noise, JPEG."""
+        frame: vignetting, distortion, blur, exposure with clipping, noise, JPEG. frame_rng: the frame's own
+        generator (SimCamera seeds one per frame stamp); None uses the state's rng."""
         e = self.effects
         out = img
         if self._vig is not None:
@@ -113,7 +115,7 @@ class EffectsState:
             std = np.sqrt(read_noise_std ** 2 + e.shot_noise_gain * self._levels).astype(np.float32)
             sigma = cv2.LUT(out, np.repeat(std[:, None], 3, axis=1).reshape(256, 1, 3))
             h, w = out.shape[:2]
-            sigma = cv2.multiply(sigma, self._noise(h, w))
+            sigma = cv2.multiply(sigma, self._noise(h, w, self.rng if frame_rng is None else frame_rng))
             out = cv2.add(out, sigma, dtype=cv2.CV_8U)
         if e.jpeg_quality < 100:
             # OpenCV's JPEG takes BGR: its luma weights must fall on the right channels.

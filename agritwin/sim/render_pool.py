@@ -2,8 +2,8 @@
 the robots' poses and renders the frames of the cameras it owns.
 
 Rendering N cameras is what a multi-robot run costs; physics, perception and control stay in the main process.
-Each camera always renders in the same worker, in request order, so its noise stream and auto-exposure state
-evolve exactly as in one process: a run with a pool is deterministic. Robot bodies in the workers are placed at
+A frame is a function of its pose, stamp and camera's noise key only (agritwin.sim.camera), so a worker's copy
+of a camera renders exactly the frames the main process would: a run with a pool is deterministic. Robot bodies in the workers are placed at
 the reported base poses (their wheels do not turn there: a few pixels of wheel may differ from a one-process run).
 Workers are started with the "spawn" method: forking a process that holds a PyBullet client is not safe.
 """
@@ -28,12 +28,12 @@ REPLY_TIMEOUT_S = 60.0
 
 @dataclass(frozen=True)
 class CameraJob:
-    """What a worker needs to own one camera: its model and params, its noise stream, its robot's URDF."""
+    """What a worker needs to own one camera: its model and params, its noise key, its robot's URDF."""
 
     robot_id: str
     model: CameraModel
     params: CameraParams
-    rng: np.random.Generator
+    noise_key: tuple[int, int]
     urdf_path: str
     spawn_z_m: float
 
@@ -49,16 +49,17 @@ def _worker(conn, field: FieldModel, lighting: LightingSpec, appearance: Appeara
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     world = World(field, lighting, appearance=appearance)
     bodies = {rid: p.loadURDF(urdf, [0, 0, z], physicsClientId=world.client) for rid, urdf, z in all_robots}
-    cameras = {j.robot_id: SimCamera(world, j.model, params=j.params, rng=j.rng) for j in jobs}
+    cameras = {j.robot_id: SimCamera(world, j.model, params=j.params, noise_key=j.noise_key) for j in jobs}
     try:
         while True:
             msg = conn.recv()
             if msg is None:
                 break
-            robot_id, t_world_robot, base_poses = msg
+            robot_id, t_world_robot, base_poses, stamp_s, before = msg
             for rid, (pos, orn) in base_poses.items():
                 p.resetBasePositionAndOrientation(bodies[rid], pos, orn, physicsClientId=world.client)
-            conn.send((robot_id, cameras[robot_id].render(t_world_robot)))
+            conn.send((robot_id, cameras[robot_id].render(t_world_robot, stamp_s=stamp_s,
+                                                          t_world_robot_before=before)))
     finally:
         world.close()
 
@@ -84,13 +85,14 @@ class RenderPool:
         self._pending: dict[str, int] = {}
         self._early: dict[str, np.ndarray] = {}  # frames that arrived while another camera's was awaited
 
-    def submit(self, robot_id: str, t_world_robot: np.ndarray, base_poses: dict) -> None:
-        """Ask for a frame; several may be in flight, one per camera. A frame never collected is dropped when
-        the next one is asked for (its camera's noise and exposure have moved on all the same)."""
+    def submit(self, robot_id: str, t_world_robot: np.ndarray, base_poses: dict, *, stamp_s: float,
+               t_world_robot_before: np.ndarray | None = None) -> None:
+        """Ask for the frame at stamp_s (SimCamera.render's arguments); several may be in flight, one per camera.
+        A frame never collected is dropped when the next one is asked for."""
         if robot_id in self._pending:
             self.collect(robot_id)
         w = self._owner[robot_id]
-        self._conns[w].send((robot_id, t_world_robot, base_poses))
+        self._conns[w].send((robot_id, t_world_robot, base_poses, stamp_s, t_world_robot_before))
         self._pending[robot_id] = w
 
     def collect(self, robot_id: str) -> np.ndarray:
