@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from typing import Callable, Optional, Union
 
 import numpy as np
 
@@ -51,6 +52,14 @@ from agritwin.robot.turns import TurnParams, TurnPlan, plan_turn
 from agritwin.robot.vision import GuidanceFn, camera_guidance, expected_guidance, view_window_x
 from agritwin.robot.vision_correction import VisionCorrection
 from agritwin.types import Frame, Pose2D, RowGuidance
+
+# A step's frame: the frame itself, or a function that reads the camera, called only if the step looks at a frame
+# (in modes row and lost, which a turn's last tick enters too), so a waiting or turning robot reads none.
+FrameArg = Union[Frame, None, Callable[[], Optional[Frame]]]
+# Modes in which a tick usually reads the camera: the loop in row/lost, the sprayer in exit. A runner rendering
+# frames ahead of the tick does so only for robots in these modes (a turn's last tick, which enters row, reads
+# one too: that frame is rendered when it is read).
+FRAME_MODES = ("row", "lost", "exit")
 
 # Odometry kept to place late frames: two seconds is far more than any camera latency.
 _HISTORY_S = 2.0
@@ -135,7 +144,7 @@ class OnboardLoop:
         self._corr_xy = target - np.array([c * odom.x_m - s_ * odom.y_m, s_ * odom.x_m + c * odom.y_m])
         self._history.clear()
 
-    def step(self, t_s: float, frame: Frame | None, odom_pose: Pose2D) -> Command:
+    def step(self, t_s: float, frame: FrameArg, odom_pose: Pose2D) -> Command:
         p = self.params
         raw_odom = odom_pose
         odom_pose = self._corrected(odom_pose)
@@ -158,6 +167,8 @@ class OnboardLoop:
                             window_ahead_m=p.projection_window_m)
         prev_s, self._s = self._s, foot.s_m
         guidance = None
+        if self._mode in ("row", "lost") and callable(frame):
+            frame = frame()
         if self._mode in ("row", "lost") and frame is not None and frame.stamp_s != self._last_stamp:
             self._last_stamp = frame.stamp_s
             seen_from = self._frame_view(frame.stamp_s)

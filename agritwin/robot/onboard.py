@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Callable, Optional
 
 from agritwin.camera_model import CameraModel
 from agritwin.errors import DeviceError
@@ -109,7 +109,9 @@ class OnboardRobot:
         """One control tick: sensors → pose → mission loop → wheel speeds, and the sprays it schedules."""
         t_s = self.clock.now_s()
         hal = self.hal
-        frame = hal.camera.read()
+        # The camera is read only if this tick looks at a frame (the loop in row/lost, the sprayer in row/exit):
+        # a robot that waits, turns, parks or is done reads none, and a simulated camera renders none.
+        frame = _ReadOnce(hal.camera.read)
         distance_m = self.odometer.update(hal.encoders.read())
         if self.estimator is not None:
             # last_imu / last_fix: what the HAL gave this tick, kept for observers (a recording), never read back.
@@ -149,13 +151,14 @@ class OnboardRobot:
 
     # --- spraying ---------------------------------------------------------------------------------------------
 
-    def _spray_step(self, t_s: float, frame: Optional[Frame], cmd: Command) -> None:
+    def _spray_step(self, t_s: float, read: "_ReadOnce", cmd: Command) -> None:
         """Weeds of the frame → tracks → valve commands, held until due."""
         if self.spray is None:
             return
         pose = self.estimated_pose()
         self._poses.append((t_s, pose))
-        if frame is not None and cmd.mode in SPRAY_MODES:
+        frame = read() if cmd.mode in SPRAY_MODES else None
+        if frame is not None:
             due = self.spray.step(t_s, frame.rgb, self._frame_pose(frame.stamp_s), pose, cmd.speed_mps,
                                   frame_stamp_s=frame.stamp_s, perception=self.perceive(frame))
             self._pending.extend(due)
@@ -196,3 +199,17 @@ class OnboardRobot:
 
     def close(self) -> None:
         self.hal.close()
+
+
+class _ReadOnce:
+    """A tick's camera read, made on first call and shared by whoever asks for the frame during that tick."""
+
+    def __init__(self, read: Callable[[], Optional[Frame]]) -> None:
+        self._read = read
+        self._done = False
+        self._frame: Optional[Frame] = None
+
+    def __call__(self) -> Optional[Frame]:
+        if not self._done:
+            self._frame, self._done = self._read(), True
+        return self._frame

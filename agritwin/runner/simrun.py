@@ -3,8 +3,8 @@
 Physics steps at its own rate (240 Hz); each camera ticks at its fps and each on-board loop at its control rate.
 A camera frame is a pure function of the pose at its tick (and of the pose one frame earlier, for motion blur),
 its stamp and its camera's noise key, so the runner keeps the poses of every tick and renders a frame only when
-a loop reads it: at 15 fps and 10 Hz a third of the frames are never looked at, and robots that wait, are done,
-park or have failed read none (agritwin.robot.loop.FRAME_MODES).
+a loop reads it: at 15 fps and 10 Hz a third of the frames are never looked at, and robots that wait, turn,
+park, are done or have failed read none (agritwin.robot.onboard reads the camera only when a tick uses it).
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from agritwin.runner.fleet_run import FleetHarness, fleet_plan
 from agritwin.runner.rtk import RtkParams
 from agritwin.runner.onboard import OnboardHarness
 from agritwin.runner.schedule import TickSchedule
+from agritwin.robot.loop import FRAME_MODES
 from agritwin.robot.mission import Mission, RowLeg
 from agritwin.model.trajectory import ROW_DONE_MARGIN_M, TRAJECTORY_COLUMNS, rows_done  # noqa: F401 (re-exported)
 from agritwin.scoring.clearance import RobotClearance
@@ -247,7 +248,7 @@ def run_scenario(scenario: Scenario, field_spec: FieldSpec, *, seed: Optional[in
                 if pool is not None and schedule.control_takes_next_frame():
                     # The next control tick takes this frame: render it in the workers while physics steps on.
                     for rid in setup.robots:
-                        if fleet is None or not fleet.failed(rid, t):
+                        if (fleet is None or not fleet.failed(rid, t)) and loops[rid].mode in FRAME_MODES:
                             submit(rid)
             if schedule.control_due(t):
                 for rid, robot in setup.robots.items():

@@ -107,3 +107,28 @@ def test_a_hal_without_encoders_or_drive_is_one_device_error():
     params = OnboardParams(camera=CameraModel(), drive=GEOMETRY, start_pose=Pose2D(0.0, 0.0, 0.0))
     with pytest.raises(DeviceError, match="robot r1: the HAL has no encoders"):
         OnboardRobot(hal, clock, mission, params=params)
+
+
+def test_the_camera_is_read_only_on_ticks_that_use_a_frame():
+    """A dispatched robot waits for its first row: no frame read (a simulated camera renders nothing); once
+    released it reads one frame a tick, shared by the loop and the sprayer."""
+    clock, drives, sprays, ticks = ManualClock(0.0), [], [], [0, 0]
+    hal = _hal(clock, drives, sprays, ticks)
+    reads = []
+    real_read = hal.camera.read
+    hal.camera.read = lambda: reads.append(clock.now_s()) or real_read()
+    line = np.array([[0.0, 0.0], [10.0, 0.0]])
+    mission = Mission("r1", (RowLeg(0, line),), speed_mps=0.5, headland_width_m=3.0)
+    params = OnboardParams(camera=CameraModel(width_px=160, height_px=120), drive=GEOMETRY,
+                           start_pose=Pose2D(0.0, 0.0, 0.0), spraying=True, dispatched=True,
+                           tank_levels_l=(("broad", 1.0), ("narrow", 1.0)))
+    robot = OnboardRobot(hal, clock, mission, params=params)
+    for k in range(3):
+        clock.set(k * 0.1)
+        assert robot.step(0.1).mode == "wait"
+    assert reads == []
+    robot.loop.release(mission.legs[0])
+    for k in range(3, 6):
+        clock.set(k * 0.1)
+        assert robot.step(0.1).mode == "row"
+    assert reads == pytest.approx([0.3, 0.4, 0.5])
