@@ -67,7 +67,11 @@ class PlantPool:
                 lo, hi = self.params.stage_radius_m
                 mesh = plant_mesh(kind, variant, crop=spec.crop, stage=float(np.clip((r - lo) / (hi - lo), 0, 1)))
                 rgba = look.leaf_rgba(key)
-            nominal_h = spec.plants.height_m if kind == 0 else float(self.field.plants.height_m[i])
+            # A weed prototype takes the height of its first plant in the field, not of whichever plant needed it
+            # first: that depended on what was rendered before, and so did every frame after it.
+            pl = self.field.plants
+            first = int(np.argmax((pl.kind == kind) & (pl.variant == variant) & (self._bin == b)))
+            nominal_h = spec.plants.height_m if kind == 0 else float(pl.height_m[first])
             h = nominal_h * self.params.size_bins[b] if kind == 0 else nominal_h
             vs = p.createVisualShape(
                 p.GEOM_MESH, vertices=mesh.vertices.tolist(), indices=mesh.indices.ravel().tolist(),
