@@ -1,8 +1,7 @@
 """Renders nobody reads: the fleet scenario of tests/runner/test_fleet_run.py (two robots, r2's link down from 2 s,
 so it waits) run with the camera read only on ticks that use a frame (this branch) and read on every control tick
 (as before), back to back in one process. Prints per mode: wall and CPU seconds, camera renders, and whether the
-trajectories and metrics are identical. They are not yet with two robots: which PyBullet body holds which plant
-depends on the renders before, and TinyRenderer's draw order moves a few leaf-edge pixels (docs/onboard.md).
+trajectories and metrics are identical (they must be: a frame depends only on its pose, stamp and noise key).
 
     PYTHONPATH=. python benchmarks/frame_skip.py [--duration 200] [--modes every skip]
 
