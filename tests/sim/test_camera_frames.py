@@ -82,3 +82,20 @@ def test_classic_noise_is_independent_gaussian_within_and_between_frames():
     ra, rb = a - a.mean(), b - b.mean()
     assert abs(float(np.mean(ra[:, 1:] * ra[:, :-1])) / ra.var()) < 0.01  # neighbours independent
     assert abs(float(np.mean(ra * rb)) / ra.var()) < 0.01  # frames independent
+
+
+def test_a_frame_does_not_depend_on_what_the_world_drew_before():
+    """Plant bodies are pooled and shared by every camera of a world: a frame at P must not change when other
+    views (another robot's camera, say) were drawn first."""
+    spec = load_field_spec("assets/fields/demo-6rows.yaml", {"rows": {"count": 3, "length_m": 8.0},
+                                                           "weeds": {"density_per_m2": 6.0}})
+    here, elsewhere = look_transform(5.0, 0.75, 0.0), look_transform(1.5, 0.0, 0.3)
+    frames = []
+    for history in ([], [elsewhere, look_transform(3.0, 1.5, -0.2)]):
+        field = build_field(spec, rng=np.random.default_rng(6), seed=6)
+        with World(field, LightingSpec()) as world:
+            cam = SimCamera(world, CameraModel(), params=CameraParams(noise_std=0.0, auto_exposure=False))
+            for k, t in enumerate(history):
+                cam.render(t, stamp_s=k / 15)
+            frames.append(cam.render(here, stamp_s=1.0))
+    assert np.array_equal(frames[0], frames[1])
