@@ -25,6 +25,7 @@ from agritwin.fleet.link import DuplexLink, LinkParams
 from agritwin.fleet.messages import RowSpec, wire_mode
 from agritwin.fleet.plan import plan_dict, plan_field
 from agritwin.fleet.robot_link import RobotLinkAgent, RobotLinkParams
+from agritwin.fleet.traffic import Grant, HeardReport, could_be, grants_since, margin_m
 from agritwin.fleet.transport import CentralEndpoint, RobotEndpoint
 from agritwin.robot.control import ControlParams
 from agritwin.robot.mission import MissionError, RowLeg
@@ -110,39 +111,6 @@ def headland_layout(params: HeadlandParams, *, headland_width_m: float, control:
 
 
 @dataclass(frozen=True)
-class HeardReport:
-    """Another robot as traffic knows it: the newest position report the central unit received from it (or, before
-    any, where the plan put it at the start), its error bound, when it was stamped, and whether the robot is
-    known to stand still since (it reported waiting or done, and has been granted no move since: a robot moves
-    only along a path it was granted)."""
-
-    point: Point
-    bound_m: float
-    stamp_s: float
-    parked: bool
-    on_path: bool  # since the report it drives only along the path it was last granted
-
-
-# shapely's buffer is a polygon inscribed in the circle (16 segments a quarter): widened by this factor its edges
-# touch the circle from outside, so the polygon holds the whole disk.
-_CIRCUMSCRIBE = 1.0 / math.cos(math.pi / 64)
-
-
-def could_be(heard: HeardReport, now_s: float, *, max_speed_mps: float, granted_path: Optional[LineString]):
-    """Where a robot may be by now_s, its report's bound aside (the clearance adds it): the reported point if it
-    is parked; else anywhere within age × top speed of it, and only on the path it was last granted if it has
-    been driving that one since the report (it drives nowhere else until it is granted another)."""
-    if heard.parked:
-        return heard.point
-    reach_m = max(0.0, now_s - heard.stamp_s) * max_speed_mps
-    if heard.on_path and granted_path is not None:
-        # The report may be off the path by its bound: the path within reach + bound, and the reported point.
-        disk = heard.point.buffer((reach_m + heard.bound_m) * _CIRCUMSCRIBE + 1e-9)
-        return granted_path.intersection(disk).union(heard.point)
-    return heard.point.buffer(reach_m * _CIRCUMSCRIBE) if reach_m > 0 else heard.point
-
-
-@dataclass(frozen=True)
 class FleetPlan:
     """Which robot works which crop rows, in order, with the plan's row ids (the messages' ids)."""
 
@@ -189,8 +157,9 @@ class FleetHarness:
         # Each robot's own report (what it knows of itself, now) and its bound.
         self._own: dict[str, Point] = {}
         self._own_bound_m: dict[str, float] = {}
-        self._granted_s: dict[str, float] = {}  # when each robot was last granted a move (a row or a shift)
-        self._grants: dict[str, int] = {}
+        # The paths granted to each robot (rows and make-way moves) since its newest report the central unit has:
+        # where it may have gone since (fleet.traffic.could_be).
+        self._grant_log: dict[str, list[Grant]] = {r: [] for r in sorted(plan.assignments)}
         self._to_world: dict[str, tuple[Pose2D, Pose2D]] = {}
         self._reserved: dict[str, LineString] = {}
         self._full_path: dict[str, LineString] = {}  # each robot's last reservation, as it was made
@@ -363,8 +332,10 @@ class FleetHarness:
         """The robot is on its way along path: reserved whole, trimmed as it drives; it waits for nothing now (a
         path it wanted was from where it was)."""
         self._reserved[robot_id] = self._full_path[robot_id] = path
-        self._granted_s[robot_id] = now
-        self._grants[robot_id] = self._grants.get(robot_id, 0) + 1
+        here = self._own[robot_id]
+        # A first row's path starts at the row start; the robot sets off from where it stands.
+        start = path if Point(path.coords[0]).distance(here) < 1e-6 else LineString([(here.x, here.y)] + list(path.coords))
+        self._grant_log[robot_id].append(Grant(now, start, self._own_bound_m[robot_id]))
         self._progress_m[robot_id] = 0.0
         self._blocked_since.pop(robot_id, None)
 
@@ -416,15 +387,11 @@ class FleetHarness:
         """What the central unit has heard of a robot's position (see HeadlandParams)."""
         t = self.central.robots[robot_id].newest
         if t is None:
-            # Not heard from yet: it stands where the plan put it, at its first row's start.
-            grants = self._grants.get(robot_id, 0)
+            # Not heard from yet: it stands where the plan put it, at its first row's start, until granted a path.
             start = self.plan.first_row(robot_id).waypoints[0]
-            return HeardReport(Point(start), self.rtk.fix_bound_m, 0.0, parked=grants == 0, on_path=grants == 1)
+            return HeardReport(Point(start), self.rtk.fix_bound_m, 0.0, parked=True)
         bound = self.rtk.fix_bound_m if t.error_bound_m is None else t.error_bound_m
-        moved_since = self._granted_s.get(robot_id, -math.inf) >= t.stamp_s
-        return HeardReport(Point(t.x_m, t.y_m), bound, t.stamp_s,
-                           parked=t.mode in ("hold", "done") and not moved_since,
-                           on_path=robot_id in self._granted_s and not moved_since)
+        return HeardReport(Point(t.x_m, t.y_m), bound, t.stamp_s, parked=t.mode in ("hold", "done"))
 
     def _clear(self, robot_id: str, path: LineString, now: float) -> bool:
         h = self.headland
@@ -438,9 +405,9 @@ class FleetHarness:
                 continue
             heard = self.heard(other)
             gap = self._gap_m(robot_id, heard.bound_m)
-            region = could_be(heard, now, max_speed_mps=self.max_speed_mps,
-                              granted_path=self._full_path.get(other))
-            if ahead.distance(region) < gap:
+            region = could_be(heard, self._grant_log[other], now, max_speed_mps=self.max_speed_mps)
+            # Each piece of the region carries its own bound: keep the clearance and this robot's bound from it.
+            if margin_m(region, ahead) < self._gap_m(robot_id, 0.0):
                 return False
             reserved = self._reserved.get(other)
             if reserved is not None and ahead.distance(reserved) < gap:
@@ -450,6 +417,10 @@ class FleetHarness:
     def central_step(self, now: float) -> None:
         for msg in self.central_endpoint.poll(now):
             self.central.receive(msg, now)
+        for r, log in self._grant_log.items():
+            newest = self.central.robots[r].newest
+            if newest is not None and len(log) > 1:
+                log[:] = grants_since(log, newest.stamp_s)  # older grants say nothing the newest report does not
         for msg in self.central.step(now):
             self.central_endpoint.send(msg, now)
 
