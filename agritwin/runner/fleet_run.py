@@ -46,8 +46,9 @@ class HeadlandParams:
     clearance_m (centre to centre) from every other robot's position and reserved path, else the robot keeps waiting
     and retries next tick. A robot's own position is its own report (runner/rtk.py: an RTK fix carried by
     odometry); another robot's is the newest report the central unit has received from it over its lossy link
-    (`HeardReport`): the clearance is widened by both reports' error bounds and by how far the other may have
-    driven since its report was stamped (age × top speed, along its reserved path when it holds one).
+    (`HeardReport`): the clearance is widened by both reports' error bounds and by where the other may have driven
+    since its report was stamped: along the paths granted to it since (and the one it was driving then), as far as
+    age × top speed takes it (agritwin/fleet/traffic.py).
     clearance_m: the agribot's outer width (0.75 m track + 0.08 m tyre) plus 0.07 m for path-tracking error; it is
     more than the 0.75 m row spacing, so robots never work neighbouring rows side by side (they would touch).
     Parking: a robot waits on its row's line, deep in the headland (its far end edge_margin_m inside the headland's
