@@ -1,23 +1,27 @@
-"""Fleet runs in PyBullet: robots keep clear of each other in shared headlands (issue 6).
+"""Fleet runs in PyBullet: robots keep clear of each other in shared headlands (issue 6), on what the central unit
+has heard (issue 17).
 
 Two robots on a 4-row field of 6 m rows: r1 works rows 0, 1 and r2 rows 2, 3, so r1's second row runs beside
-r2's first (0.75 m apart, less than a robot's 0.83 m outer width). r2's link is down while it waits at the end of
-its first row: it waits parked deep in the headland, so r1 can finish beside it without touching."""
+r2's first (0.75 m apart, less than a robot's 0.83 m outer width). r2's link is down while it drives and parks at
+the end of its first row: it waits parked deep in the headland; r1 works row 0 meanwhile (1.5 m from r2's path),
+but row 1 only once r2 is heard again (until then r2 may be anywhere on the path it was granted)."""
 
 import pytest
 from scenario_run import run_scenario_dict  # tests/runner/scenario_run.py
 
 
 SCENARIO = {
-    "name": "fleet-headland-test", "seed": 5, "duration_s": 200, "render_workers": 0,
+    "name": "fleet-headland-test", "seed": 5, "duration_s": 130, "render_workers": 0,
     "field": {"file": "demo-6rows.yaml",
               "overrides": {"headland_width_m": 3.5, "perimeter": [[-3.5, -3.5], [9.5, -3.5], [9.5, 5.75], [-3.5, 5.75]],
                             "rows": {"count": 4, "length_m": 6.0}}},
-    "fleet": {"link": {"latency_s": 0.3, "jitter_s": 0.15, "loss": 0.3}, "outages_s": {"r2": [[2.0, 122.0]]},
-              "offline_policy": "hold", "lost_after_s": 150.0},
+    "fleet": {"link": {"latency_s": 0.3, "jitter_s": 0.15, "loss": 0.3}, "outages_s": {"r2": [[2.0, 42.0]]},
+              "offline_policy": "hold", "lost_after_s": 60.0},
     "robots": [{"id": "r1", "speed_mps": 0.5}, {"id": "r2", "speed_mps": 0.5}],
 }
-OUTAGE = (2.0, 122.0)  # 120 s, shorter than lost_after_s: r2 keeps its rows and resumes
+# 40 s (120 s until session 3: the same behaviour, simulated for 200 s), shorter than lost_after_s: r2 keeps its
+# rows and resumes.
+OUTAGE = (2.0, 42.0)
 
 
 @pytest.fixture(scope="module")
@@ -44,13 +48,11 @@ def test_messages_at_most_once_under_30_percent_loss(run):
     assert msgs["delivered"] + msgs["lost"] == msgs["sent"] and msgs["lost"] <= 1
 
 
-@pytest.mark.xfail(strict=True, reason="known regression since traffic is cleared on what the central unit has "
-                   "heard (issue 17): with r2's link down from 2 s, r1 is not released until r2 reports again at "
-                   "122 s, so it works no row during the outage (README, issue 17)")
 def test_held_robot_parks_clear_of_its_neighbours_row_end(run):
-    """r2, held during its outage, waits deep in the headland past row 2's end, not beside row 1's end: r1 works
-    row 1 and parks there too while r2 is held (standing at its exit point, r2 would block row 1 until the link
-    came back)."""
+    """r2, held during its outage, waits deep in the headland past row 2's end, not beside row 1's end. r1 works
+    row 0 during the outage (before session 3 it waited at its start until r2 reported again: traffic took a
+    robot granted a path after its last report for anywhere within age x top speed) and row 1, beside r2's path,
+    only after r2 is heard again."""
     result, _ = run
     from agritwin.runner.fleet_run import HeadlandParams, headland_layout
     from agritwin.robot.control import ControlParams
@@ -60,8 +62,10 @@ def test_held_robot_parks_clear_of_its_neighbours_row_end(run):
     held = [s for s in result.records["r2"].samples if s[10] == "wait" and OUTAGE[0] + 5 < s[0] < OUTAGE[1]]
     assert held
     assert min(s[2] for s in held) - row_end_x >= layout.park_m[-1] - 0.1
-    r1_on_rows = [s[0] for s in result.records["r1"].samples if s[10] == "row"]
-    assert result.records["r1"].samples[-1][10] == "done" and max(r1_on_rows) < OUTAGE[1]
+    r1_rows = [(s[0], s[11]) for s in result.records["r1"].samples if s[10] == "row"]
+    assert {row for t, row in r1_rows if t < OUTAGE[1]} == {0}
+    assert min(t for t, row in r1_rows if row == 1) > OUTAGE[1]
+    assert result.records["r1"].samples[-1][10] == "done"
 
 
 def test_hold_policy_no_row_started_while_offline(run):
