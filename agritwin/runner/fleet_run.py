@@ -335,8 +335,9 @@ class FleetHarness:
         self._reserved[robot_id] = self._full_path[robot_id] = path
         here = self._own[robot_id]
         # A first row's path starts at the row start; the robot sets off from where it stands.
-        start = path if Point(path.coords[0]).distance(here) < 1e-6 else LineString([(here.x, here.y)] + list(path.coords))
-        self._grant_log[robot_id].append(Grant(now, start, self._own_bound_m[robot_id]))
+        if Point(path.coords[0]).distance(here) > 0.0:
+            path = LineString([(here.x, here.y)] + list(path.coords))
+        self._grant_log[robot_id].append(Grant(now, path, self._own_bound_m[robot_id]))
         self._progress_m[robot_id] = 0.0
         self._blocked_since.pop(robot_id, None)
 
