@@ -64,7 +64,10 @@ class HeadlandParams:
 
     clearance_m: float = 0.9
     own_start_m: float = 0.9  # path near the robot's own position is where it already is: not checked
-    park_stagger_m: float = 0.75  # the 0.6 m chassis plus 0.15 m: staggered neighbours never overlap along the row
+    # Staggered neighbours on 0.75 m rows must not only not overlap (the 0.6 m chassis) but pass the traffic check:
+    # centres sqrt(0.75² + 0.9²) = 1.17 m apart, over clearance_m + both fixes' bounds (1.02 m) with 0.15 m for parking
+    # off the spot (at 0.75 a robot could not take the shallow spot beside a deep neighbour parked a few cm long).
+    park_stagger_m: float = 0.9
     edge_margin_m: float = 0.05
     # A robot parks where its odometry says, which may be a few decimetres short along its row (wheel slip): the
     # turns keep that much further from the parking spots.

@@ -6,6 +6,7 @@ r2's first (0.75 m apart, less than a robot's 0.83 m outer width). r2's link is 
 the end of its first row: it waits parked deep in the headland; r1 works row 0 meanwhile (1.5 m from r2's path),
 but row 1 only once r2 is heard again (until then r2 may be anywhere on the path it was granted)."""
 
+import numpy as np
 import pytest
 from scenario_run import run_scenario_dict  # tests/runner/scenario_run.py
 
@@ -86,8 +87,14 @@ def test_parking_layout_needs_room_for_turns_and_parked_robots():
     from agritwin.runner.fleet_run import HeadlandParams, headland_layout
     wide = headland_layout(HeadlandParams(), headland_width_m=3.5, control=ControlParams())
     deep, shallow = wide.park_m
-    assert deep == pytest.approx(3.5 - 0.3 - 0.05) and shallow == pytest.approx(deep - 0.75)
+    assert deep == pytest.approx(3.5 - 0.3 - 0.05) and shallow == pytest.approx(deep - 0.9)
     assert wide.turn_zone_m == pytest.approx(shallow - 0.9 - 0.25)
+    # Neighbours parked deep and shallow on 0.75 m rows pass the traffic check with room for parking a little off
+    # their spots (at a 0.75 m stagger they were 1.06 m apart against 1.02 m needed: the lost-robot test failed on
+    # a neighbour parked 7 cm long).
+    params, fix_bound_m = HeadlandParams(), 0.06
+    apart_m = float(np.hypot(0.75, deep - shallow))
+    assert apart_m - (params.clearance_m + 2 * fix_bound_m) >= 0.1
     # 3 m leaves no room for a U-turn in front of parked robots: robots then wait at their exit points.
     narrow = headland_layout(HeadlandParams(), headland_width_m=3.0, control=ControlParams())
     assert narrow.park_m == () and narrow.turn_zone_m is None
