@@ -56,10 +56,8 @@ from agritwin.types import Frame, Pose2D, RowGuidance
 # A step's frame: the frame itself, or a function that reads the camera, called only if the step looks at a frame
 # (in modes row and lost, which a turn's last tick enters too), so a waiting or turning robot reads none.
 FrameArg = Union[Frame, None, Callable[[], Optional[Frame]]]
-# Modes in which a tick usually reads the camera: the loop in row/lost, the sprayer in exit. A runner rendering
-# frames ahead of the tick does so only for robots in these modes (a turn's last tick, which enters row, reads
-# one too: that frame is rendered when it is read).
-FRAME_MODES = ("row", "lost", "exit")
+# Modes in which the loop looks at camera frames.
+VISION_MODES = ("row", "lost")
 
 # Odometry kept to place late frames: two seconds is far more than any camera latency.
 _HISTORY_S = 2.0
@@ -168,9 +166,9 @@ class OnboardLoop:
                             window_ahead_m=p.projection_window_m)
         prev_s, self._s = self._s, foot.s_m
         guidance = None
-        if self._mode in ("row", "lost") and callable(frame):
+        if self._mode in VISION_MODES and callable(frame):
             frame = frame()
-        if self._mode in ("row", "lost") and frame is not None and frame.stamp_s != self._last_stamp:
+        if self._mode in VISION_MODES and frame is not None and frame.stamp_s != self._last_stamp:
             self._last_stamp = frame.stamp_s
             seen_from = self._frame_view(frame.stamp_s)
             _, foot_f, expected = seen_from

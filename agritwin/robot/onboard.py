@@ -25,7 +25,7 @@ from agritwin.hal.interfaces import Clock
 from agritwin.robot.attitude import AttitudeEstimator, AttitudeParams
 from agritwin.robot.control import Command, ControlParams
 from agritwin.robot.frame_perception import FramePerception
-from agritwin.robot.loop import OnboardLoop
+from agritwin.robot.loop import VISION_MODES, OnboardLoop
 from agritwin.robot.mission import Mission
 from agritwin.robot.odometry import DriveGeometry, WheelOdometer, wheel_speeds
 from agritwin.robot.sprayer import NozzleParams, ScheduleParams, SprayCommand, SpotSprayer, SprayController
@@ -40,6 +40,10 @@ START_YAW_SIGMA_RAD = math.radians(2.0)
 START_GYRO_BIAS_SIGMA_RADPS = math.radians(1.0)
 # Loop modes in which the robot is over its row and sprays.
 SPRAY_MODES = ("row", "exit")
+# Modes in which a tick usually reads the camera: the loop's and the sprayer's. A runner rendering frames ahead of
+# the tick does so only for robots in these modes (a turn's last tick, which enters row, reads one too: that frame
+# is rendered when it is read).
+FRAME_MODES = tuple(dict.fromkeys(VISION_MODES + SPRAY_MODES))
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from agritwin.runner.fleet_run import FleetHarness, fleet_plan
 from agritwin.runner.rtk import RtkParams
 from agritwin.runner.onboard import OnboardHarness
 from agritwin.runner.schedule import TickSchedule
-from agritwin.robot.loop import FRAME_MODES
+from agritwin.robot.onboard import FRAME_MODES
 from agritwin.robot.mission import Mission, RowLeg
 from agritwin.model.trajectory import ROW_DONE_MARGIN_M, TRAJECTORY_COLUMNS, rows_done  # noqa: F401 (re-exported)
 from agritwin.scoring.clearance import RobotClearance
