@@ -34,6 +34,9 @@ def test_wheel_install_runs_a_shipped_scenario_from_another_folder(tmp_path):
     ours = [p for p in {sysconfig.get_paths()["purelib"], *site.getsitepackages()} if Path(p).is_dir()]
     Path(purelib, "reuse-deps.pth").write_text("\n".join(ours) + "\n")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    # The installed copy lives at a new path, so numba's cache misses and its first frames would compile every
+    # kernel (~35 s CPU). This test is about what the package ships; every other test runs the compiled kernels.
+    env["NUMBA_DISABLE_JIT"] = "1"
     # Without `wheel` here, pip's build isolation fetches setuptools and wheel from the configured index.
     isolation = ["--no-build-isolation"] if importlib.util.find_spec("wheel") else []
     pip = subprocess.run([str(py), "-m", "pip", "install", "--no-deps", "-q", *isolation, str(src)], env=env,
