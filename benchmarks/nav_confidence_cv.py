@@ -37,14 +37,15 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 import nav_cv  # noqa: E402
-from agritwin.perception.confidence import (FIELD_WEIGHTS_PATH, ConfidenceParams, confidence_dict,  # noqa: E402
-                                            confidence_features, fit_for_precision, fit_logistic)
+from agritwin.perception.confidence import (FEATURE_NAMES, FIELD_WEIGHTS_PATH, ConfidenceParams,  # noqa: E402
+                                            confidence_dict, confidence_features, fit_for_precision, fit_logistic)
 from agritwin.perception.row_fallback import PERTURBATIONS, StabilityParams, agrees  # noqa: E402
 from agritwin.perception.rows import FIELD_PARAMS, detect_rows  # noqa: E402
 
 CONFIDENT = 0.5
 PRECISION = 0.95
 INNER_FOLDS = 4
+INNER_SEED = 114  # the precision cut's inner folds (by photo)
 RELIABILITY_EDGES = (0.0, 0.2, 0.4, 0.5, 0.6, 0.8, 1.0001)
 SPEED_PHOTOS = 20
 START_FRAC = 0.9
@@ -145,7 +146,7 @@ def choose_perturbations(feat, votes, y, *, max_n: int, seed: int) -> list[int]:
 
 
 def fit(x, y, kind: str) -> np.ndarray:
-    return fit_logistic(x, y) if kind == "probability" else fit_for_precision(x, y, precision=PRECISION)
+    return fit_logistic(x, y) if kind == "probability" else fit_for_precision(x, y, precision=PRECISION, seed=INNER_SEED)
 
 
 def prob(w: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -256,6 +257,8 @@ def main() -> int:
     parser.add_argument("--speed", action="store_true", help="also time the stability re-detections")
     parser.add_argument("--stumps", type=int, nargs="*", default=[],
                         help="also score boosted stumps on all votes with these round counts (outer folds only)")
+    parser.add_argument("--drop-features", nargs="*", default=[], metavar="NAME",
+                        help="leave these features (FEATURE_NAMES) out of the models, to compare")
     args = parser.parse_args()
     root = args.datasets or nav_cv.datasets_root()
     if not (root / "crdld-shared" / "label").is_dir():
@@ -280,10 +283,27 @@ def main() -> int:
         if cached_truth != args.truth:
             print(f"nav_confidence_cv: {args.cache} holds another --truth", file=sys.stderr)
             return 2
+        if data["feat"].shape[1] != len(FEATURE_NAMES):
+            print(f"nav_confidence_cv: {args.cache} holds {data['feat'].shape[1]} features, not "
+                  f"{len(FEATURE_NAMES)}; delete it", file=sys.stderr)
+            return 2
     else:
         data = harvest(root, args.truth)
         if args.cache is not None:
             np.savez(args.cache, truth=args.truth, **data)
+    if args.drop_features:
+        if args.write_weights is not None:
+            print("nav_confidence_cv: --drop-features is for comparison only, not with --write-weights",
+                  file=sys.stderr)
+            return 2
+        unknown = [n for n in args.drop_features if n not in FEATURE_NAMES[:-1]]
+        if unknown:
+            print(f"nav_confidence_cv: --drop-features: unknown {', '.join(unknown)} (stability cannot be dropped: "
+                  f"--max-perturbations 0)", file=sys.stderr)
+            return 2
+        keep = [j for j, n in enumerate(FEATURE_NAMES) if n not in args.drop_features]
+        data["feat"], data["grid_feat"] = data["feat"][:, keep], data["grid_feat"][:, keep]
+        print(f"features dropped (comparison only): {', '.join(args.drop_features)}")
     y, gy = data["own"].astype(bool), data["grid_own"].astype(bool)
     print(f"{len(y)} CRDLD photos (truth: {args.truth}); own-row hits: pencil {y.mean():.3f}, grid {gy.mean():.3f}, "
           f"either {np.mean(y | gy):.3f}; {args.folds} outer folds by photo, seed {args.fold_seed}")
@@ -294,6 +314,9 @@ def main() -> int:
         ys = data["own_scorer"].astype(bool)
         print(f"  against the scorer's truth: own-row hits {ys.mean():.3f}; scorer misses that are hits here "
               f"{int(np.sum(~ys & y))}, scorer hits that are misses here {int(np.sum(ys & ~y))}")
+        # An oracle confidence (1 exactly on the hits here) scored against the scorer's truth: the ceiling of
+        # the rule as the scorer counts, whatever the features.
+        print(f"  oracle bound: of the photos whose centre row is a hit here, {ys[y].mean():.3f} are scorer hits")
     for j, name in enumerate(data["names"]):
         v = data["votes"][:, j].astype(bool)
         print(f"  vote {name:10s} share {v.mean():.2f}, hits when it agrees {y[v].mean() if v.any() else 0:.3f}, "
@@ -304,6 +327,10 @@ def main() -> int:
     print(report(held["pencil-base-probability"], y, "pencil, 8 features (before)"))
     for kind in ("probability", "precision"):
         print(report(held[f"pencil-{kind}"], y, f"pencil + stability, {kind}"))
+        if args.truth != "scorer":
+            sure = held[f"pencil-{kind}"] >= CONFIDENT
+            print(f"  the same confidences against the scorer's truth: {data['own_scorer'][sure].mean():.3f} hits "
+                  f"at ≥ 0.5 ({int(sure.sum())} photos)")
         print("\n".join(reliability(held[f"pencil-{kind}"], y)))
         print(report(held[f"grid-{kind}"], gy, f"grid, {kind}"))
         pick_grid = held[f"grid-{kind}"] > held[f"pencil-{kind}"]

@@ -11,8 +11,9 @@ centre row's lean (|dx/dy| over the lower part of the frame: a robot driving alo
 upright, so a strongly leaning one is more often a wrong row or a wrong direction), and the rows' convergence (the
 frame height over the height of their vanishing point, from how the rows' slopes change across the frame: a
 camera looking ahead over a field sees rows converge; parallel or diverging rows are more often a false lattice),
-and (issue 14, round 3) the centre row's stability: the share of re-detections on perturbed inputs (another
-vegetation index, another row band, the paper's pipeline, ...; `row_fallback.py`) that find the same row.
+(issue 14, round 5) how much of the centre row lies on green (`on_green`), and (issue 14, round 3) the centre
+row's stability: the share of re-detections on perturbed inputs (another vegetation index, another row band, the
+paper's pipeline, ...; `row_fallback.py`) that find the same row.
 
 The field weights live in `confidence_field.json` next to this module, written by
 `benchmarks/nav_confidence_cv.py --write-weights` (re-run it after any change to the detector).
@@ -27,12 +28,16 @@ from pathlib import Path
 import numpy as np
 
 FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off", "agreement", "lean", "converge",
-                 "stability")
+                 "on_green", "stability")  # stability last: the benchmark swaps it per perturbation choice
 FIELD_WEIGHTS_PATH = Path(__file__).with_name("confidence_field.json")
 MAX_ROWS_FEATURE = 6.0
 MAX_LEAN = 2.0  # |dx/dy|; beyond it a row lies closer to horizontal than to upright
 CONVERGE_RANGE = (-1.0, 2.0)  # frame heights over vanishing-point height; clipped so a stray row cannot dominate
 LEAN_REGION_FRAC = 0.4  # the lower part of the frame where lean and convergence are read (the robot's rows)
+ON_GREEN_REGION_FRAC = 0.6  # the lower part of the frame where the centre row is checked against the green
+ON_GREEN_SAMPLES = 12
+ON_GREEN_HALF_WIDTH_PX = 2  # each sample: the mean excess green of 5 pixels across the row
+ON_GREEN_MIN_EXG = 1.0  # the floor of the frame's mean excess green (an all-soil frame has none)
 L2_PENALTY = 1e-3
 NEWTON_STEPS = 50
 
@@ -82,7 +87,7 @@ def confidence_features(det, *, stability: float = 0.0) -> np.ndarray:
     """The features of a RowDetection (a fixed-length float vector, FEATURE_NAMES order); stability from
     `row_fallback.stability` (0 when not measured)."""
     if det.center is None:
-        return np.array([0.0, 0.0, det.cover, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+        return np.array([0.0, 0.0, det.cover, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     y_bottom = det.height_px - 1.0
     y_up = (1.0 - LEAN_REGION_FRAC) * y_bottom
     x_bottom = np.array([r.x_at(y_bottom) for r in det.rows])
@@ -98,7 +103,28 @@ def confidence_features(det, *, stability: float = 0.0) -> np.ndarray:
         converge = float(np.dot(xc, slopes - slopes.mean()) / np.dot(xc, xc)) * det.height_px
     return np.array([det.support, det.contrast, det.cover, min(len(det.rows), MAX_ROWS_FEATURE) / MAX_ROWS_FEATURE,
                      min(off, 1.0), det.agreement, min(abs(float(slopes[c])), MAX_LEAN),
-                     float(np.clip(converge, *CONVERGE_RANGE)), float(stability)])
+                     float(np.clip(converge, *CONVERGE_RANGE)), on_green(det), float(stability)])
+
+
+def on_green(det) -> float:
+    """Share of the centre row's samples over the lower part of the frame that lie on more excess green than the
+    frame's mean. A row traced through soil between two rows (a lattice off by half a spacing, a false direction)
+    lies on bare ground for much of its length; the robot's own row, even sparse, mostly on leaves. 0 without
+    a centre row or an excess-green image."""
+    exg = det.excess_green
+    if det.center is None or exg is None:
+        return 0.0
+    h, w = exg.shape
+    thr = max(float(exg.mean()), ON_GREEN_MIN_EXG)
+    ys = np.linspace(h - 1, (1.0 - ON_GREEN_REGION_FRAC) * (h - 1), ON_GREEN_SAMPLES)
+    xs = np.round(np.asarray(det.center.x_at(ys), float)).astype(np.int64)
+    yi = np.round(ys).astype(np.int64)
+    inside = (xs >= 0) & (xs < w)
+    if not inside.any():
+        return 0.0
+    on = [exg[y, max(x - ON_GREEN_HALF_WIDTH_PX, 0):x + ON_GREEN_HALF_WIDTH_PX + 1].mean() > thr
+          for x, y in zip(xs[inside], yi[inside])]
+    return float(np.mean(on))
 
 
 def calibrated(features: np.ndarray, params: ConfidenceParams) -> float:
@@ -106,29 +132,47 @@ def calibrated(features: np.ndarray, params: ConfidenceParams) -> float:
     return float(1.0 / (1.0 + np.exp(-z)))
 
 
-def fit_for_precision(features: np.ndarray, labels: np.ndarray, *, precision: float) -> np.ndarray:
-    """Logistic weights whose bias is lowered until, on these photos, the detections scored ≥ 0.5 are hits at
-    least `precision` of the time (the loop must be able to trust a confident row); the most confident ones kept.
-    With no such cut the bias is set so that nothing reaches 0.5."""
-    w = fit_logistic(features, labels)
-    z = w[0] + np.asarray(features, float) @ w[1:]
-    y = np.asarray(labels, bool)
-    order = np.argsort(-z, kind="stable")
-    hits = np.cumsum(y[order])
-    prec = hits / np.arange(1, len(z) + 1)
-    ok = np.nonzero(prec >= precision)[0]
-    # The longest prefix (most detections) that still meets the precision; ties in z must not split.
-    cut = None
-    for i in ok[::-1]:
-        if i + 1 == len(z) or z[order[i + 1]] < z[order[i]]:
-            cut = i
-            break
-    if cut is None:
+def fit_for_precision(features: np.ndarray, labels: np.ndarray, *, precision: float, inner_folds: int = 5,
+                      seed: int = 0, min_confident: int = 10) -> np.ndarray:
+    """Logistic weights whose bias is moved so that 0.5 means "on photos not used for the fit, the detections at
+    ≥ 0.5 were hits at least `precision` of the time" (the loop must be able to trust a confident row).
+    The cut is chosen on inner out-of-fold scores (folds by row, seeded; `_precise_prefix`): a cut read off the
+    fit's own training scores is optimistic at the top, where few photos decide it (round 4: 95 % in sample,
+    86 % held out). The share of out-of-fold photos above that cut is carried over to the model fitted on all
+    photos as a quantile of its scores. With no cut that meets the precision on at least `min_confident` photos (a cut that one or two
+    lucky photos decide is no evidence), nothing reaches 0.5."""
+    x, y = np.asarray(features, float), np.asarray(labels, bool)
+    w = fit_logistic(x, y)
+    oof = np.zeros(len(y))
+    fold = np.empty(len(y), np.int64)
+    fold[np.random.default_rng(seed).permutation(len(y))] = np.arange(len(y)) % inner_folds
+    for j in range(inner_folds):
+        wj = fit_logistic(x[fold != j], y[fold != j])
+        oof[fold == j] = wj[0] + x[fold == j] @ wj[1:]
+    n_sure = _precise_prefix(oof, y, precision, min_confident)
+    z = w[0] + x @ w[1:]
+    if n_sure < min_confident:
         w[0] -= float(np.max(z)) + 1.0
         return w
-    lo = z[order[cut + 1]] if cut + 1 < len(z) else z[order[cut]] - 1.0
-    w[0] -= (z[order[cut]] + lo) / 2
+    ranked = np.sort(z)[::-1]
+    lo = ranked[n_sure] if n_sure < len(z) else ranked[-1] - 1.0
+    w[0] -= (ranked[n_sure - 1] + lo) / 2
     return w
+
+
+def _precise_prefix(score: np.ndarray, y: np.ndarray, precision: float, min_count: int) -> int:
+    """How many of the highest scores are hits at least `precision` of the time: the photos ranked above the
+    first point (from min_count photos on) where the running share of hits falls below `precision`, ties kept
+    together; 0 when it falls below at once. Not the longest such prefix: that is the best of many noisy
+    cuts, optimistic on new photos (held out 92.3 % at a 95 % target, against 95.4 % for this one;
+    docs/navigation.md)."""
+    order = np.argsort(-score, kind="stable")
+    prec = np.cumsum(y[order]) / np.arange(1, len(y) + 1)
+    below = np.nonzero(prec[min_count - 1:] < precision)[0]
+    n = len(y) if len(below) == 0 else min_count - 1 + int(below[0])
+    while 0 < n < len(y) and score[order[n]] == score[order[n - 1]]:
+        n -= 1
+    return n
 
 
 def fit_logistic(features: np.ndarray, labels: np.ndarray) -> np.ndarray:

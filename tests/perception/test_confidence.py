@@ -64,3 +64,46 @@ def test_slant_penalty_keeps_upright_rows():
 def test_weights_for_another_feature_list_are_rejected():
     with pytest.raises(ValueError, match="weights"):
         ConfidenceParams(bias=0.0, weights=(1.0,) * (len(FEATURE_NAMES) - 2))
+
+
+def _synthetic(n, rng, *, informative=True):
+    x = rng.normal(size=(n, 2))
+    p_hit = 1.0 / (1.0 + np.exp(-3.0 * x[:, 0])) if informative else np.full(n, 0.6)
+    return x, rng.random(n) < p_hit
+
+
+def test_precision_fit_holds_its_precision_on_new_photos():
+    from agritwin.perception.confidence import fit_for_precision
+
+    rng = np.random.default_rng(7)
+    x, y = _synthetic(400, rng)
+    w = fit_for_precision(x, y, precision=0.95, seed=1)
+    xt, yt = _synthetic(4000, rng)
+    sure = w[0] + xt @ w[1:] >= 0.0  # probability ≥ 0.5
+    assert 0.1 <= sure.mean() <= 0.6  # a real share of the photos, not the top few
+    assert yt[sure].mean() >= 0.93
+
+
+def test_precision_fit_gives_nothing_confident_without_signal():
+    from agritwin.perception.confidence import fit_for_precision
+
+    rng = np.random.default_rng(8)
+    x, y = _synthetic(400, rng, informative=False)
+    w = fit_for_precision(x, y, precision=0.95, seed=1)
+    xt, _ = _synthetic(4000, rng, informative=False)
+    assert np.mean(w[0] + xt @ w[1:] >= 0.0) < 0.01
+
+
+def test_on_green_is_high_on_the_row_and_low_between_rows():
+    from dataclasses import replace
+
+    from agritwin.perception.confidence import on_green
+
+    det = detect_rows(render(SynthRows(horizon_px=-150.0), rng=np.random.default_rng(3)), PENCIL)
+    assert det.center is not None
+    assert on_green(det) >= 0.8
+    # The same frame with the centre row moved half a spacing sideways (a row traced through the soil between).
+    c, h = det.center, det.height_px
+    half = 0.5 * (det.rows[det.center_index + 1].x_at(h - 1.0) - c.x_at(h - 1.0))
+    between = replace(c, coeffs=np.asarray(c.coeffs, float) + np.r_[np.zeros(len(c.coeffs) - 1), half])
+    assert on_green(replace(det, center=between)) <= 0.2

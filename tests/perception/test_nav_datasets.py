@@ -1,12 +1,15 @@
 """The field setting's confidence on the shared CRDLD photos (skipped without the data sets).
 
-The issue's rule (of the detections with confidence ≥ 0.5, ≥ 95 % own-row hits) is not reached: held out, 70.1 %
-of the confident detections are own-row hits (docs/navigation.md, "Confidence"). What is guarded here is what
-holds: the confidence is a calibrated probability of an own-row hit (its mean matches the hit rate), it ranks hits
-above misses (AUC), and the confident detections are right more often than the rest and at least PRECISION_FLOOR
-of the time. The weights come from benchmarks/nav_confidence_cv.py --write-weights on these photos, so this
-guards the stored weights and the detector (in sample). Every second photo (sorted by number) keeps it short: each
-frame costs the detection and its stability re-detections.
+The issue's rule: of the detections with confidence ≥ 0.5, at least 95 % are own-row hits. The stored weights
+(`benchmarks/nav_confidence_cv.py --truth start0.9 --ship precision --write-weights`) put 0.5 where, on photos
+not used for the fit, 95 % were hits; held out that gave 95.4 % on 35 % of the photos (docs/navigation.md,
+"Confidence, round 5"). Hits are judged against the label's centre row picked at 90 % of the height
+(`nav_cv.START_FRAC`): the shared scorer picks the centre run at the lowest labelled image row, where a
+neighbour's label line often reaches a few pixels lower than the centre row's; against that truth even a
+confidence of 1 on exactly the right rows has 75.4 % hits, so that rule cannot be guarded. What is guarded: the
+rule, on a real share of the photos (not met by giving 0.5 to almost nothing), confident detections right more
+often than the rest, and the ranking (AUC). In sample (the weights were fitted on these photos); every second
+photo (sorted by number) keeps it short: each frame costs the detection and its stability re-detections.
 """
 
 import importlib.util
@@ -21,9 +24,9 @@ REPO = Path(__file__).resolve().parents[2]
 DATASETS = Path(os.environ.get("AGRITWIN_DATASETS", REPO.parent / "shared" / "datasets"))
 CRDLD = DATASETS / "crdld-shared"
 TOOLS = DATASETS.parent / "tools"
-CALIBRATION_TOLERANCE = 0.05
-AUC_FLOOR = 0.72  # measured 0.766 on every second photo (FIELD_PARAMS with stability, round 4; 0.745 on all 250)
-PRECISION_FLOOR = 0.70  # measured 0.750 of 92 confident photos (0.703 of 185 on all 250)
+PRECISION_RULE = 0.95
+COVERAGE_FLOOR = 0.30  # measured 0.40 here (96.0 % hits, AUC 0.862); 0.35 held out
+AUC_FLOOR = 0.80
 PHOTO_STEP = 2
 
 pytestmark = pytest.mark.skipif(not (CRDLD / "label").is_dir() or not (TOOLS / "crdld.py").is_file(),
@@ -38,7 +41,7 @@ def _module(name, path):
     return module
 
 
-def test_confidence_is_calibrated_on_crdld_shared():
+def test_confident_rows_are_hits_on_crdld_shared():
     import cv2
 
     from agritwin.perception.rows import FIELD_PARAMS, detect_rows
@@ -47,18 +50,22 @@ def test_confidence_is_calibrated_on_crdld_shared():
     truth = _module("crdld_tool", TOOLS / "crdld.py").truth
     conf, hits = [], []
     for path in sorted((CRDLD / "label").glob("*.jpg"), key=lambda f: int(f.stem))[::PHOTO_STEP]:
-        gt = truth(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE))
-        if gt is None:
-            continue
+        label = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        if truth(label) is None:
+            continue  # the scorer skips it
+        label[int(nav.START_FRAC * label.shape[0]) + 1:] = 0
+        gt = truth(label)
         rgb = cv2.cvtColor(cv2.imread(str(CRDLD / "image" / path.name)), cv2.COLOR_BGR2RGB)
         det = detect_rows(rgb, FIELD_PARAMS)
         conf.append(det.confidence)
-        hits.append(det.center is not None and nav._crdld_hit(det.center, gt))
+        hits.append(gt is not None and det.center is not None and nav._crdld_hit(det.center, gt))
     conf, hits = np.array(conf), np.array(hits)
-    assert abs(conf.mean() - hits.mean()) <= CALIBRATION_TOLERANCE
+    confident = conf >= 0.5
+    print(f"{len(conf)} photos: {hits[confident].mean():.3f} hits at ≥ 0.5 on {confident.mean():.2f}")
+    assert confident.mean() >= COVERAGE_FLOOR
+    assert hits[confident].mean() >= PRECISION_RULE
+    assert hits[confident].mean() > hits[~confident].mean()
     pos, neg = conf[hits], conf[~hits]
     auc = np.mean((pos[:, None] > neg[None, :]) + 0.5 * (pos[:, None] == neg[None, :]))
+    print(f"AUC {auc:.3f}")
     assert auc >= AUC_FLOOR
-    confident = conf >= 0.5
-    assert hits[confident].mean() > hits[~confident].mean()
-    assert hits[confident].mean() >= PRECISION_FLOOR

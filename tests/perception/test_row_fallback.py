@@ -59,7 +59,7 @@ def test_weights_round_trip_and_bad_file(tmp_path):
     path.write_text(json.dumps(confidence_dict(p)))
     assert load_confidence(path) == p
     path.write_text(json.dumps({"bias": 0.0, "weights": [1.0, 2.0]}))
-    with pytest.raises(ValueError, match="needs 9 weights"):
+    with pytest.raises(ValueError, match=f"needs {len(FEATURE_NAMES)} weights"):
         load_confidence(path)
     with pytest.raises(ValueError, match="confidence weights"):
         load_confidence(tmp_path / "missing.json")
