@@ -258,6 +258,12 @@ def candidates() -> dict[str, RowParams]:
                      ("r4-curved0.35", replace(pen3, bend_min_frac=0.35)),
                      ("r4-bend-d2-pw0.3", replace(pen3, shared_bend=True, own_degree=2, own_prior_weight=0.3))):
         out[name] = replace(field3, pencil=pp)
+    # Round 5 (i14f): the search's fine steps, the vanishing-point margin and the convergence range around
+    # r4-curved0.06 (FIELD_PARAMS' pencil).
+    pen4 = out["r4-curved0.06"].pencil
+    for name, pp in (("r5-fine4", replace(pen4, fine_steps=4)), ("r5-vp0.85", replace(pen4, max_vp_frac=0.85)),
+                     ("r5-conv1.0", replace(pen4, converge_max=1.0))):
+        out[name] = replace(out["r4-curved0.06"], pencil=pp)
     out["grid-norepair"] = replace(base, grid=replace(base.grid, profile_below_contrast=-1.0))
     field_pencil = replace(pen, index="exg", band_frac=0.2, converge_max=1.1, own_depth_power=2.0,
                            lattice_depth_power=1.0)
