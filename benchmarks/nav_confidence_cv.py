@@ -2,20 +2,22 @@
 
 Usage: .venv/bin/python benchmarks/nav_confidence_cv.py [--datasets DIR] [--folds 5] [--fold-seed 14]
        [--max-perturbations 4] [--truth scorer|start0.9] [--write-weights [PATH]] [--ship probability|precision]
-       [--cache FILE.npz] [--speed] [--stumps ROUNDS ...]
+       [--cache FILE.npz] [--speed] [--stumps ROUNDS ...] [--drop-features NAME ...]
 For every CRDLD photo the field detector (`FIELD_PARAMS`, its confidence switched off) runs once, the grid
 detector once, and once more on each perturbation of `row_fallback.PERTURBATIONS`; a perturbation "votes" when
 its re-detection has a row on the centre row. The label is the own-row hit of `nav_cv.py` (the detected centre row
 within 2° and a tenth of the spacing of the true one, `crdld.truth` from ../shared/tools).
 Outer folds (by photo, seeded): on the training photos only, the perturbations are chosen greedily (up to
 --max-perturbations, each step the one that most raises the inner-fold AUC of the logistic model; a step is kept
-only when it raises it), then the logistic model is fitted, (a) as a probability and (b) with its bias lowered until
-95 % of the training photos at ≥ 0.5 are hits (`confidence.fit_for_precision`); the grid's own model likewise (no
-perturbations). The held-out photos of all folds are pooled: AUC, the share of hits among photos at ≥ 0.5, the
+only when it raises it), then the logistic model is fitted, (a) as a probability and (b) with its bias moved so
+that 0.5 is where the share of hits among the highest inner out-of-fold scores first falls below 95 %
+(`confidence.fit_for_precision`); the grid's own model likewise (no perturbations). The held-out photos of all folds are pooled: AUC, the share of hits among photos at ≥ 0.5, the
 share of photos at ≥ 0.5 (coverage), a reliability table, and method "auto" (the more confident detector) against
 each detector alone. --write-weights runs the same procedure on all photos and writes the JSON the module loads
 (`agritwin/perception/confidence_field.json` by default). --truth start0.9 scores against the label's centre row
 picked at 90 % of the height instead of its lowest labelled row (a diagnostic, see docs/navigation.md).
+The shipped file: `--truth start0.9 --ship precision --write-weights` (docs/navigation.md, "Round 5": against
+the scorer's truth no confidence can reach the rule). --drop-features leaves features out, to compare.
 --cache keeps the detections' features and votes in a file (reused when it exists: delete it after changing the
 detector); --speed times the stored perturbations' extra cost per frame.
 """

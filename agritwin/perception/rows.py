@@ -78,9 +78,9 @@ class CropRow:
 @dataclass(frozen=True)
 class RowDetection:
     """Rows left to right; `center` is the robot's own row (nearest the image centre-line at the bottom, or the
-    prior's own row) or None. confidence in [0, 1]: the calibrated probability that the centre row is right (see
-    `confidence.py`). support: the share of strips (height bands) in which the centre row was seen; contrast: the
-    mask's green share along the rows minus between them; cover: the mask's vegetation share; agreement (method
+    prior's own row) or None. confidence in [0, 1]: from the model of `confidence.py` (FIELD_PARAMS': ≥ 0.5
+    means right 95 % of the time on held-out photos; below it, a ranking); with no model, the support.
+    support: the share of strips (height bands) in which the centre row was seen; contrast: the mask's green share along the rows minus between them; cover: the mask's vegetation share; agreement (method
     "auto"): how closely the two detectors' centre rows agree, 1 identical, 0 a tenth of a spacing apart or more."""
 
     rows: list[CropRow]
@@ -130,7 +130,8 @@ _DEFAULT_PARAMS = RowParams()
 # fold seed 14; in round 3, four of five folds chose it (r3-tk-b0.3: Tukey-weighted own rows in a 0.3 band) and the
 # fifth the same with slant_penalty 1.5); in round 4 every fold chose it with bent rows kept where they bend by more
 # than 0.06 of the spacing (r4-curved0.06), for photos of fields and cameras never seen. Its confidence weights
-# are fitted by benchmarks/nav_confidence_cv.py --write-weights (docs/navigation.md). RowParams()
+# are fitted by benchmarks/nav_confidence_cv.py --truth start0.9 --ship precision --write-weights, so that a
+# confidence ≥ 0.5 is right 95 % of the time on photos it was not fitted on (docs/navigation.md). RowParams()
 # stays the strips/grid pipeline that the robot's loop and the rendered-frame figures were measured with.
 FIELD_PARAMS = RowParams(
     method="pencil",
