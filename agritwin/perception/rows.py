@@ -80,8 +80,9 @@ class RowDetection:
     """Rows left to right; `center` is the robot's own row (nearest the image centre-line at the bottom, or the
     prior's own row) or None. confidence in [0, 1]: from the model of `confidence.py` (FIELD_PARAMS': ≥ 0.5
     means right 95 % of the time on held-out photos; below it, a ranking); with no model, the support.
-    support: the share of strips (height bands) in which the centre row was seen; contrast: the mask's green share along the rows minus between them; cover: the mask's vegetation share; agreement (method
-    "auto"): how closely the two detectors' centre rows agree, 1 identical, 0 a tenth of a spacing apart or more."""
+    support: the share of strips (height bands) in which the centre row was seen; contrast: the mask's green
+    share along the rows minus between them; cover: the mask's vegetation share; agreement (method "auto"): how
+    closely the two detectors' centre rows agree, 1 identical, 0 a tenth of a spacing apart or more."""
 
     rows: list[CropRow]
     center: CropRow | None
