@@ -55,11 +55,12 @@ def _bench_field(path: str, row: int, frames: int, speed_mps: float) -> dict:
             "p95_ms": float(np.percentile(ms, 95)), "shown": shown, "bodies": created}
 
 
-def _bench_robots(args) -> int:
+def bench_setup(args, workers: int):
+    """The scenario and field of `--robots N` with `workers` render workers: scenarios/four-robots.yaml's first N
+    robots, or beyond its 4 one robot on every other row of a field widened to hold them."""
     from agritwin.config import SCENARIOS_DIR
     from agritwin.errors import AgritwinError
-    from agritwin.runner.simrun import run_scenario
-    from agritwin.scenario import control_params, load_scenario
+    from agritwin.scenario import load_scenario
 
     scenario, field = load_scenario(SCENARIOS_DIR / "four-robots.yaml")
     if not 1 <= args.robots <= MAX_BENCH_ROBOTS:
@@ -79,11 +80,25 @@ def _bench_robots(args) -> int:
         template = scenario.robots[0]
         robots = [template.model_copy(update={"id": f"r{k + 1}", "start_row": 2 * k, "rows": [2 * k]})
                   for k in range(args.robots)]
+    return scenario.model_copy(update={"robots": robots, "render_workers": workers}), field
+
+
+def _bench_robots(args) -> int:
+    from types import SimpleNamespace
+
+    from agritwin.runner.simrun import run_scenario
+    from agritwin.scenario import control_params
+
+    scenario, _ = bench_setup(args, 0)
     print(f"machine: {platform.machine()}, {args.robots} robot(s), cameras 400x300 at {scenario.camera.fps:g} fps, "
           f"control {control_params(scenario).rate_hz:g} Hz, {args.duration:g} s simulated")
+    # Warm-up: the on-board perception's numba kernels load from their cache once per process (~1-7 s), which
+    # the first timed run would otherwise count; a 1 s run of one robot loads them and every import.
+    warm, warm_field = bench_setup(SimpleNamespace(robots=1), 0)
+    run_scenario(warm, warm_field, duration_s=1.0)
     print(f"{'render workers':>14} {'wall s':>8} {'real-time factor':>17}")
     for workers in args.workers:
-        s = scenario.model_copy(update={"robots": robots, "render_workers": workers})
+        s, field = bench_setup(args, workers)
         m = run_scenario(s, field, duration_s=args.duration).metrics()["sim"]
         print(f"{workers:>14} {m['wall_time_s']:>8.2f} {m['real_time_factor']:>17.2f}", flush=True)
     return 0

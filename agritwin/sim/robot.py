@@ -179,7 +179,8 @@ class SimRobot:
             {"broad": params.tank_broad_capacity_l, "narrow": params.tank_narrow_capacity_l},
             fill_fraction=params.tank_initial_fill_fraction, empty_below_l=params.tank_empty_below_l,
         )
-        self._wheel_angles = self._read_wheel_angles()
+        self._is_left_list = [bool(v) for v in self._is_left]
+        self._wheel_angles_list = [float(a) for a in self._read_wheel_angles()]
         self._odometry = WheelOdometry(0.0, 0.0, pose)
         # On terrain the world attaches what the body's IMU feels (agritwin.sim.imu_truth) and updates `motion`
         # every step; on the flat plane both stay None and the IMU uses the flat-field model.
@@ -267,13 +268,22 @@ class SimRobot:
 
     def update_odometry(self) -> WheelOdometry:
         """Integrate the wheel rotation since the last call (call every physics step, or at least every few)."""
-        angles = self._read_wheel_angles()
-        rolled = (angles - self._wheel_angles) * self.params.wheel_radius_m
-        self._wheel_angles = angles
-        if self._slip != (0.0, 0.0):
-            # Bullet rolled them at ground speed; the real wheels turned 1 / (1 - slip) as far.
-            rolled = rolled / (1.0 - np.where(self._is_left, self._slip[0], self._slip[1]))
-        d_left, d_right = float(rolled[self._is_left].mean()), float(rolled[~self._is_left].mean())
+        # Four wheels, every physics step: plain floats, not numpy (whose per-call overhead on 4-element arrays
+        # was most of this), with numpy's arithmetic kept (a side's mean is (a + b) / 2, as numpy computes it).
+        states = p.getJointStates(self.body_id, self._wheels, physicsClientId=self._cid)
+        radius = self.params.wheel_radius_m
+        before = self._wheel_angles_list
+        angles = [s[0] for s in states]
+        rolled = [(a - b) * radius for a, b in zip(angles, before)]
+        self._wheel_angles_list = angles
+        slip = self._slip
+        left_w, right_w = [], []
+        for d, is_left in zip(rolled, self._is_left_list):
+            if slip != (0.0, 0.0):
+                # Bullet rolled them at ground speed; the real wheels turned 1 / (1 - slip) as far.
+                d = d / (1.0 - (slip[0] if is_left else slip[1]))
+            (left_w if is_left else right_w).append(d)
+        d_left, d_right = _mean(left_w), _mean(right_w)
         odo = self._odometry
         d_centre = (d_left + d_right) / 2.0
         d_yaw = (d_right - d_left) / self.params.effective_track_m
@@ -287,3 +297,12 @@ class SimRobot:
     def wheel_odometry(self) -> WheelOdometry:
         """The odometry as of the last `update_odometry()`."""
         return self._odometry
+
+
+def _mean(values: list[float]) -> float:
+    """numpy's mean of a short list of floats, bit for bit (signed zeros too): its reduction starts from the
+    first element and adds the pairwise sum of the rest (a plain sum from 0.0 below 8 elements), then divides."""
+    rest = 0.0
+    for v in values[1:]:
+        rest += v
+    return (values[0] + rest) / len(values)
