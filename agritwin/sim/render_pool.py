@@ -39,8 +39,9 @@ from agritwin.sim.lighting import LightingSpec
 # a loaded machine stretches both).
 REPLY_TIMEOUT_S = 60.0
 START_TIMEOUT_S = 300.0
-# How far ahead of a camera's newest pose a worker makes ground tiles while it waits (the robots drive ≤ 1 m/s).
-PREFETCH_AHEAD_M = (1.0, 2.0)
+# How far ahead of a camera's newest pose a worker makes ground tiles while it waits: the footprint 1 m on (the
+# robots drive ≤ 1 m/s), not more, since tiles made ahead of where a run ends are work nobody reads.
+PREFETCH_AHEAD_M = (1.0,)
 READY = "ready"
 # Shared memory as files here where the system has it (Linux); elsewhere the temporary directory's files.
 SHM_DIR = "/dev/shm"
@@ -101,7 +102,7 @@ def _worker(conn, field: FieldModel, lighting: LightingSpec, appearance: Appeara
 
 
 def tiles_ahead(camera: SimCamera, t_world_robot: np.ndarray, tile_m: float) -> set[tuple[int, int]]:
-    """Ground tiles (grid cells) under the camera's footprint were the robot PREFETCH_AHEAD_M further along its
+    """Ground tiles (grid cells) under the camera's footprint if the robot were PREFETCH_AHEAD_M further along its
     heading (on the plane z = 0: on terrain an approximation, which only makes a tile early or needlessly)."""
     cells: set[tuple[int, int]] = set()
     for d in PREFETCH_AHEAD_M:
