@@ -88,7 +88,8 @@ class OnboardHarness:
         robot's spray timer runs."""
         self.valves.step(self._last_t_s, t_s)
         self._last_t_s = t_s
-        pose, vel, wheels = self.robot.pose(), self.robot.velocity(), self.robot.wheel_odometry()
+        pose = self.robot.pose()
+        vel, wheels = self.robot.velocity(yaw_rad=pose.yaw_rad), self.robot.wheel_odometry()
         accel = (vel.forward_mps - self._last_speed_mps) / dt_s
         self._last_speed_mps = vel.forward_mps
         self.onboard.service_sprayer()

@@ -244,9 +244,10 @@ class SimRobot:
             return Pose2D(float(pos[0]), float(pos[1]), p.getEulerFromQuaternion(orn)[2])
         return Pose2D(pos[0], pos[1], p.getEulerFromQuaternion(orn)[2])
 
-    def velocity(self) -> BodyVelocity:
+    def velocity(self, *, yaw_rad: float | None = None) -> BodyVelocity:
+        """yaw_rad: the body's yaw if the caller has just read its pose (saves reading it again every step)."""
         linear, angular = p.getBaseVelocity(self.body_id, physicsClientId=self._cid)
-        yaw = self.pose().yaw_rad
+        yaw = self.pose().yaw_rad if yaw_rad is None else yaw_rad
         c, s = math.cos(yaw), math.sin(yaw)
         return BodyVelocity(c * linear[0] + s * linear[1], -s * linear[0] + c * linear[1], angular[2])
 
