@@ -20,11 +20,14 @@ The field weights live in `confidence_field.json` next to this module, written b
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from agritwin.perception.row_columns import mask_contrast
 
 FEATURE_NAMES = ("support", "contrast", "cover", "n_rows", "center_off", "agreement", "lean", "converge",
                  "stability")
@@ -158,18 +161,15 @@ def row_contrast(mask: np.ndarray, rows) -> float:
     the frame (rows far away merge). 0 with fewer than two rows."""
     if len(rows) < 2:
         return 0.0
-    h, w = mask.shape
+    # One compiled pass over rows × heights (row_columns.py): the same columns and pixels as x_at and rounding.
+    return mask_contrast(mask, rows, _contrast_heights(mask.shape[0]))
+
+
+@functools.lru_cache(maxsize=16)
+def _contrast_heights(h: int) -> np.ndarray:
     y = np.linspace(h - 1, (1 - CONTRAST_REGION_FRAC) * (h - 1), CONTRAST_SAMPLES)
-    xs = np.stack([np.asarray(r.x_at(y), float) for r in rows], axis=1)
-    mids = (xs[:, 1:] + xs[:, :-1]) / 2
-    yi = np.repeat(np.round(y).astype(np.int64)[:, None], xs.shape[1], axis=1)
-
-    def share(x, yy):
-        xi = np.round(x).astype(np.int64)
-        ok = (xi >= 0) & (xi < w)
-        return float(mask[yy[ok], xi[ok]].mean()) if ok.any() else 0.0
-
-    return share(xs, yi) - share(mids, yi[:, 1:])
+    y.flags.writeable = False
+    return y
 
 
 AGREEMENT_REGION_FRAC = 0.6
