@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 
 from agritwin.perception.hough import HoughLine
-from agritwin.perception.small_kernels import median_of_sorted, sorted_copy, stable_argsort
+from agritwin.perception.small_kernels import distinct_sorted, median_of_sorted, sorted_copy, stable_argsort
 from agritwin.perception.strips import LocalizationPoints
 
 
@@ -59,16 +59,15 @@ def straight_rows(points: LocalizationPoints, lines: list[HoughLine], *, params:
     py = np.asarray(points.y_px, np.float64)
     # Heights relative to the mean height keep the normal equations well conditioned.
     y0 = float(np.mean(py[idx]))
-    slope, intercept, y_top, y_bottom, keep = _seeds_kernel(
-        np.asarray(points.x_px, np.float64), py, idx, counts, hough_slope, y0, np.unique(py),
-        float(params.min_spacing_frac))
-    return StraightRows(slope[keep], intercept[keep], y_top[keep], y_bottom[keep], counts[keep], keep)
+    return StraightRows(*_seeds_kernel(np.asarray(points.x_px, np.float64), py, idx, counts, hough_slope, y0,
+                                       float(params.min_spacing_frac)))
 
 
 @njit(cache=True, nogil=True)
-def _seeds_kernel(px, py, idx, counts, hough_slope, y0, heights, min_spacing_frac):
+def _seeds_kernel(px, py, idx, counts, hough_slope, y0, min_spacing_frac):
     """Least-squares lines (closed form from five sums per row, heights taken from y0) and the rows kept by
-    untangling, left to right (heights: the points' distinct heights, ascending)."""
+    untangling, left to right at the points' distinct heights: the kept rows' slope, intercept, top, bottom,
+    point count and index."""
     n_rows = len(counts)
     y = py[idx]
     slope, intercept = np.empty(n_rows), np.empty(n_rows)
@@ -94,7 +93,8 @@ def _seeds_kernel(px, py, idx, counts, hough_slope, y0, heights, min_spacing_fra
             slope[r] = (n * s_xy - s_y * s_x) / det
         intercept[r] = (s_x - slope[r] * s_y) / n - slope[r] * y0
         y_top[r], y_bottom[r] = lo, hi
-    return slope, intercept, y_top, y_bottom, _untangle(slope, intercept, counts, heights, min_spacing_frac)
+    keep = _untangle(slope, intercept, counts, distinct_sorted(py), min_spacing_frac)
+    return slope[keep], intercept[keep], y_top[keep], y_bottom[keep], counts[keep], keep
 
 
 @njit(cache=True, nogil=True)

@@ -21,6 +21,7 @@ from agritwin.perception.pencil import PencilParams, RowPrior, detect_pencil, ro
 from agritwin.perception.row_grid import GridParams, RowGrid, _own_fits_kernel, _unit_steps, fit_row_grid
 from agritwin.perception.row_seeds import SeedParams, straight_rows
 from agritwin.perception.rowfit import FitParams, eval_curve, fit_rows
+from agritwin.perception.small_kernels import distinct_sorted
 from agritwin.perception.strips import LocalizationPoints, StripParams, localization_point_sets, strip_bounds
 
 
@@ -272,7 +273,7 @@ def _strip_rows(rgb: np.ndarray, p: RowParams, *, exg: np.ndarray | None = None)
         if bottom is None:
             bottom = np.array([r.x_at(height - 1) for r in rows])
         center = rows[int(np.argmin(np.abs(bottom - (width - 1) / 2)))]
-        support = min(1.0, len(np.unique(center.points_xy[:, 1])) / n_strips)
+        support = min(1.0, len(distinct_sorted(center.points_xy[:, 1])) / n_strips)
     contrast = row_contrast(mask, rows)
     return RowDetection(rows, center, support, width, height, bounds, points, exg, support=support,
                         contrast=contrast, cover=float(cv2.mean(mask)[0]))

@@ -61,6 +61,18 @@ def sorted_copy(values: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
+def distinct_sorted(values: np.ndarray) -> np.ndarray:
+    """The distinct values ascending (np.unique for values without NaN)."""
+    v = sorted_copy(values)
+    n = min(len(v), 1)
+    for i in range(1, len(v)):
+        if v[i] != v[n - 1]:
+            v[n] = v[i]
+            n += 1
+    return v[:n]
+
+
+@njit(cache=True, nogil=True)
 def median_of_sorted(v: np.ndarray) -> float:
     m = len(v) // 2
     return v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m])

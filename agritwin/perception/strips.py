@@ -10,7 +10,6 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 from numba import njit
 
@@ -67,12 +66,16 @@ def localization_points(mask: np.ndarray, *, params: StripParams) -> Localizatio
 class _StripLayout:
     """Everything about the strips that depends only on the image size and the parameters (cached per size).
 
-    top/bottom: each strip's first and past-last image row (strips of every count side by side); first_strip:
+    top/bottom: each strip's first and past-last image row (strips of every count side by side); cut_rows: those
+    rows, distinct and ascending, and top_cut/bottom_cut: each strip's top and bottom among them; first_strip:
     where each count's strips start; y_mid_px: the strips' middle heights; box_lo/box_hi: for every column, the
     column range of the smoothing box; min_box_sum: per strip, the smallest box sum of v(n) above G_T."""
 
     top: np.ndarray
     bottom: np.ndarray
+    cut_rows: np.ndarray
+    top_cut: np.ndarray
+    bottom_cut: np.ndarray
     first_strip: np.ndarray
     y_mid_px: np.ndarray
     box_lo: np.ndarray
@@ -102,7 +105,9 @@ def _layout(height: int, width: int, strip_counts: tuple[int, ...], params: Stri
     cand = guess[:, None] + np.arange(6)[None, :]
     passes = (cand * scale).astype(np.float32) > g_t[:, None]
     min_sum = cand[np.arange(len(cand)), passes.argmax(axis=1)]
-    return _StripLayout(_frozen(top), _frozen(bottom), _frozen(first_strip), _frozen((top + bottom - 1) / 2.0),
+    cut_rows = np.unique(np.concatenate([top, bottom]))
+    return _StripLayout(_frozen(top), _frozen(bottom), _frozen(cut_rows), _frozen(np.searchsorted(cut_rows, top)),
+                        _frozen(np.searchsorted(cut_rows, bottom)), _frozen(first_strip), _frozen((top + bottom - 1) / 2.0),
                         _frozen(lo), _frozen(hi), _frozen(min_sum[:, None]),
                         max(1.0, params.D_T_width_frac * width), params.max_run_width_frac * width)
 
@@ -118,12 +123,35 @@ def localization_point_sets(mask: np.ndarray, strip_counts: tuple[int, ...], *,
     one integral image and one pass over the projections of all strips of all counts together."""
     height, width = mask.shape
     lay = _layout(height, width, tuple(strip_counts), params)
-    x, y, strip, run_px, cuts = _points_kernel(cv2.integral(mask), lay.top, lay.bottom, lay.box_lo, lay.box_hi,
+    # Only the integral image's rows at strip boundaries are read: computing just those (one pass over the mask)
+    # keeps the frame's working set small (the full int32 integral image is 4× the mask).
+    integral = _integral_rows(np.ascontiguousarray(mask), lay.cut_rows)
+    x, y, strip, run_px, cuts = _points_kernel(integral, lay.top_cut, lay.bottom_cut, lay.box_lo, lay.box_hi,
                                                lay.min_box_sum, lay.y_mid_px, lay.first_strip, lay.min_run_px,
                                                lay.max_run_px)
     cut_l, first_l = cuts.tolist(), lay.first_strip.tolist()
     return [LocalizationPoints(x[a:b], y[a:b], strip[a:b] - first_l[i], run_px[a:b])
             for i, (a, b) in enumerate(zip(cut_l[:-1], cut_l[1:]))]
+
+
+@njit(cache=True, nogil=True)
+def _integral_rows(mask, rows):
+    """Rows `rows` (ascending, 0…height) of the mask's integral image (cv2.integral's int32 sums, exactly)."""
+    h, w = mask.shape
+    out = np.zeros((len(rows), w + 1), np.int32)
+    col = np.zeros(w, np.int32)  # column sums of the mask's rows above y
+    j = 0
+    for y in range(h + 1):
+        while j < len(rows) and rows[j] == y:
+            acc = np.int32(0)
+            for c in range(w):
+                acc += col[c]
+                out[j, c + 1] = acc
+            j += 1
+        if y < h:
+            for c in range(w):
+                col[c] += mask[y, c]
+    return out
 
 
 @njit(cache=True, nogil=True)
