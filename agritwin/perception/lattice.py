@@ -129,6 +129,7 @@ def _contrasts_kernel(yp, width, padded, inside, coeffs, off_row_fracs):
     for p in range(1, n_probe):
         fracs[p] = off_row_fracs[p - 1]
     half = (width - 1) / 2
+    n_k = int(k_hi - k_lo + 2) if np.isfinite(k_hi - k_lo) else -1
     scores = np.empty(n_cand)
     val = np.empty(n_probe)
     cnt = np.empty(n_probe)
@@ -139,16 +140,17 @@ def _contrasts_kernel(yp, width, padded, inside, coeffs, off_row_fracs):
         for r in range(n_rows):
             step = d[j, r] + q_k * (yp[r] * yp[r])
             row_start = r * (width + 2) + 1.0
-            k = k_lo - 1
-            while k < k_hi + 1:
-                for p in range(n_probe):
-                    x = c[j, r] + (k + fracs[p]) * step
-                    if not abs(x - half) <= half:
-                        x = -1.0
-                    i = int(np.rint(x) + row_start)
-                    val[p] += padded[i]
-                    cnt[p] += inside[i]
-                k += 1.0
+            # k runs over k_lo − 1, k_lo, … below k_hi + 1 (whole numbers, exact in floats). A probe off the image
+            # reads a zero pad, which adds nothing: only the k near the image are visited, each probe's sums in
+            # the same order (rows, then k), so the sums are bit for bit those of the full range.
+            for p in range(n_probe):
+                m_a, m_b = _probe_range(c[j, r], step, fracs[p], k_lo, n_k, width)
+                for m in range(m_a, m_b):
+                    x = c[j, r] + ((k_lo - 1 + m) + fracs[p]) * step
+                    if abs(x - half) <= half:
+                        i = int(np.rint(x) + row_start)
+                        val[p] += padded[i]
+                        cnt[p] += inside[i]
         best_off = -np.inf
         empty = cnt[0] == 0
         for p in range(1, n_probe):
@@ -156,6 +158,23 @@ def _contrasts_kernel(yp, width, padded, inside, coeffs, off_row_fracs):
             empty |= cnt[p] == 0
         scores[j] = -np.inf if closed[j] or empty else val[0] / cnt[0] - best_off
     return scores
+
+
+@njit(cache=True, nogil=True)
+def _probe_range(c, step, frac, k_lo, n_k, width):
+    """The steps m (0 ≤ m < n_k) of k = k_lo − 1 + m at which c + (k + frac)·step may lie in [0, width − 1], one
+    step of margin either side of the bounds' rounding; all of them when the bounds are not finite."""
+    if n_k < 0:
+        return 0, 0
+    if step == 0.0 or not (np.isfinite(c) and np.isfinite(step)):
+        return 0, n_k
+    lo, hi = (0.0 - c) / step - frac - (k_lo - 1), (width - 1 - c) / step - frac - (k_lo - 1)
+    if step < 0:
+        lo, hi = hi, lo
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return 0, n_k
+    # Clipped as floats first: a tiny step puts the bounds beyond any integer.
+    return int(max(0.0, min(float(n_k), np.floor(lo) - 1))), int(max(0.0, min(float(n_k), np.ceil(hi) + 2)))
 
 
 @functools.lru_cache(maxsize=8)

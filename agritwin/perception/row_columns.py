@@ -8,8 +8,6 @@ for value and slope), so the columns are bit for bit those of `x_at`.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 from numba import njit
 
@@ -18,7 +16,7 @@ def pack_rows(rows) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The rows' polynomials end to end (float64), where each starts (len(rows) + 1), and their y ranges."""
     coeffs = [r.coeffs for r in rows]
     starts = np.zeros(len(rows) + 1, np.int64)
-    starts[1:] = list(itertools.accumulate(len(c) for c in coeffs))
+    starts[1:] = np.cumsum([len(c) for c in coeffs])
     ranges = np.array([r.y_range_px for r in rows], np.float64).reshape(len(rows), 2).T
     flat = np.concatenate(coeffs).astype(np.float64, copy=False) if coeffs else np.zeros(0)
     return flat, starts, ranges[0], ranges[1]
