@@ -63,6 +63,17 @@ def _pixel_ground(camera: CameraModel, canopy_height_m: float, stride_px: int) -
     return np.where(ok, gx, np.nan).ravel(), np.where(ok, gy, np.nan).ravel(), np.where(ok, area, 0.0).ravel()
 
 
+@functools.lru_cache(maxsize=16)
+def _view_ground(camera: CameraModel, canopy_height_m: float, stride_px: int) -> tuple[np.ndarray, np.ndarray]:
+    """The stride-th pixels' canopy-plane (x, y) where the ray meets the plane (a constant of the camera)."""
+    vx, vy, _ = _pixel_ground(camera, canopy_height_m, stride_px)
+    valid = np.isfinite(vx)
+    out = (vx[valid], vy[valid])
+    for arr in out:
+        arr.flags.writeable = False
+    return out
+
+
 def fit_row_on_ground(exg: np.ndarray, camera: CameraModel, initial: GroundLine | list[GroundLine], *,
                       params: GroundFitParams = GroundFitParams()) -> GroundLine | None:
     """The robot's row as a ground line, started from each initial guess in turn; the fit that holds the most
@@ -118,16 +129,16 @@ def _describe(a: float, b: float, x: np.ndarray, y: np.ndarray, camera: CameraMo
     xs = x[np.abs(y - (a + b * x)) < half]
     if len(xs) == 0:
         return None
-    vx, vy, _ = _pixel_ground(camera, params.canopy_height_m, params.view_stride_px)
-    valid = np.isfinite(vx)
-    vx, vy = vx[valid], vy[valid]
+    vx, vy = _view_ground(camera, params.canopy_height_m, params.view_stride_px)
     along = vx[np.abs(vy - (a + b * vx)) < half]
     if len(along) == 0:
         return None
     lo = max(params.min_forward_m, float(along.min()))
     hi = min(params.max_forward_m, float(along.max()))
     n_bins = max(1, int((hi - lo) / params.coverage_bin_m))
-    bins = np.unique(np.clip(((xs - lo) / params.coverage_bin_m).astype(int), 0, n_bins - 1))
+    # The bins holding leaf: a count of the distinct bin indices (np.unique's length, without its sort).
+    seen = np.count_nonzero(np.bincount(np.clip(((xs - lo) / params.coverage_bin_m).astype(int), 0, n_bins - 1),
+                                        minlength=n_bins))
     crop_far = float(np.quantile(xs, params.end_quantile))
     ahead = crop_far if crop_far < hi - params.end_margin_m else float("inf")
-    return GroundLine(offset_m=a, slope=b, coverage=float(len(bins) / n_bins), crop_ahead_m=ahead)
+    return GroundLine(offset_m=a, slope=b, coverage=float(seen / n_bins), crop_ahead_m=ahead)
