@@ -1,4 +1,4 @@
-"""Columns of several crop rows at several heights in one compiled pass, and a mask's green share along them.
+"""A mask's green share along several crop rows against between them, in one compiled pass over rows × heights.
 
 `CropRow.x_at` (`rowfit.eval_curve`) on one row costs a few microseconds of Python per call; the confidence
 features ask it for a dozen rows per frame. Here the rows' polynomials are packed once and evaluated by the same
@@ -22,12 +22,6 @@ def pack_rows(rows) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return flat, starts, ranges[0], ranges[1]
 
 
-def row_columns(rows, y: np.ndarray) -> np.ndarray:
-    """len(y) × len(rows): column of each row at each height y (float pixels), as `x_at` gives it."""
-    flat, starts, lo, hi = pack_rows(rows)
-    return _columns_kernel(flat, starts, lo, hi, np.asarray(y, np.float64))
-
-
 def mask_contrast(mask: np.ndarray, rows, y: np.ndarray) -> float:
     """Share of a 0/1 uint8 mask's pixels set under the rows at heights y, minus the share halfway between
     neighbouring rows (pixels nearest each point; points outside the frame left out; a share of no pixels is 0).
@@ -45,16 +39,6 @@ def _column(coeffs, a, b, lo, hi, yv):
         slope = slope * inside + value
         value = value * inside + coeffs[j]
     return value + (yv - inside) * slope
-
-
-@njit(cache=True, nogil=True)
-def _columns_kernel(coeffs, starts, lo, hi, y):
-    n = len(lo)
-    out = np.empty((len(y), n))
-    for r in range(n):
-        for i in range(len(y)):
-            out[i, r] = _column(coeffs, starts[r], starts[r + 1], lo[r], hi[r], y[i])
-    return out
 
 
 @njit(cache=True, nogil=True)

@@ -69,17 +69,6 @@ def _random_rows(rng, n, width):
     return rows
 
 
-def test_row_columns_are_x_at_bit_for_bit():
-    from agritwin.perception.row_columns import row_columns
-
-    rng = np.random.default_rng(4)
-    y = np.linspace(-20, 320, 37)  # beyond the rows' ranges too (their end tangents)
-    for n in (1, 2, 6):
-        rows = _random_rows(rng, n, 400)
-        expected = np.stack([r.x_at(y) for r in rows], axis=1)
-        assert np.array_equal(row_columns(rows, y), expected)
-
-
 def test_mask_contrast_matches_the_numpy_formula():
     from agritwin.perception.row_columns import mask_contrast
 
