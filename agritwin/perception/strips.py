@@ -107,7 +107,8 @@ def _layout(height: int, width: int, strip_counts: tuple[int, ...], params: Stri
     min_sum = cand[np.arange(len(cand)), passes.argmax(axis=1)]
     cut_rows = np.unique(np.concatenate([top, bottom]))
     return _StripLayout(_frozen(top), _frozen(bottom), _frozen(cut_rows), _frozen(np.searchsorted(cut_rows, top)),
-                        _frozen(np.searchsorted(cut_rows, bottom)), _frozen(first_strip), _frozen((top + bottom - 1) / 2.0),
+                        _frozen(np.searchsorted(cut_rows, bottom)), _frozen(first_strip),
+                        _frozen((top + bottom - 1) / 2.0),
                         _frozen(lo), _frozen(hi), _frozen(min_sum[:, None]),
                         max(1.0, params.D_T_width_frac * width), params.max_run_width_frac * width)
 
@@ -120,7 +121,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 def localization_point_sets(mask: np.ndarray, strip_counts: tuple[int, ...], *,
                             params: StripParams) -> list[LocalizationPoints]:
     """Localization points of a 0/1 uint8 mask for several strip counts at once (`params.n_strips` is ignored):
-    one integral image and one pass over the projections of all strips of all counts together."""
+    one pass for the integral image's strip-boundary rows and one over the projections of all strips of all counts."""
     height, width = mask.shape
     lay = _layout(height, width, tuple(strip_counts), params)
     # Only the integral image's rows at strip boundaries are read: computing just those (one pass over the mask)
