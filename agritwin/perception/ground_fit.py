@@ -84,10 +84,11 @@ def fit_row_on_ground(exg: np.ndarray, camera: CameraModel, initial: GroundLine 
     gx, gy, area = _pixel_ground(camera, params.canopy_height_m, stride)
     grey = exg[::stride, ::stride].ravel().astype(np.float32)
     sel = np.nonzero(grey > params.min_excess_green)[0]
-    x, y = gx[sel], gy[sel]
+    x = gx[sel]
     keep = np.isfinite(x) & (x >= params.min_forward_m) & (x <= params.max_forward_m)
-    x, y = x[keep], y[keep]
-    wt = (grey[sel][keep] - params.min_excess_green) * area[sel][keep]
+    sel = sel[keep]  # the kept pixels' indices: one gather per array
+    x, y = x[keep], gy[sel]
+    wt = (grey[sel] - params.min_excess_green) * area[sel]
     if len(x) < 3:
         return None
     starts = initial if isinstance(initial, list) else [initial]
@@ -108,11 +109,13 @@ def _irls(x: np.ndarray, y: np.ndarray, wt: np.ndarray, a: float, b: float,
     for half in params.band_half_widths_m:
         inside = np.abs(y - (a + b * x)) < half
         w = wt[inside]
-        if w.sum() < params.min_weight or inside.sum() < 3:
+        sw = w.sum()
+        if sw < params.min_weight or np.count_nonzero(inside) < 3:
             return None
         xi, yi = x[inside], y[inside]
-        sw, sx, sy = w.sum(), (w * xi).sum(), (w * yi).sum()
-        sxx, sxy = (w * xi * xi).sum(), (w * xi * yi).sum()
+        wx = w * xi  # w·x·x and w·x·y as numpy evaluates them: (w·x)·x, (w·x)·y
+        sx, sy = wx.sum(), (w * yi).sum()
+        sxx, sxy = (wx * xi).sum(), (wx * yi).sum()
         det = sw * sxx - sx * sx
         if det <= 1e-12:
             return None
