@@ -63,6 +63,17 @@ def _pixel_ground(camera: CameraModel, canopy_height_m: float, stride_px: int) -
     return np.where(ok, gx, np.nan).ravel(), np.where(ok, gy, np.nan).ravel(), np.where(ok, area, 0.0).ravel()
 
 
+@functools.lru_cache(maxsize=16)
+def _view_ground(camera: CameraModel, canopy_height_m: float, stride_px: int) -> tuple[np.ndarray, np.ndarray]:
+    """The stride-th pixels' canopy-plane (x, y) where the ray meets the plane (a constant of the camera)."""
+    vx, vy, _ = _pixel_ground(camera, canopy_height_m, stride_px)
+    valid = np.isfinite(vx)
+    out = (vx[valid], vy[valid])
+    for arr in out:
+        arr.flags.writeable = False
+    return out
+
+
 def fit_row_on_ground(exg: np.ndarray, camera: CameraModel, initial: GroundLine | list[GroundLine], *,
                       params: GroundFitParams = GroundFitParams()) -> GroundLine | None:
     """The robot's row as a ground line, started from each initial guess in turn; the fit that holds the most
@@ -73,10 +84,11 @@ def fit_row_on_ground(exg: np.ndarray, camera: CameraModel, initial: GroundLine 
     gx, gy, area = _pixel_ground(camera, params.canopy_height_m, stride)
     grey = exg[::stride, ::stride].ravel().astype(np.float32)
     sel = np.nonzero(grey > params.min_excess_green)[0]
-    x, y = gx[sel], gy[sel]
+    x = gx[sel]
     keep = np.isfinite(x) & (x >= params.min_forward_m) & (x <= params.max_forward_m)
-    x, y = x[keep], y[keep]
-    wt = (grey[sel][keep] - params.min_excess_green) * area[sel][keep]
+    sel = sel[keep]  # the kept pixels' indices: one gather per array
+    x, y = x[keep], gy[sel]
+    wt = (grey[sel] - params.min_excess_green) * area[sel]
     if len(x) < 3:
         return None
     starts = initial if isinstance(initial, list) else [initial]
@@ -97,11 +109,13 @@ def _irls(x: np.ndarray, y: np.ndarray, wt: np.ndarray, a: float, b: float,
     for half in params.band_half_widths_m:
         inside = np.abs(y - (a + b * x)) < half
         w = wt[inside]
-        if w.sum() < params.min_weight or inside.sum() < 3:
+        sw = w.sum()
+        if sw < params.min_weight or np.count_nonzero(inside) < 3:
             return None
         xi, yi = x[inside], y[inside]
-        sw, sx, sy = w.sum(), (w * xi).sum(), (w * yi).sum()
-        sxx, sxy = (w * xi * xi).sum(), (w * xi * yi).sum()
+        wx = w * xi  # w·x·x and w·x·y as numpy evaluates them: (w·x)·x, (w·x)·y
+        sx, sy = wx.sum(), (w * yi).sum()
+        sxx, sxy = (wx * xi).sum(), (wx * yi).sum()
         det = sw * sxx - sx * sx
         if det <= 1e-12:
             return None
@@ -118,16 +132,16 @@ def _describe(a: float, b: float, x: np.ndarray, y: np.ndarray, camera: CameraMo
     xs = x[np.abs(y - (a + b * x)) < half]
     if len(xs) == 0:
         return None
-    vx, vy, _ = _pixel_ground(camera, params.canopy_height_m, params.view_stride_px)
-    valid = np.isfinite(vx)
-    vx, vy = vx[valid], vy[valid]
+    vx, vy = _view_ground(camera, params.canopy_height_m, params.view_stride_px)
     along = vx[np.abs(vy - (a + b * vx)) < half]
     if len(along) == 0:
         return None
     lo = max(params.min_forward_m, float(along.min()))
     hi = min(params.max_forward_m, float(along.max()))
     n_bins = max(1, int((hi - lo) / params.coverage_bin_m))
-    bins = np.unique(np.clip(((xs - lo) / params.coverage_bin_m).astype(int), 0, n_bins - 1))
+    # The bins holding leaf: a count of the distinct bin indices (np.unique's length, without its sort).
+    seen = np.count_nonzero(np.bincount(np.clip(((xs - lo) / params.coverage_bin_m).astype(int), 0, n_bins - 1),
+                                        minlength=n_bins))
     crop_far = float(np.quantile(xs, params.end_quantile))
     ahead = crop_far if crop_far < hi - params.end_margin_m else float("inf")
-    return GroundLine(offset_m=a, slope=b, coverage=float(len(bins) / n_bins), crop_ahead_m=ahead)
+    return GroundLine(offset_m=a, slope=b, coverage=float(seen / n_bins), crop_ahead_m=ahead)
