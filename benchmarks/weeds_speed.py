@@ -116,7 +116,8 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=23, help="field seed of the rendered frames")
     ap.add_argument("--dump", help="identity check: write the 46 cases' detections to this JSON file")
     ap.add_argument("--compare", help="identity check: compare the 46 cases' detections with this dump")
-    ap.add_argument("--frames-cache", help="identity check: .npz keeping the rendered frames between runs")
+    ap.add_argument("--frames-cache", help=".npz keeping the identity check's rendered frames between runs (timing: "
+                    "its first --rendered frames instead of rendering --seed's)")
     args = ap.parse_args()
     if args.dump or args.compare:
         return identity(args)
@@ -133,9 +134,12 @@ def main() -> int:
     print(f"bench frames:    detect_rows {rows_ms:6.3f} ms  detect_weeds {weeds_ms:6.3f} ms  "
           f"ratio {weeds_ms / rows_ms:5.2f}")
     if args.rendered:
-        from split_eval import frames
+        if args.frames_cache:  # the identity check's rendered frames (seeds 23, 24, 101), the first --rendered
+            rendered = [(rgb,) for rgb in identity_frames(args.frames_cache)[8:8 + args.rendered]]
+        else:
+            from split_eval import frames
 
-        rendered = [(rgb,) for rgb, *_ in frames(args.seed, args.rendered)]
+            rendered = [(rgb,) for rgb, *_ in frames(args.seed, args.rendered)]
         with_rows = [(rgb, detect_rows(rgb)) for (rgb,) in rendered]
         rows_ms = least_cpu_ms(detect_rows, rendered, args.reps)
         weeds_ms = least_cpu_ms(lambda f, r: detect_weeds(f, rows=r), with_rows, args.reps)

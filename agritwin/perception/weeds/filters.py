@@ -29,11 +29,16 @@ class FilterParams:
     edge_threshold_grey: float = 24.0
 
 
-def scale_kernels(scale: str) -> tuple[np.ndarray, np.ndarray]:
-    """(horizontal, vertical) float32 kernels of scale 'a'..'e', each normalised to a mean difference."""
+def kernel_px(scale: str) -> int:
+    """n, the kernels' length in pixels, of scale 'a'..'e'."""
     if scale not in SCALES:
         raise ValueError(f"filter scale must be one of {', '.join(SCALES)}, got {scale!r}")
-    n = SMALLEST_KERNEL_PX + SCALES.index(scale)
+    return SMALLEST_KERNEL_PX + SCALES.index(scale)
+
+
+def scale_kernels(scale: str) -> tuple[np.ndarray, np.ndarray]:
+    """(horizontal, vertical) float32 kernels of scale 'a'..'e', each normalised to a mean difference."""
+    n = kernel_px(scale)
     horizontal = np.tile(np.array([[1.0, -1.0]], dtype=np.float32), (n, 1)) / n
     vertical = np.stack([np.ones(n, dtype=np.float32), -np.ones(n, dtype=np.float32)]) / n
     return horizontal, vertical

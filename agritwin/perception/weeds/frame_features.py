@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from agritwin.perception.weeds.continuity import ANGLES_DEG
-from agritwin.perception.weeds.filters import sum_kernels
+from agritwin.perception.weeds.filters import kernel_px
 from agritwin.perception.weeds.frame_kernels import edge_continuity, vegetation_sums
 
 FRAME_SHAPE_FEATURES = ("fill", "thickness", "elongation", "solidity", "log_area")
@@ -62,14 +62,12 @@ def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats:
     n = len(stats)
     labels = np.ascontiguousarray(labels, dtype=np.int32)
     want = _want(n, only)
-    grey = cv2.multiply(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), mask)
+    grey = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)  # masked inside the kernel pass
     parts = []
     for scale in params.scales:
-        horizontal, vertical, n_px = sum_kernels(scale)
-        gx = cv2.filter2D(grey, cv2.CV_16S, horizontal, borderType=cv2.BORDER_REPLICATE)
-        gy = cv2.filter2D(grey, cv2.CV_16S, vertical, borderType=cv2.BORDER_REPLICATE)
-        count, sums = edge_continuity(gx, gy, labels, want, int(math.floor(params.edge_threshold_grey * n_px)),
-                                       params.max_steps)
+        n_px = kernel_px(scale)
+        count, sums = edge_continuity(grey, mask, labels, want, n_px,
+                                      int(math.floor(params.edge_threshold_grey * n_px)), params.max_steps)
         parts.append((sums / np.maximum(count, 1.0)).T)
     area = stats[:, cv2.CC_STAT_AREA].astype(float)
     safe_area = np.maximum(area, 1.0)

@@ -17,12 +17,16 @@ ANGLE_STEPS = np.array([[0, 1], [-1, 1], [-1, 0], [-1, -1]], dtype=np.int64)
 
 
 @njit(cache=True, nogil=True)
-def edge_continuity(gx: np.ndarray, gy: np.ndarray, labels: np.ndarray, want: np.ndarray, threshold_sum: int,
-                    max_steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Edges and their continuity in one pass. gx, gy: the kernels' sums of differences (int16, unnormalised);
-    an edge is a pixel where either exceeds threshold_sum and that lies on or next to vegetation; it belongs to
-    the largest label in its 3×3 neighbourhood (what cv2.dilate of the label image gives). Returns per label the
-    edge-pixel count and, per angle, the summed steps its edge pixels continue (4 × n), for the wanted labels.
+def edge_continuity(grey: np.ndarray, mask: np.ndarray, labels: np.ndarray, want: np.ndarray, n_px: int,
+                    threshold_sum: int, max_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's kernels of n_px (scale a..e: 2..6) on the masked greyscale, the edges and their continuity in
+    one pass. grey: H×W uint8 (soil is zeroed here, where mask is 0). The kernels' sums of differences are those of
+    cv2.filter2D with filters.sum_kernels(scale) and BORDER_REPLICATE (anchor at the kernel's centre):
+    gx = Σ over the n rows y − n//2 … of (g[·, x − 1] − g[·, x]), gy = Σ over the n columns x − n//2 … of
+    (g[y − 1, ·] − g[y, ·]), from a running column sum and a running row sum. An edge is a pixel where either
+    exceeds threshold_sum and that lies on or next to vegetation; it belongs to the largest label in its 3×3
+    neighbourhood (what cv2.dilate of the label image gives). Returns per label the edge-pixel count and, per
+    angle, the summed steps its edge pixels continue (4 × n), for the wanted labels.
 
     Every run looks right (0°) or into the row above (45°, 90°, 135°). Visiting the rows top to bottom and each
     row right to left, the run length (capped at max_steps) of the next pixel along each angle is known already:
@@ -31,31 +35,71 @@ def edge_continuity(gx: np.ndarray, gy: np.ndarray, labels: np.ndarray, want: np
     n = len(want)
     count = np.zeros(n)
     sums = np.zeros((4, n))
-    # Run lengths of edges along each angle, for this row and the row above (index y & 1).
-    run = np.zeros((2, 4, w + 2), np.int64)
+    lo = n_px // 2  # the kernels' anchor: n_px rows (columns) from lo before the pixel
+    hi = n_px - 1 - lo
+    # The loops below are written to vectorise: per row, whole-row passes without branches, then a walk over
+    # the row's edge pixels only.
+    g = np.empty((h, w), np.int32)  # the masked grey
     for y in range(h):
-        cur, up = y & 1, (y + 1) & 1
+        for x in range(w):
+            g[y, x] = np.int32(grey[y, x]) * np.int32(mask[y, x])
+    col = np.zeros(w, np.int32)  # Σ of g over the rows y − lo … y + hi (clamped), per column
+    for j in range(-lo, hi + 1):
+        jj = min(max(j, 0), h - 1)
+        for x in range(w):
+            col[x] += g[jj, x]
+    rows = np.zeros((2, w), np.int32)  # Σ of g over the columns x − lo … x + hi (clamped), this row and above
+    padded = np.empty(w + n_px - 1, np.int32)  # one row of g, replicated lo left and hi right
+    edge = np.zeros(w, np.bool_)
+    near = np.zeros(w + 2, np.int32)  # the largest label of the 3 rows around y, per column (index x + 1)
+    # Run lengths of edges per angle, this row and the row above (index y & 1), per column x + 1.
+    run = np.zeros((2, 4, w + 2), np.int32)
+    for y in range(h):
+        now, above = y & 1, (y + 1) & 1
+        if y > 0:
+            out_row, in_row = max(y - 1 - lo, 0), min(y + hi, h - 1)
+            for x in range(w):
+                col[x] += g[in_row, x] - g[out_row, x]
+        for k in range(lo):
+            padded[k] = g[y, 0]
+        for x in range(w):
+            padded[lo + x] = g[y, x]
+        for k in range(hi):
+            padded[lo + w + k] = g[y, w - 1]
+        acc = np.int32(0)
+        for k in range(n_px - 1):
+            acc += padded[k]
+        for x in range(w):
+            acc += padded[x + n_px - 1]
+            rows[now, x] = acc
+            acc -= padded[x]
+        up = above if y > 0 else now  # the row above the first is itself (BORDER_REPLICATE): no gy there
+        edge[0] = abs(rows[up, 0] - rows[now, 0]) > threshold_sum
+        for x in range(1, w):
+            edge[x] = (abs(col[x - 1] - col[x]) > threshold_sum) | (abs(rows[up, x] - rows[now, x]) > threshold_sum)
+        y0, y1 = max(y - 1, 0), min(y + 1, h - 1)
+        for x in range(w):
+            la, lb, lc = labels[y0, x], labels[y, x], labels[y1, x]
+            la = la if la > lb else lb
+            near[x + 1] = la if la > lc else lc
         for a in range(4):
-            run[cur, a, :] = 0
+            for c in range(w + 2):
+                run[now, a, c] = 0
         for x in range(w - 1, -1, -1):
-            if abs(gx[y, x]) <= threshold_sum and abs(gy[y, x]) <= threshold_sum:
+            if not edge[x]:
                 continue
-            lab = 0
-            for yy in range(max(y - 1, 0), min(y + 2, h)):
-                for xx in range(max(x - 1, 0), min(x + 2, w)):
-                    lab = max(lab, labels[yy, xx])
+            lab = max(max(near[x], near[x + 1]), near[x + 2])
             if lab == 0:
                 continue
-            # Column c of the run buffers is pixel x = c − 1 (one pad column each side: outside is no edge).
             c = x + 1
-            r0 = run[cur, 0, c + 1]
-            r45 = run[up, 1, c + 1] if y > 0 else 0
-            r90 = run[up, 2, c] if y > 0 else 0
-            r135 = run[up, 3, c - 1] if y > 0 else 0
-            run[cur, 0, c] = min(r0 + 1, max_steps)
-            run[cur, 1, c] = min(r45 + 1, max_steps)
-            run[cur, 2, c] = min(r90 + 1, max_steps)
-            run[cur, 3, c] = min(r135 + 1, max_steps)
+            r0 = run[now, 0, c + 1]
+            r45 = run[above, 1, c + 1] if y > 0 else 0
+            r90 = run[above, 2, c] if y > 0 else 0
+            r135 = run[above, 3, c - 1] if y > 0 else 0
+            run[now, 0, c] = min(r0 + 1, max_steps)
+            run[now, 1, c] = min(r45 + 1, max_steps)
+            run[now, 2, c] = min(r90 + 1, max_steps)
+            run[now, 3, c] = min(r135 + 1, max_steps)
             if not want[lab]:
                 continue
             count[lab] += 1.0

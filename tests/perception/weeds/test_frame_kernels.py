@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 
 from agritwin.perception.weeds.continuity import STEPS, ANGLES_DEG
-from agritwin.perception.weeds.filters import scale_kernels, sum_kernels
+from agritwin.perception.weeds.filters import kernel_px, scale_kernels, sum_kernels
 from agritwin.perception.weeds.frame_kernels import edge_continuity, label_sparse, vegetation_sums
 
 
@@ -49,14 +49,34 @@ def test_edges_and_continuity_equal_the_shifted_and_definition():
         threshold = 24.0 if scale != "b" else 24.5  # b's 1/3 is not exact in float32: stay off the ties
         edges = (np.maximum(np.abs(gx), np.abs(gy)) > threshold) & (lab_near > 0)
         want_count, want_sums = _reference_continuity(edges, lab_near, n, 8)
-        h_int, v_int, n_px = sum_kernels(scale)
-        sx = cv2.filter2D(grey, cv2.CV_16S, h_int, borderType=cv2.BORDER_REPLICATE)
-        sy = cv2.filter2D(grey, cv2.CV_16S, v_int, borderType=cv2.BORDER_REPLICATE)
+        n_px = kernel_px(scale)
         want = np.ones(n, bool)
         want[0] = False
-        count, sums = edge_continuity(sx, sy, labels, want, int(np.floor(threshold * n_px)), 8)
+        count, sums = edge_continuity(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), mask, labels, want, n_px,
+                                      int(np.floor(threshold * n_px)), 8)
         assert np.array_equal(count[1:], want_count[1:]) and np.array_equal(sums[:, 1:], want_sums[:, 1:])
         assert count[1:].sum() > 50  # the frames have edges to compare
+
+
+def test_kernel_sums_in_the_pass_equal_filter2d_at_every_scale():
+    """The running sums inside edge_continuity against cv2.filter2D's integer sums (BORDER_REPLICATE, centred
+    anchor) of the masked grey, thresholded alike: the same edges, so the same counts, at scales a–e."""
+    rng = np.random.default_rng(4)
+    for scale in ("a", "b", "c", "d", "e"):
+        rgb, mask, n, labels, stats = _blobs(rng, h=37, w=53)
+        grey = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
+        h_int, v_int, n_px = sum_kernels(scale)
+        sx = cv2.filter2D(grey * mask, cv2.CV_16S, h_int, borderType=cv2.BORDER_REPLICATE).astype(int)
+        sy = cv2.filter2D(grey * mask, cv2.CV_16S, v_int, borderType=cv2.BORDER_REPLICATE).astype(int)
+        lab_near = cv2.dilate(labels.astype(np.uint16), np.ones((3, 3), np.uint8))
+        threshold_sum = 24 * n_px
+        edges = ((np.abs(sx) > threshold_sum) | (np.abs(sy) > threshold_sum)) & (lab_near > 0)
+        want_count, want_sums = _reference_continuity(edges, lab_near, n, 8)
+        want = np.ones(n, bool)
+        want[0] = False
+        count, sums = edge_continuity(grey, mask, labels, want, n_px, threshold_sum, 8)
+        assert np.array_equal(count[1:], want_count[1:]) and np.array_equal(sums[:, 1:], want_sums[:, 1:])
+        assert count[1:].sum() > 50
 
 
 def test_sparse_labels_equal_opencv_numbering():
