@@ -18,7 +18,7 @@ import numpy as np
 
 from agritwin.perception.weeds.continuity import ANGLES_DEG
 from agritwin.perception.weeds.filters import kernel_px
-from agritwin.perception.weeds.frame_kernels import edge_continuity, vegetation_sums
+from agritwin.perception.weeds.frame_kernels import edge_continuity, enclosed, vegetation_sums
 
 FRAME_SHAPE_FEATURES = ("fill", "thickness", "elongation", "solidity", "log_area")
 
@@ -76,17 +76,17 @@ def frame_features(rgb: np.ndarray, mask: np.ndarray, labels: np.ndarray, stats:
     dist = cv2.distanceTransform(cv2.copyMakeBorder(mask, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0), cv2.DIST_L2, 3)
     if opened is None:
         opened = opening_stack(mask, params.opening_radii_px)
-    dsum, mom, kept = vegetation_sums(labels, want, dist, opened, stats, safe_area)
+    dsum, mom, kept, hull2 = vegetation_sums(labels, want, dist, opened, stats, safe_area)
     thickness = dsum / safe_area / np.sqrt(safe_area)
     cxx, cyy, cxy = mom[0] / safe_area, mom[1] / safe_area, mom[2] / safe_area
     half_trace, det_root = (cxx + cyy) / 2, np.sqrt(np.maximum(((cxx - cyy) / 2) ** 2 + cxy ** 2, 0.0))
     major, minor = half_trace + det_root, np.maximum(half_trace - det_root, 0.0)
     elongation = np.where(major > 0, np.sqrt(minor / np.where(major > 0, major, 1.0)), 1.0)
-    solidity = _solidity(mask, labels, area, want)
-    if changed is not None:
-        for lab in changed.tolist():
-            if want[lab]:
-                solidity[lab] = _label_solidity(labels, stats[lab], lab, area[lab])
+    solidity = np.minimum(area / np.maximum(hull2 / 2.0, 1.0), 1.0)
+    nested = _maybe_nested(labels, stats, want, changed)
+    if nested.any():
+        # A blob in another's hole has no outer contour: the former contour-based solidity left it at 1.
+        solidity[nested] = _solidity(mask, labels, area, nested)[nested]
     parts.append(np.stack([area / box, thickness, elongation, solidity, np.log(safe_area)], axis=1))
     parts.append((kept / safe_area).T)
     out = np.concatenate(parts, axis=1)
@@ -103,6 +103,18 @@ def opening_stack(mask: np.ndarray, radii_px: tuple[int, ...]) -> np.ndarray:
     return out
 
 
+def _maybe_nested(labels: np.ndarray, stats: np.ndarray, want: np.ndarray, changed: np.ndarray | None) -> np.ndarray:
+    """The wanted labels, not changed by a split, that may lie in another blob's hole (frame_kernels.enclosed:
+    another blob on all four rays from their first pixel); the others' solidity is that of their own pixels' hull.
+    The labels a split changed count as one blob: together they hold every split blob's former pixels."""
+    group = np.arange(len(stats), dtype=np.int64)
+    cand = want.copy()
+    if changed is not None and len(changed):
+        group[changed] = len(stats)
+        cand[changed] = False
+    return enclosed(labels, cand, group, stats)
+
+
 def _solidity(mask: np.ndarray, labels: np.ndarray, area: np.ndarray, want: np.ndarray | None = None) -> np.ndarray:
     """Area over convex-hull area per label (the wanted ones, default all), from the outer contours (one per
     blob)."""
@@ -116,12 +128,3 @@ def _solidity(mask: np.ndarray, labels: np.ndarray, area: np.ndarray, want: np.n
         hull = cv2.contourArea(cv2.convexHull(c))
         out[lab] = min(area[lab] / max(hull, 1.0), 1.0)
     return out
-
-
-def _label_solidity(labels: np.ndarray, stat: np.ndarray, lab: int, area: float) -> float:
-    """Area over convex-hull area of one label's pixels, inside its box (a split piece has no outer contour)."""
-    x, y, w, h = (int(v) for v in stat[:4])
-    pts = cv2.findNonZero((labels[y:y + h, x:x + w] == lab).astype(np.uint8))
-    if pts is None:
-        return 1.0
-    return min(area / max(cv2.contourArea(cv2.convexHull(pts)), 1.0), 1.0)

@@ -112,17 +112,25 @@ def edge_continuity(grey: np.ndarray, mask: np.ndarray, labels: np.ndarray, want
 
 @njit(cache=True, nogil=True)
 def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, opened: np.ndarray,
-                    stats: np.ndarray, safe_area: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    stats: np.ndarray, safe_area: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per wanted label, in one pass over its pixels: Σ distance to soil (dist has one pixel of border), the
-    second central moments (xx, yy, xy; 3 × n, around the label's mean = Σ / safe_area) and per opening radius the
-    pixels that survive it (R × n). The moments are summed around each label's box corner (stats' x, y), so the
-    raw sums stay small and subtracting the mean loses nothing that matters (about 1e−13 of the value)."""
+    second central moments (xx, yy, xy; 3 × n, around the label's mean = Σ / safe_area), per opening radius the
+    pixels that survive it (R × n), and twice the area of the convex hull of its pixel centres (from each row's
+    leftmost and rightmost pixel, which hold every hull vertex; an integer, so exact). The moments are summed
+    around each label's box corner (stats' x, y), so the raw sums stay small and subtracting the mean loses
+    nothing that matters (about 1e−13 of the value)."""
     h, w = labels.shape
     r = opened.shape[0]
     n = len(safe_area)
     dsum = np.zeros(n)
     raw = np.zeros((5, n))  # Σx, Σy, Σx², Σy², Σxy around the box corner
     kept = np.zeros((r, n))
+    # Each wanted label's rows (its box height) in one buffer: the first and last column holding it.
+    start = np.zeros(n + 1, np.int64)
+    for lab in range(n):
+        start[lab + 1] = start[lab] + (stats[lab, 3] if want[lab] else 0)
+    first = np.full(start[n], w, np.int64)
+    last = np.full(start[n], -1, np.int64)
     for y in range(h):
         for x in range(w):
             lab = labels[y, x]
@@ -138,6 +146,10 @@ def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, open
             raw[4, lab] += u * v
             for i in range(r):
                 kept[i, lab] += opened[i, y, x]
+            k = start[lab] + y - stats[lab, 1]
+            if x < first[k]:
+                first[k] = x
+            last[k] = x
     mom = np.zeros((3, n))
     for lab in range(n):
         a = safe_area[lab]
@@ -145,7 +157,82 @@ def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, open
         mom[0, lab] = raw[2, lab] - a * mu * mu
         mom[1, lab] = raw[3, lab] - a * mv * mv
         mom[2, lab] = raw[4, lab] - a * mu * mv
-    return dsum, mom, kept
+    hull2 = np.zeros(n, np.int64)
+    for lab in range(n):
+        if want[lab]:
+            hull2[lab] = _hull_area2(first[start[lab]:start[lab + 1]], last[start[lab]:start[lab + 1]])
+    return dsum, mom, kept, hull2
+
+
+@njit(cache=True, nogil=True)
+def _hull_area2(first: np.ndarray, last: np.ndarray) -> int:
+    """Twice the area of the convex hull of the points (first[i], i) and (last[i], i) of the rows i that hold any
+    (first ≤ last): Andrew's monotone chain over points already sorted by (row, column), then the shoelace sum."""
+    m = len(first)
+    px = np.empty(2 * m, np.int64)
+    py = np.empty(2 * m, np.int64)
+    k = 0
+    for i in range(m):
+        if first[i] > last[i]:
+            continue
+        px[k], py[k] = first[i], i
+        k += 1
+        if last[i] != first[i]:
+            px[k], py[k] = last[i], i
+            k += 1
+    if k < 3:
+        return 0
+    hx = np.empty(2 * k, np.int64)
+    hy = np.empty(2 * k, np.int64)
+    t = 0
+    for rev in range(2):  # the chain one way along the sorted points, then back
+        base = t
+        for j in range(k):
+            i = j if rev == 0 else k - 1 - j
+            while t >= base + 2 and ((hx[t - 1] - hx[t - 2]) * (py[i] - hy[t - 2])
+                                     - (hy[t - 1] - hy[t - 2]) * (px[i] - hx[t - 2])) <= 0:
+                t -= 1
+            hx[t], hy[t] = px[i], py[i]
+            t += 1
+        t -= 1  # the last point of each chain is the first of the other
+    area2 = 0
+    for j in range(t):
+        jn = j + 1 if j + 1 < t else 0
+        area2 += hx[j] * hy[jn] - hx[jn] * hy[j]
+    return abs(area2)
+
+
+@njit(cache=True, nogil=True)
+def enclosed(labels: np.ndarray, cand: np.ndarray, group: np.ndarray, stats: np.ndarray) -> np.ndarray:
+    """Per label, True when it is a candidate and the rays up, down, left and right from its first pixel (in
+    raster order) all meet one same other blob (group[label]: the blob a label belongs to). A blob inside a hole
+    of another is enclosed by it, so every ray out of it meets that blob: False proves a blob is not in a hole."""
+    h, w = labels.shape
+    n = len(cand)
+    out = np.zeros(n, np.bool_)
+    hits = np.zeros(n + 1, np.int64)
+    for lab in range(1, n):
+        if not cand[lab]:
+            continue
+        y = stats[lab, 1]
+        x = stats[lab, 0]
+        while labels[y, x] != lab:
+            x += 1
+        hits[:] = 0
+        for d in range(4):
+            dy, dx = (-1, 0) if d == 0 else (1, 0) if d == 1 else (0, -1) if d == 2 else (0, 1)
+            yy, xx = y + dy, x + dx
+            while 0 <= yy < h and 0 <= xx < w:
+                other = labels[yy, xx]
+                if other != 0 and other != lab:
+                    hits[group[other]] |= 1 << d
+                yy += dy
+                xx += dx
+        for q in range(n + 1):
+            if hits[q] == 15 and q != group[lab]:
+                out[lab] = True
+                break
+    return out
 
 
 @njit(cache=True, nogil=True)

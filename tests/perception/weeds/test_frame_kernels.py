@@ -7,7 +7,7 @@ import numpy as np
 
 from agritwin.perception.weeds.continuity import STEPS, ANGLES_DEG
 from agritwin.perception.weeds.filters import kernel_px, scale_kernels, sum_kernels
-from agritwin.perception.weeds.frame_kernels import edge_continuity, label_sparse, vegetation_sums
+from agritwin.perception.weeds.frame_kernels import edge_continuity, enclosed, label_sparse, vegetation_sums
 
 
 def _blobs(rng, h=48, w=64):
@@ -97,10 +97,53 @@ def test_blob_sums_equal_numpy_moments():
     area = np.maximum(stats[:, cv2.CC_STAT_AREA].astype(float), 1.0)
     want = np.ones(n, bool)
     want[0] = False
-    dsum, mom, kept = vegetation_sums(labels, want, dist, opened, stats, area)
+    dsum, mom, kept, hull2 = vegetation_sums(labels, want, dist, opened, stats, area)
     for lab in range(1, n):
         ys, xs = np.nonzero(labels == lab)
         dx, dy = xs - xs.mean(), ys - ys.mean()
         assert np.allclose(mom[:, lab], [np.sum(dx * dx), np.sum(dy * dy), np.sum(dx * dy)], rtol=1e-9, atol=1e-9)
         assert np.isclose(dsum[lab], dist[1:-1, 1:-1][ys, xs].sum())
         assert kept[1, lab] == opened[1][ys, xs].sum()
+        pts = np.stack([xs, ys], axis=1).astype(np.int32)
+        assert hull2[lab] / 2.0 == cv2.contourArea(cv2.convexHull(pts))  # exact: integer corners
+
+
+def test_hull_areas_equal_opencv_on_thin_and_touching_shapes():
+    """Lines, single rows and columns, L shapes and blobs at the image border: the rows' end pixels hold the
+    hull, so its area is OpenCV's exactly."""
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        h, w = rng.integers(3, 30, 2)
+        img = (rng.random((h, w)) < rng.uniform(0.05, 0.9)).astype(np.uint8)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(img, connectivity=8)
+        want = np.ones(n, bool)
+        want[0] = False
+        area = np.maximum(stats[:, cv2.CC_STAT_AREA].astype(float), 1.0)
+        *_, hull2 = vegetation_sums(labels, want, np.zeros((h + 2, w + 2), np.float32),
+                                    np.zeros((0, h, w), np.uint8), stats, area)
+        for lab in range(1, n):
+            ys, xs = np.nonzero(labels == lab)
+            pts = np.stack([xs, ys], axis=1).astype(np.int32)
+            assert hull2[lab] / 2.0 == cv2.contourArea(cv2.convexHull(pts))
+
+
+def test_solidity_from_row_ends_equals_the_contour_definition_with_nested_blobs():
+    """A blob in another's hole has no outer contour (the former definition left its solidity at 1); the rays
+    test finds it, and every other blob's solidity is its contour's hull ratio."""
+    from agritwin.perception.weeds.frame_features import FrameFeatureParams, _solidity, frame_features
+
+    rng = np.random.default_rng(12)
+    rgb, mask, _, _, _ = _blobs(rng, h=60, w=80)
+    mask[5:35, 5:35] = 0
+    cv2.rectangle(mask, (6, 6), (33, 33), 1, 2)  # a ring
+    mask[15:25, 14:22] = 1  # a blob in its hole
+    mask[12:14, 14:16] = 1  # and a small one
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    want = np.ones(n, bool)
+    want[0] = False
+    inner = labels[20, 18]
+    assert enclosed(labels, want, np.arange(n), stats)[inner]
+    params = FrameFeatureParams()
+    solidity = frame_features(rgb, mask, labels, stats, params=params)[:, 4 + 3]
+    expected = _solidity(mask, labels, stats[:, cv2.CC_STAT_AREA].astype(float))
+    assert expected[inner] == 1.0 and np.allclose(solidity[1:], expected[1:], rtol=0, atol=1e-12)
