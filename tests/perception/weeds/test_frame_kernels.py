@@ -147,3 +147,15 @@ def test_solidity_from_row_ends_equals_the_contour_definition_with_nested_blobs(
     solidity = frame_features(rgb, mask, labels, stats, params=params)[:, 4 + 3]
     expected = _solidity(mask, labels, stats[:, cv2.CC_STAT_AREA].astype(float))
     assert expected[inner] == 1.0 and np.allclose(solidity[1:], expected[1:], rtol=0, atol=1e-12)
+
+
+def test_bbdt_labelling_equals_the_default():
+    """detect_weeds labels with CCL_BBDT (faster stats): the same labels, stats and centroids as the default."""
+    rng = np.random.default_rng(13)
+    for _ in range(40):
+        h, w = rng.integers(2, 120, 2)
+        img = (cv2.GaussianBlur(rng.random((h, w)).astype(np.float32), (0, 0), rng.uniform(0.3, 3.0))
+               > rng.uniform(0.3, 0.7)).astype(np.uint8)
+        ref = cv2.connectedComponentsWithStats(img, connectivity=8)
+        out = cv2.connectedComponentsWithStatsWithAlgorithm(img, 8, cv2.CV_32S, cv2.CCL_BBDT)
+        assert ref[0] == out[0] and all(np.array_equal(a, b, equal_nan=True) for a, b in zip(ref[1:], out[1:]))
