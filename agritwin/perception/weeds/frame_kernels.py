@@ -118,13 +118,15 @@ def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, open
     pixels that survive it (R × n), and twice the area of the convex hull of its pixel centres (from each row's
     leftmost and rightmost pixel, which hold every hull vertex; an integer, so exact). The moments are summed
     around each label's box corner (stats' x, y), so the raw sums stay small and subtracting the mean loses
-    nothing that matters (about 1e−13 of the value)."""
+    nothing that matters (about 1e−13 of the value); they are integers, summed in closed form per run of a label
+    along a row (Σu and Σu² of consecutive columns), so only the distance and the openings are read per pixel."""
     h, w = labels.shape
     r = opened.shape[0]
     n = len(safe_area)
     dsum = np.zeros(n)
-    raw = np.zeros((5, n))  # Σx, Σy, Σx², Σy², Σxy around the box corner
-    kept = np.zeros((r, n))
+    # Σu, Σv, Σu², Σv², Σuv around the box corner: integers, summed exactly per run of a label along a row
+    raw = np.zeros((5, n), np.int64)
+    kept_px = np.zeros((r, n), np.int64)
     # Each wanted label's rows (its box height) in one buffer: the first and last column holding it.
     start = np.zeros(n + 1, np.int64)
     for lab in range(n):
@@ -132,31 +134,40 @@ def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, open
     first = np.full(start[n], w, np.int64)
     last = np.full(start[n], -1, np.int64)
     for y in range(h):
-        for x in range(w):
+        x = 0
+        while x < w:
             lab = labels[y, x]
             if lab == 0 or not want[lab]:
+                x += 1
                 continue
-            dsum[lab] += dist[y + 1, x + 1]
-            u = float(x - stats[lab, 0])
-            v = float(y - stats[lab, 1])
-            raw[0, lab] += u
-            raw[1, lab] += v
-            raw[2, lab] += u * u
-            raw[3, lab] += v * v
-            raw[4, lab] += u * v
-            for i in range(r):
-                kept[i, lab] += opened[i, y, x]
-            k = start[lab] + y - stats[lab, 1]
-            if x < first[k]:
-                first[k] = x
-            last[k] = x
+            xa = x
+            d = dsum[lab]  # the same additions in the same order as one per pixel into dsum
+            while x < w and labels[y, x] == lab:
+                d += dist[y + 1, x + 1]
+                for i in range(r):
+                    kept_px[i, lab] += opened[i, y, x]
+                x += 1
+            dsum[lab] = d
+            u0, u1, v = xa - stats[lab, 0], x - 1 - stats[lab, 0], y - stats[lab, 1]
+            run_px = u1 - u0 + 1
+            su = (u0 + u1) * run_px // 2
+            raw[0, lab] += su
+            raw[1, lab] += v * run_px
+            raw[2, lab] += (u1 * (u1 + 1) * (2 * u1 + 1) - (u0 - 1) * u0 * (2 * u0 - 1)) // 6
+            raw[3, lab] += v * v * run_px
+            raw[4, lab] += v * su
+            k = start[lab] + v
+            if xa < first[k]:
+                first[k] = xa
+            last[k] = x - 1
+    kept = kept_px.astype(np.float64)
     mom = np.zeros((3, n))
     for lab in range(n):
         a = safe_area[lab]
-        mu, mv = raw[0, lab] / a, raw[1, lab] / a
-        mom[0, lab] = raw[2, lab] - a * mu * mu
-        mom[1, lab] = raw[3, lab] - a * mv * mv
-        mom[2, lab] = raw[4, lab] - a * mu * mv
+        mu, mv = float(raw[0, lab]) / a, float(raw[1, lab]) / a
+        mom[0, lab] = float(raw[2, lab]) - a * mu * mu
+        mom[1, lab] = float(raw[3, lab]) - a * mv * mv
+        mom[2, lab] = float(raw[4, lab]) - a * mu * mv
     hull2 = np.zeros(n, np.int64)
     for lab in range(n):
         if want[lab]:
