@@ -323,7 +323,7 @@ def label_points(ys: np.ndarray, xs: np.ndarray, h: int, w: int) -> tuple[np.nda
     count per label (index 0 unused). A union–find over the pixels themselves, so a frame with a few dozen thin
     pixels costs a few dozen steps, not a labelling of the whole frame."""
     k = len(ys)
-    index = np.full((h, w), -1, np.int64)
+    index = np.full((h, w), -1, np.int32)  # int32: half the frame-sized fill of int64
     parent = np.arange(k)
     for i in range(k):
         y, x = ys[i], xs[i]

@@ -115,8 +115,10 @@ def classify_patch(rgb: np.ndarray, model: ModelLike = None, *, params: WeedPara
 
 
 def _blobs(stats: np.ndarray, centroids: np.ndarray, labels, min_area: int) -> list[Blob]:
-    return [Blob(int(stats[i, 0]), int(stats[i, 1]), int(stats[i, 2]), int(stats[i, 3]), int(stats[i, 4]),
-                 (float(centroids[i, 0]), float(centroids[i, 1])), int(i)) for i in labels if stats[i, 4] >= min_area]
+    # tolist() converts every entry at once (to the same Python ints and floats as int() and float() do).
+    st, ce = stats.tolist(), centroids.tolist()
+    return [Blob(st[i][0], st[i][1], st[i][2], st[i][3], st[i][4], (ce[i][0], ce[i][1]), int(i))
+            for i in labels if st[i][4] >= min_area]
 
 
 def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: WeedParams | None = None,
