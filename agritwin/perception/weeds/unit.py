@@ -157,8 +157,12 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
             labels, stats, centroids, changed = split_thin_parts(mask, exg, labels, stats, centroids,
                                                                  params=p.split, only=only, thick=thick)
         if len(changed):
-            kept = sorted({b.label for b in keep} | set(range(n, len(stats))))
-            keep = off_row(_blobs(stats, centroids, kept, min_area), rows, params=p.regions)
+            # Whether a blob is off the rows depends on its own centroid only: the blobs the split left alone keep
+            # their verdict, the changed ones and the new pieces are tested.
+            moved = set(changed.tolist())
+            again = sorted(({b.label for b in keep} & moved) | set(range(n, len(stats))))
+            tested = off_row(_blobs(stats, centroids, again, min_area), rows, params=p.regions)
+            keep = sorted([b for b in keep if b.label not in moved] + tested, key=lambda b: b.label)
     if not keep:
         return []
     wanted = [b.label for b in keep]
