@@ -17,12 +17,16 @@ ANGLE_STEPS = np.array([[0, 1], [-1, 1], [-1, 0], [-1, -1]], dtype=np.int64)
 
 
 @njit(cache=True, nogil=True)
-def edge_continuity(gx: np.ndarray, gy: np.ndarray, labels: np.ndarray, want: np.ndarray, threshold_sum: int,
-                    max_steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Edges and their continuity in one pass. gx, gy: the kernels' sums of differences (int16, unnormalised);
-    an edge is a pixel where either exceeds threshold_sum and that lies on or next to vegetation; it belongs to
-    the largest label in its 3×3 neighbourhood (what cv2.dilate of the label image gives). Returns per label the
-    edge-pixel count and, per angle, the summed steps its edge pixels continue (4 × n), for the wanted labels.
+def edge_continuity(grey: np.ndarray, mask: np.ndarray, labels: np.ndarray, want: np.ndarray, n_px: int,
+                    threshold_sum: int, max_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's kernels of n_px (scale a..e: 2..6) on the masked greyscale, the edges and their continuity in
+    one pass. grey: H×W uint8 (soil is zeroed here, where mask is 0). The kernels' sums of differences are those of
+    cv2.filter2D with filters.sum_kernels(scale) and BORDER_REPLICATE (anchor at the kernel's centre):
+    gx = Σ over the n rows y − n//2 … of (g[·, x − 1] − g[·, x]), gy = Σ over the n columns x − n//2 … of
+    (g[y − 1, ·] − g[y, ·]), from a running column sum and a running row sum. An edge is a pixel where either
+    exceeds threshold_sum and that lies on or next to vegetation; it belongs to the largest label in its 3×3
+    neighbourhood (what cv2.dilate of the label image gives). Returns per label the edge-pixel count and, per
+    angle, the summed steps its edge pixels continue (4 × n), for the wanted labels.
 
     Every run looks right (0°) or into the row above (45°, 90°, 135°). Visiting the rows top to bottom and each
     row right to left, the run length (capped at max_steps) of the next pixel along each angle is known already:
@@ -31,31 +35,71 @@ def edge_continuity(gx: np.ndarray, gy: np.ndarray, labels: np.ndarray, want: np
     n = len(want)
     count = np.zeros(n)
     sums = np.zeros((4, n))
-    # Run lengths of edges along each angle, for this row and the row above (index y & 1).
-    run = np.zeros((2, 4, w + 2), np.int64)
+    lo = n_px // 2  # the kernels' anchor: n_px rows (columns) from lo before the pixel
+    hi = n_px - 1 - lo
+    # The loops below are written to vectorise: per row, whole-row passes without branches, then a walk over
+    # the row's edge pixels only.
+    g = np.empty((h, w), np.int32)  # the masked grey
     for y in range(h):
-        cur, up = y & 1, (y + 1) & 1
+        for x in range(w):
+            g[y, x] = np.int32(grey[y, x]) * np.int32(mask[y, x])
+    col = np.zeros(w, np.int32)  # Σ of g over the rows y − lo … y + hi (clamped), per column
+    for j in range(-lo, hi + 1):
+        jj = min(max(j, 0), h - 1)
+        for x in range(w):
+            col[x] += g[jj, x]
+    rows = np.zeros((2, w), np.int32)  # Σ of g over the columns x − lo … x + hi (clamped), this row and above
+    padded = np.empty(w + n_px - 1, np.int32)  # one row of g, replicated lo left and hi right
+    edge = np.zeros(w, np.bool_)
+    near = np.zeros(w + 2, np.int32)  # the largest label of the 3 rows around y, per column (index x + 1)
+    # Run lengths of edges per angle, this row and the row above (index y & 1), per column x + 1.
+    run = np.zeros((2, 4, w + 2), np.int32)
+    for y in range(h):
+        now, above = y & 1, (y + 1) & 1
+        if y > 0:
+            out_row, in_row = max(y - 1 - lo, 0), min(y + hi, h - 1)
+            for x in range(w):
+                col[x] += g[in_row, x] - g[out_row, x]
+        for k in range(lo):
+            padded[k] = g[y, 0]
+        for x in range(w):
+            padded[lo + x] = g[y, x]
+        for k in range(hi):
+            padded[lo + w + k] = g[y, w - 1]
+        acc = np.int32(0)
+        for k in range(n_px - 1):
+            acc += padded[k]
+        for x in range(w):
+            acc += padded[x + n_px - 1]
+            rows[now, x] = acc
+            acc -= padded[x]
+        up = above if y > 0 else now  # the row above the first is itself (BORDER_REPLICATE): no gy there
+        edge[0] = abs(rows[up, 0] - rows[now, 0]) > threshold_sum
+        for x in range(1, w):
+            edge[x] = (abs(col[x - 1] - col[x]) > threshold_sum) | (abs(rows[up, x] - rows[now, x]) > threshold_sum)
+        y0, y1 = max(y - 1, 0), min(y + 1, h - 1)
+        for x in range(w):
+            la, lb, lc = labels[y0, x], labels[y, x], labels[y1, x]
+            la = la if la > lb else lb
+            near[x + 1] = la if la > lc else lc
         for a in range(4):
-            run[cur, a, :] = 0
+            for c in range(w + 2):
+                run[now, a, c] = 0
         for x in range(w - 1, -1, -1):
-            if abs(gx[y, x]) <= threshold_sum and abs(gy[y, x]) <= threshold_sum:
+            if not edge[x]:
                 continue
-            lab = 0
-            for yy in range(max(y - 1, 0), min(y + 2, h)):
-                for xx in range(max(x - 1, 0), min(x + 2, w)):
-                    lab = max(lab, labels[yy, xx])
+            lab = max(max(near[x], near[x + 1]), near[x + 2])
             if lab == 0:
                 continue
-            # Column c of the run buffers is pixel x = c − 1 (one pad column each side: outside is no edge).
             c = x + 1
-            r0 = run[cur, 0, c + 1]
-            r45 = run[up, 1, c + 1] if y > 0 else 0
-            r90 = run[up, 2, c] if y > 0 else 0
-            r135 = run[up, 3, c - 1] if y > 0 else 0
-            run[cur, 0, c] = min(r0 + 1, max_steps)
-            run[cur, 1, c] = min(r45 + 1, max_steps)
-            run[cur, 2, c] = min(r90 + 1, max_steps)
-            run[cur, 3, c] = min(r135 + 1, max_steps)
+            r0 = run[now, 0, c + 1]
+            r45 = run[above, 1, c + 1] if y > 0 else 0
+            r90 = run[above, 2, c] if y > 0 else 0
+            r135 = run[above, 3, c - 1] if y > 0 else 0
+            run[now, 0, c] = min(r0 + 1, max_steps)
+            run[now, 1, c] = min(r45 + 1, max_steps)
+            run[now, 2, c] = min(r90 + 1, max_steps)
+            run[now, 3, c] = min(r135 + 1, max_steps)
             if not want[lab]:
                 continue
             count[lab] += 1.0
@@ -68,40 +112,138 @@ def edge_continuity(gx: np.ndarray, gy: np.ndarray, labels: np.ndarray, want: np
 
 @njit(cache=True, nogil=True)
 def vegetation_sums(labels: np.ndarray, want: np.ndarray, dist: np.ndarray, opened: np.ndarray,
-                    stats: np.ndarray, safe_area: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    stats: np.ndarray, safe_area: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per wanted label, in one pass over its pixels: Σ distance to soil (dist has one pixel of border), the
-    second central moments (xx, yy, xy; 3 × n, around the label's mean = Σ / safe_area) and per opening radius the
-    pixels that survive it (R × n). The moments are summed around each label's box corner (stats' x, y), so the
-    raw sums stay small and subtracting the mean loses nothing that matters (about 1e−13 of the value)."""
+    second central moments (xx, yy, xy; 3 × n, around the label's mean = Σ / safe_area), per opening radius the
+    pixels that survive it (R × n), and twice the area of the convex hull of its pixel centres (from each row's
+    leftmost and rightmost pixel, which hold every hull vertex; an integer, so exact). The moments are summed
+    around each label's box corner (stats' x, y), so the raw sums stay small and subtracting the mean loses
+    nothing that matters (about 1e−13 of the value); they are integers, summed in closed form per run of a label
+    along a row (Σu and Σu² of consecutive columns), so only the distance and the openings are read per pixel."""
     h, w = labels.shape
     r = opened.shape[0]
     n = len(safe_area)
     dsum = np.zeros(n)
-    raw = np.zeros((5, n))  # Σx, Σy, Σx², Σy², Σxy around the box corner
-    kept = np.zeros((r, n))
+    # Σu, Σv, Σu², Σv², Σuv around the box corner: integers, summed exactly per run of a label along a row
+    raw = np.zeros((5, n), np.int64)
+    kept_px = np.zeros((r, n), np.int64)
+    # Each wanted label's rows (its box height) in one buffer: the first and last column holding it.
+    start = np.zeros(n + 1, np.int64)
+    for lab in range(n):
+        start[lab + 1] = start[lab] + (stats[lab, 3] if want[lab] else 0)
+    first = np.full(start[n], w, np.int64)
+    last = np.full(start[n], -1, np.int64)
     for y in range(h):
-        for x in range(w):
+        x = 0
+        while x < w:
             lab = labels[y, x]
             if lab == 0 or not want[lab]:
+                x += 1
                 continue
-            dsum[lab] += dist[y + 1, x + 1]
-            u = float(x - stats[lab, 0])
-            v = float(y - stats[lab, 1])
-            raw[0, lab] += u
-            raw[1, lab] += v
-            raw[2, lab] += u * u
-            raw[3, lab] += v * v
-            raw[4, lab] += u * v
-            for i in range(r):
-                kept[i, lab] += opened[i, y, x]
+            xa = x
+            d = dsum[lab]  # the same additions in the same order as one per pixel into dsum
+            while x < w and labels[y, x] == lab:
+                d += dist[y + 1, x + 1]
+                for i in range(r):
+                    kept_px[i, lab] += opened[i, y, x]
+                x += 1
+            dsum[lab] = d
+            u0, u1, v = xa - stats[lab, 0], x - 1 - stats[lab, 0], y - stats[lab, 1]
+            run_px = u1 - u0 + 1
+            su = (u0 + u1) * run_px // 2
+            raw[0, lab] += su
+            raw[1, lab] += v * run_px
+            raw[2, lab] += (u1 * (u1 + 1) * (2 * u1 + 1) - (u0 - 1) * u0 * (2 * u0 - 1)) // 6
+            raw[3, lab] += v * v * run_px
+            raw[4, lab] += v * su
+            k = start[lab] + v
+            if xa < first[k]:
+                first[k] = xa
+            last[k] = x - 1
+    kept = kept_px.astype(np.float64)
     mom = np.zeros((3, n))
     for lab in range(n):
         a = safe_area[lab]
-        mu, mv = raw[0, lab] / a, raw[1, lab] / a
-        mom[0, lab] = raw[2, lab] - a * mu * mu
-        mom[1, lab] = raw[3, lab] - a * mv * mv
-        mom[2, lab] = raw[4, lab] - a * mu * mv
-    return dsum, mom, kept
+        mu, mv = float(raw[0, lab]) / a, float(raw[1, lab]) / a
+        mom[0, lab] = float(raw[2, lab]) - a * mu * mu
+        mom[1, lab] = float(raw[3, lab]) - a * mv * mv
+        mom[2, lab] = float(raw[4, lab]) - a * mu * mv
+    hull2 = np.zeros(n, np.int64)
+    for lab in range(n):
+        if want[lab]:
+            hull2[lab] = _hull_area2(first[start[lab]:start[lab + 1]], last[start[lab]:start[lab + 1]])
+    return dsum, mom, kept, hull2
+
+
+@njit(cache=True, nogil=True)
+def _hull_area2(first: np.ndarray, last: np.ndarray) -> int:
+    """Twice the area of the convex hull of the points (first[i], i) and (last[i], i) of the rows i that hold any
+    (first ≤ last): Andrew's monotone chain over points already sorted by (row, column), then the shoelace sum."""
+    m = len(first)
+    px = np.empty(2 * m, np.int64)
+    py = np.empty(2 * m, np.int64)
+    k = 0
+    for i in range(m):
+        if first[i] > last[i]:
+            continue
+        px[k], py[k] = first[i], i
+        k += 1
+        if last[i] != first[i]:
+            px[k], py[k] = last[i], i
+            k += 1
+    if k < 3:
+        return 0
+    hx = np.empty(2 * k, np.int64)
+    hy = np.empty(2 * k, np.int64)
+    t = 0
+    for rev in range(2):  # the chain one way along the sorted points, then back
+        base = t
+        for j in range(k):
+            i = j if rev == 0 else k - 1 - j
+            while t >= base + 2 and ((hx[t - 1] - hx[t - 2]) * (py[i] - hy[t - 2])
+                                     - (hy[t - 1] - hy[t - 2]) * (px[i] - hx[t - 2])) <= 0:
+                t -= 1
+            hx[t], hy[t] = px[i], py[i]
+            t += 1
+        t -= 1  # the last point of each chain is the first of the other
+    area2 = 0
+    for j in range(t):
+        jn = j + 1 if j + 1 < t else 0
+        area2 += hx[j] * hy[jn] - hx[jn] * hy[j]
+    return abs(area2)
+
+
+@njit(cache=True, nogil=True)
+def enclosed(labels: np.ndarray, cand: np.ndarray, group: np.ndarray, stats: np.ndarray) -> np.ndarray:
+    """Per label, True when it is a candidate and the rays up, down, left and right from its first pixel (in
+    raster order) all meet one same other blob (group[label]: the blob a label belongs to). A blob inside a hole
+    of another is enclosed by it, so every ray out of it meets that blob: False proves a blob is not in a hole."""
+    h, w = labels.shape
+    n = len(cand)
+    out = np.zeros(n, np.bool_)
+    hits = np.zeros(n + 1, np.int64)
+    for lab in range(1, n):
+        if not cand[lab]:
+            continue
+        y = stats[lab, 1]
+        x = stats[lab, 0]
+        while labels[y, x] != lab:
+            x += 1
+        hits[:] = 0
+        for d in range(4):
+            dy, dx = (-1, 0) if d == 0 else (1, 0) if d == 1 else (0, -1) if d == 2 else (0, 1)
+            yy, xx = y + dy, x + dx
+            while 0 <= yy < h and 0 <= xx < w:
+                other = labels[yy, xx]
+                if other != 0 and other != lab:
+                    hits[group[other]] |= 1 << d
+                yy += dy
+                xx += dx
+        for q in range(n + 1):
+            if hits[q] == 15 and q != group[lab]:
+                out[lab] = True
+                break
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -181,7 +323,7 @@ def label_points(ys: np.ndarray, xs: np.ndarray, h: int, w: int) -> tuple[np.nda
     count per label (index 0 unused). A union–find over the pixels themselves, so a frame with a few dozen thin
     pixels costs a few dozen steps, not a labelling of the whole frame."""
     k = len(ys)
-    index = np.full((h, w), -1, np.int64)
+    index = np.full((h, w), -1, np.int32)  # int32: half the frame-sized fill of int64
     parent = np.arange(k)
     for i in range(k):
         y, x = ys[i], xs[i]

@@ -115,8 +115,10 @@ def classify_patch(rgb: np.ndarray, model: ModelLike = None, *, params: WeedPara
 
 
 def _blobs(stats: np.ndarray, centroids: np.ndarray, labels, min_area: int) -> list[Blob]:
-    return [Blob(int(stats[i, 0]), int(stats[i, 1]), int(stats[i, 2]), int(stats[i, 3]), int(stats[i, 4]),
-                 (float(centroids[i, 0]), float(centroids[i, 1])), int(i)) for i in labels if stats[i, 4] >= min_area]
+    # tolist() converts every entry at once (to the same Python ints and floats as int() and float() do).
+    st, ce = stats.tolist(), centroids.tolist()
+    return [Blob(st[i][0], st[i][1], st[i][2], st[i][3], st[i][4], (ce[i][0], ce[i][1]), int(i))
+            for i in labels if st[i][4] >= min_area]
 
 
 def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: WeedParams | None = None,
@@ -131,7 +133,9 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
         return []
     exg = excess_green(rgb)
     mask = mask_from_exg(exg, params=p.regions)
-    n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    # BBDT: the same block-based labelling as the default (Spaghetti), so the same numbering and stats, but its
+    # stats pass costs about half as much in this OpenCV build.
+    n, labels, stats, centroids = cv2.connectedComponentsWithStatsWithAlgorithm(mask, 8, cv2.CV_32S, cv2.CCL_BBDT)
     min_area = max(p.regions.min_area_px, p.frame.min_area_px)
     keep = off_row(_blobs(stats, centroids, range(1, n), min_area), rows, params=p.regions)
     changed = None
@@ -153,8 +157,12 @@ def detect_weeds(rgb: np.ndarray, rows: RowDetection | None = None, *, params: W
             labels, stats, centroids, changed = split_thin_parts(mask, exg, labels, stats, centroids,
                                                                  params=p.split, only=only, thick=thick)
         if len(changed):
-            kept = sorted({b.label for b in keep} | set(range(n, len(stats))))
-            keep = off_row(_blobs(stats, centroids, kept, min_area), rows, params=p.regions)
+            # Whether a blob is off the rows depends on its own centroid only: the blobs the split left alone keep
+            # their verdict, the changed ones and the new pieces are tested.
+            moved = set(changed.tolist())
+            again = sorted(({b.label for b in keep} & moved) | set(range(n, len(stats))))
+            tested = off_row(_blobs(stats, centroids, again, min_area), rows, params=p.regions)
+            keep = sorted([b for b in keep if b.label not in moved] + tested, key=lambda b: b.label)
     if not keep:
         return []
     wanted = [b.label for b in keep]
