@@ -21,6 +21,8 @@ NARROW_FORMS = ("thin_grass", "blade", "broad_blade")
 BROAD_FORMS = ("cotyledons", "strap_cotyledons", "rosette", "lobed_rosette", "whorl", "divided")
 # Supersampling: shapes are drawn this many times larger and shrunk, for smooth (anti-aliased) outlines.
 SUPERSAMPLE = 2
+# Raggedness (spread of the half-width multiplier) of grass blades' edges.
+BLADE_JITTER = (0.1, 0.3)
 
 
 @dataclass(frozen=True)
@@ -37,12 +39,21 @@ class WeedModelParams:
     val_range: tuple[float, float] = (80.0, 170.0)
     soil_kinds: tuple[str, ...] = ("gravel", "earth")
     soil_value_range: tuple[float, float] = (90.0, 170.0)
-    soil_grain_grey_range: tuple[float, float] = (10.0, 30.0)
+    soil_hue_range: tuple[float, float] = (12.0, 18.0)
+    soil_sat_range: tuple[float, float] = (60.0, 130.0)
+    soil_grain_grey_range: tuple[float, float] = (18.0, 40.0)
     blur_sigma_px_range: tuple[float, float] = (0.2, 0.7)
     mottle_sigma_px_range: tuple[float, float] = (1.0, 4.0)
-    mottle_gain_range: tuple[float, float] = (0.08, 0.3)
-    gloss_level_range: tuple[float, float] = (1.2, 3.0)
-    leaf_grain_grey_range: tuple[float, float] = (4.0, 12.0)
+    mottle_gain_range: tuple[float, float] = (0.02, 0.08)
+    gloss_level_range: tuple[float, float] = (2.5, 4.0)
+    leaf_grain_grey_range: tuple[float, float] = (1.0, 4.0)
+    chroma_gain_range: tuple[float, float] = (0.15, 0.4)
+
+
+def _hsv_rgb(h: float, s: float, v: float) -> np.ndarray:
+    """One OpenCV HSV colour (hue 0–180) as float RGB."""
+    hsv = np.array([[[np.clip(h, 0, 179), np.clip(s, 0, 255), np.clip(v, 0, 255)]]], dtype=np.uint8)
+    return cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)[0, 0].astype(float)
 
 
 def _leaf_colour(rng: np.random.Generator, params: WeedModelParams) -> np.ndarray:
@@ -69,18 +80,20 @@ def _polygon_leaf(base: np.ndarray, angle: float, length: float, width: float, *
     return np.concatenate([left, right[::-1]])
 
 
-def _edge_jitter(n: int, rng: np.random.Generator) -> np.ndarray:
+def _edge_jitter(n: int, rng: np.random.Generator, amplitude: tuple[float, float] = (0.03, 0.15)) -> np.ndarray:
     """Multiplier of a leaf's half-width along it: real outlines are ragged (damage, curl, the threshold),
     the photos' outlines turn less straight than smooth polygons do."""
     j = np.convolve(rng.normal(0, 1, n + 2), np.ones(3) / 3, mode="valid")
-    return np.clip(1.0 + rng.uniform(0.03, 0.15) * j, 0.5, 1.5)
+    return np.clip(1.0 + rng.uniform(*amplitude) * j, 0.4, 1.6)
 
 
 def _blade(base, angle, length, width, rng) -> np.ndarray:
     """A grass blade: uniform width, tapering only near the tip, curving as it grows."""
     t = np.linspace(0.0, 1.0, 40)
     half = 0.5 * width * np.clip((1.0 - t) / 0.25, 0, 1) ** 0.7
-    half = np.maximum(half * _edge_jitter(len(t), rng), 0.3)
+    # Grass outlines in the photos turn as much as rosettes' (mean turning 21–27° over 4 px at 128 px, vs 15°
+    # for smooth blades): torn, curled and half-shaded edges, so blades get the raggedest edges.
+    half = np.maximum(half * _edge_jitter(len(t), rng, BLADE_JITTER), 0.3)
     curve = rng.uniform(-0.6, 0.6)
     ang = angle + curve * t
     steps = np.stack([np.cos(ang), np.sin(ang)], axis=1) * (length / len(t))
@@ -100,17 +113,21 @@ def _shapes(form: str, size: float, rng: np.random.Generator) -> list[tuple[np.n
             out.append((_blade(base - 0.5 * size * np.array([math.cos(a0), math.sin(a0)]), a0 + rng.normal(0, 0.5),
                                size * rng.uniform(0.6, 1.0), size * rng.uniform(0.015, 0.04), rng), 1.0))
     elif form == "blade":
-        for i in range(rng.integers(1, 3)):
-            ang = a0 + rng.normal(0, 0.4)
-            base = -0.5 * size * np.array([math.cos(ang), math.sin(ang)])
-            out.append((_blade(base, ang, size * rng.uniform(0.7, 1.0), size * rng.uniform(0.06, 0.13), rng), 1.0))
+        # Wheat-like: the photos' wheat has ~5 outline parts and ~6 tips (blades crossing, cut by the picture's
+        # edge, broken by the threshold), so two to four blades from a common base, fanning out.
+        for i in range(rng.integers(2, 5)):
+            ang = a0 + rng.normal(0, 0.6)
+            base = -0.5 * size * np.array([math.cos(a0), math.sin(a0)]) + rng.normal(0, size * 0.04, 2)
+            out.append((_blade(base, ang, size * rng.uniform(0.6, 1.1), size * rng.uniform(0.05, 0.11), rng), 1.0))
     elif form == "broad_blade":
+        # Maize-like: the photos' maize blade is long for its width (width / sqrt(area) 0.35, skeleton length /
+        # sqrt(area) 2.9, ~4 tips): one to three wide blades, the younger ones unrolling from the first one's sheath.
         base = -0.5 * size * np.array([math.cos(a0), math.sin(a0)])
-        out.append((_blade(base, a0, size * rng.uniform(0.8, 1.0), size * rng.uniform(0.22, 0.45), rng), 1.0))
-        if rng.random() < 0.5:  # the next, younger blade unrolling from the first one's sheath
-            ang = a0 + rng.normal(0, 0.5)
-            out.append((_blade(base + 0.3 * size * np.array([math.cos(a0), math.sin(a0)]), ang,
-                               size * rng.uniform(0.3, 0.6), size * rng.uniform(0.06, 0.15), rng), 0.9))
+        out.append((_blade(base, a0, size * rng.uniform(0.9, 1.2), size * rng.uniform(0.16, 0.32), rng), 1.0))
+        for _ in range(int(rng.choice([0, 1, 1, 2]))):
+            ang = a0 + rng.normal(0, 0.7)
+            out.append((_blade(base + size * rng.uniform(0.1, 0.35) * np.array([math.cos(a0), math.sin(a0)]), ang,
+                               size * rng.uniform(0.4, 0.9), size * rng.uniform(0.08, 0.22), rng), 0.9))
     elif form in ("cotyledons", "strap_cotyledons"):
         aspect = rng.uniform(1.3, 2.2) if form == "cotyledons" else rng.uniform(2.8, 4.5)
         length = size * 0.5
@@ -131,7 +148,7 @@ def _shapes(form: str, size: float, rng: np.random.Generator) -> list[tuple[np.n
             d = np.array([math.cos(ang), math.sin(ang)])
             out.append((_polygon_leaf(c, ang, stalk + 1, max(size * 0.02, 1.5), tip_power=0.1, serration=0.0,
                                       rng=rng), 1.0))
-            serr = rng.uniform(0.15, 0.35) if form == "lobed_rosette" else rng.uniform(0.0, 0.08)
+            serr = rng.uniform(0.08, 0.22) if form == "lobed_rosette" else rng.uniform(0.0, 0.08)
             out.append((_polygon_leaf(c + d * stalk, ang, length - stalk, (length - stalk) * rng.uniform(0.7, 1.1),
                                       tip_power=0.5, serration=serr, rng=rng), rng.uniform(0.8, 1.1)))
     elif form == "whorl":
@@ -148,7 +165,7 @@ def _shapes(form: str, size: float, rng: np.random.Generator) -> list[tuple[np.n
             length = size * 0.5 * rng.uniform(0.6, 1.0)
             d = np.array([math.cos(ang), math.sin(ang)])
             out.append((_blade(c, ang, length, max(size * 0.02, 1.5), rng), 1.0))
-            for j in range(int(rng.integers(3, 7))):
+            for j in range(int(rng.integers(2, 5))):
                 p = c + d * length * rng.uniform(0.2, 0.9)
                 side = ang + rng.choice([-1, 1]) * rng.uniform(0.6, 1.2)
                 out.append((_blade(p, side, length * rng.uniform(0.15, 0.35), max(size * 0.018, 1.3), rng), 1.0))
@@ -188,6 +205,10 @@ def _draw_plant(canvas: np.ndarray, alpha: np.ndarray, form: str, centre: np.nda
     mottle = _smooth_noise((h, w), rng.uniform(*params.mottle_sigma_px_range) * SUPERSAMPLE, rng)[ys, xs]
     shade = grad * (1.0 + rng.uniform(*params.mottle_gain_range) * mottle)
     rgb = colour[None, :] * tints[leaves[ys, xs]] * shade[:, None]
+    # Real leaves also vary in hue (yellower tips and stems, bluer bases): the photos' spread of Lab a/b and of
+    # normalised excess green inside a plant is 1.3–2 × what brightness mottling alone gives.
+    chroma = _smooth_noise((h, w), rng.uniform(*params.mottle_sigma_px_range) * 2 * SUPERSAMPLE, rng)[ys, xs]
+    rgb = rgb * (1.0 + rng.uniform(*params.chroma_gain_range) * chroma[:, None] * np.array([1.0, 0.2, -1.0]))
     gloss = np.clip((mottle - rng.uniform(*params.gloss_level_range)) * 2.0, 0.0, 1.0)[:, None]
     grey = rgb.mean(axis=1, keepdims=True) * 1.25
     canvas[ys, xs] = rgb * (1 - gloss) + grey * gloss
@@ -206,14 +227,16 @@ def _smooth_noise(shape: tuple[int, int], sigma_px: float, rng: np.random.Genera
 def _soil(shape: tuple[int, int], kind: str, rng: np.random.Generator, params: WeedModelParams) -> np.ndarray:
     """Gravel (pebbles of mixed grey/beige/brown) or fine brown earth, as float RGB."""
     h, w = shape
-    v = rng.uniform(*params.soil_value_range)
-    base = v * np.array([1.0, rng.uniform(0.78, 0.92), rng.uniform(0.55, 0.78)])  # browns, never green
+    hue = rng.uniform(*params.soil_hue_range)
+    base = _hsv_rgb(hue, rng.uniform(*params.soil_sat_range), rng.uniform(*params.soil_value_range))
     img = np.ones((h, w, 3)) * base
     if kind == "gravel":
         for _ in range(int(rng.integers(40, 160)) * (h * w) // (450 * 450)):
             cx, cy = rng.uniform(0, w), rng.uniform(0, h)
             ax = rng.uniform(0.02, 0.09) * w
-            col = rng.uniform(70, 220) * np.array([1.0, rng.uniform(0.88, 1.0), rng.uniform(0.7, 0.95)])
+            # Pebbles: greys and beiges around the soil's hue, never greener (the photos' soil hue is 15 ± 1:
+            # orange-brown, whose excess green is about zero, so no pebble passes the vegetation threshold).
+            col = _hsv_rgb(hue + rng.uniform(-4, 2), rng.uniform(10, 90), rng.uniform(70, 220))
             cv2.ellipse(img, (int(cx), int(cy)), (int(ax), int(ax * rng.uniform(0.6, 1.0))),
                         float(rng.uniform(0, 180)), 0, 360, col.tolist(), -1)
     # Grain at a third of the resolution, enlarged: the look of earth without a full-size noise field.
