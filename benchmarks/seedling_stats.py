@@ -3,6 +3,12 @@ species (photos) or per kind (rendered), medians of the plant's share of the pic
 the number of parts, the leaf and soil colour (OpenCV HSV), excess green, the soil's texture and the sharpness.
 
     .venv/bin/python benchmarks/seedling_stats.py [--datasets DIR] [--half tuning|held_out|all] [--rendered N]
+        [--features NAME,NAME,...]
+
+--features prints, instead of the table above, the medians of the patch classifier's own features (names as in
+`agritwin.perception.weeds.features.feature_names`, e.g. width_over_sqrt_area, skeleton_len_over_sqrt_area,
+ellipse_axis_ratio_largest, tip_count_log, turn_mean_abs, exg_norm_std): the figures that say which rendered
+form still sits on the wrong side for the rendered-only model.
 
 Only figures like these (never the photos themselves) were used to design the generator, and only of the tuning
 half (`--half tuning`: even positions per species in file-name order, see benchmarks/sim_to_real.py).
@@ -63,11 +69,31 @@ def table(groups: dict[str, list[np.ndarray]]) -> str:
     return "\n".join(lines)
 
 
+def feature_table(groups: dict[str, list[np.ndarray]], names: list[str]) -> str:
+    """Medians per group of the named patch-classifier features, each photo masked as classify_patch masks it."""
+    from agritwin.perception.weeds.features import feature_names
+    from agritwin.perception.weeds.photo_training import patch_matrix
+    from agritwin.perception.weeds.unit import WeedParams
+
+    weed = WeedParams()
+    known = feature_names(weed.features)
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise ValueError(f"unknown feature(s) {', '.join(unknown)}; known: {', '.join(known)}")
+    idx = [known.index(n) for n in names]
+    lines = [f"{'group':26s} " + " ".join(f"{n[-11:]:>11s}" for n in names)]
+    for g, ims in groups.items():
+        med = np.median(patch_matrix(ims, params=weed)[:, idx], axis=0)
+        lines.append(f"{g:26s} " + " ".join(f"{v:11.3g}" for v in med))
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--datasets", type=Path, default=datasets_dir())
     ap.add_argument("--half", choices=("tuning", "held_out", "all"), default="tuning")
     ap.add_argument("--rendered", type=int, default=0, help="also N procedural patches per form (seeds 0…N−1)")
+    ap.add_argument("--features", default=None, help="comma-separated patch-classifier features to print instead")
     args = ap.parse_args(argv)
     groups: dict[str, list[np.ndarray]] = {}
     root = args.datasets / "seedlings-train"
@@ -89,6 +115,13 @@ def main(argv=None) -> int:
             kind = "narrow" if form in NARROW_FORMS else "broad"
             groups["~" + form] = [weed_patch(kind, rng=np.random.default_rng(s), form=form)
                                   for s in range(args.rendered)]
+    if args.features:
+        try:
+            print(feature_table(groups, [n.strip() for n in args.features.split(",") if n.strip()]))
+        except ValueError as exc:
+            print(exc, file=sys.stderr)
+            return 2
+        return 0
     print(table(groups))
     return 0
 
