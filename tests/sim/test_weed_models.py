@@ -18,6 +18,33 @@ def test_patches_are_deterministic_and_show_a_plant_on_soil():
         assert 0.002 < green.mean() < 0.8  # some plant, mostly soil
 
 
+def test_soil_never_passes_the_vegetation_threshold():
+    """The photos' soil is orange-brown (hue ≈ 15 of 180), whose excess green is about zero: no pebble or patch of
+    earth may look like a plant (v4's yellowish pebbles did, and broke masks into specks)."""
+    from agritwin.sim.weed_models import WeedModelParams, _soil
+
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        soil = np.clip(_soil((150, 150), ("gravel", "earth")[seed % 2], rng, WeedModelParams()), 0, 255)
+        assert (excess_green(soil.astype(np.uint8)) > 28).mean() < 0.005  # v4: up to 0.67 of the soil
+
+
+def test_maize_like_blades_are_long_for_their_width():
+    """The photos' maize (tuning half): width / sqrt(area) 0.35, skeleton length / sqrt(area) 2.9; the rendered
+    broad blades must not be the short, fat leaves of v4 (0.47 and 2.1 once the masks were solid)."""
+    from agritwin.perception.weeds.plant_features import normalise_patch, skeleton_features
+    from agritwin.perception.weeds.regions import RegionParams, vegetation_mask
+
+    widths, lengths = [], []
+    for seed in range(8):
+        img = weed_patch("narrow", rng=np.random.default_rng(seed), form="broad_blade")
+        _, mask = normalise_patch(img, vegetation_mask(img, params=RegionParams()), target_size_px=128, margin_px=2)
+        f = skeleton_features(mask)
+        widths.append(f[0])
+        lengths.append(f[1])
+    assert 0.2 < np.median(widths) < 0.42 and 2.4 < np.median(lengths) < 4.5
+
+
 def test_sprite_is_transparent_around_the_plant():
     s = weed_sprite("broad", rng=np.random.default_rng(1), size_px=64)
     assert s.shape == (64, 64, 4) and s.dtype == np.uint8

@@ -10,14 +10,20 @@ from tests.perception.weeds.synth_plants import SOIL_RGB, plant_image
 
 
 def test_procedural_seedlings_are_told_apart():
-    """The shipped patch model on procedural seedlings (agritwin.sim.weed_models) of a seed it was not trained on.
-    (The flat star-shaped "tufts" of synth_plants look like cleavers, a broad-leaf species, to a model trained on
-    real photos: they only serve detect_weeds' rendered-frame model.)"""
+    """A rendered-only patch model (the `--source rendered` pipeline on procedural seedlings of seeds 0–7) on
+    seedlings of a seed it was not trained on. (The shipped model is trained on the photos plus an earlier version
+    of the seedlings; it is scored on the photos, benchmarks/seedlings_eval.py.)"""
+    from agritwin.perception.weeds.features import feature_names
+    from agritwin.perception.weeds.photo_training import PhotoTrainParams, fit, rendered_set
+    from agritwin.perception.weeds.unit import WeedParams
     from agritwin.sim.weed_models import weed_patch
 
+    weed = WeedParams()
+    names = feature_names(weed.features)
+    model = fit(rendered_set(range(8), params=weed), l2=1.0, names=names, params=PhotoTrainParams())
     rng = np.random.default_rng(7000)
-    got = {k: [classify_patch(weed_patch(k, rng=rng)) for _ in range(10)] for k in ("broad", "narrow")}
-    assert got["broad"].count("broad") >= 8 and got["narrow"].count("narrow") >= 7
+    got = {k: [classify_patch(weed_patch(k, rng=rng), model) for _ in range(10)] for k in ("broad", "narrow")}
+    assert got["broad"].count("broad") >= 8 and got["narrow"].count("narrow") >= 8
 
 
 def test_degenerate_images_give_no_class_and_no_detections():
