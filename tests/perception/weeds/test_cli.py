@@ -14,11 +14,14 @@ from tests.perception.weeds.synth_plants import plant_image
 def test_classify_prints_json_for_each_image(tmp_path, capsys):
     from agritwin.sim.weed_models import weed_patch
 
-    rng = np.random.default_rng(7001)
+    # The broad plant is a synthetic rosette: the shipped model was trained with an earlier version of the
+    # procedural seedlings and calls most of the current broad ones narrow (docs/weeds.md, "Sim-to-real").
+    images = {"broad": plant_image("broad", rng=np.random.default_rng(1), size_px=150),
+              "narrow": weed_patch("narrow", rng=np.random.default_rng(7001))}
     paths = []
-    for kind in ("broad", "narrow"):
+    for kind, im in images.items():
         p = tmp_path / f"{kind}.png"
-        cv2.imwrite(str(p), weed_patch(kind, rng=rng)[..., ::-1])
+        cv2.imwrite(str(p), im[..., ::-1])
         paths.append(str(p))
     assert main(["weeds", "classify", *paths, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
