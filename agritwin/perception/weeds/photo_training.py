@@ -92,24 +92,26 @@ def photo_set(root: Path, *, params, per_species: int | None = None) -> Labelled
     return LabelledSet(patch_matrix(images, params=params), y, np.array(species))
 
 
-def rendered_patches(seeds) -> tuple[list[np.ndarray], np.ndarray]:
+def rendered_patches(seeds, *, generator=None) -> tuple[list[np.ndarray], np.ndarray]:
     """Procedural weed patches (agritwin.sim.weed_models), PATCHES_PER_SEED per seed, classes alternating;
-    deterministic in the seeds."""
-    from agritwin.sim.weed_models import weed_patch
+    deterministic in the seeds. generator: WeedModelParams (None: the generator's defaults)."""
+    from agritwin.sim.weed_models import WeedModelParams, weed_patch
 
+    gen = WeedModelParams() if generator is None else generator
     patches, labels = [], []
     for seed in seeds:
         rng = np.random.default_rng(seed)
         for i in range(PATCHES_PER_SEED):
             label = i % 2
-            patches.append(weed_patch("narrow" if label else "broad", rng=rng))
+            patches.append(weed_patch("narrow" if label else "broad", rng=rng, params=gen))
             labels.append(label)
     return patches, np.array(labels, dtype=int)
 
 
-def rendered_set(seeds, *, params) -> LabelledSet:
-    """Features of the procedural weed patches of the given seeds (params: WeedParams)."""
-    patches, y = rendered_patches(seeds)
+def rendered_set(seeds, *, params, generator=None) -> LabelledSet:
+    """Features of the procedural weed patches of the given seeds (params: WeedParams; generator:
+    WeedModelParams or None)."""
+    patches, y = rendered_patches(seeds, generator=generator)
     return LabelledSet(patch_matrix(patches, params=params), y, np.array(RENDERED_GROUPS)[y])
 
 
@@ -193,9 +195,10 @@ def _seed_groups(seeds) -> list[tuple[int, ...]]:
     return [seeds[i::k] for i in range(k)]
 
 
-def choose_l2_rendered(seeds, *, params: PhotoTrainParams, weed_params, names) -> tuple[float, LabelledSet]:
+def choose_l2_rendered(seeds, *, params: PhotoTrainParams, weed_params, names,
+                       generator=None) -> tuple[float, LabelledSet]:
     """The penalty for a rendered-only model by CV with folds by field seed; and all the seeds' data."""
-    parts = [rendered_set(g, params=weed_params) for g in _seed_groups(seeds)]
+    parts = [rendered_set(g, params=weed_params, generator=generator) for g in _seed_groups(seeds)]
     best, best_score = params.l2_grid[0], -1.0
     for l2 in params.l2_grid:
         ys, ps = [], []
