@@ -13,6 +13,7 @@
 
 #include <Wire.h>
 #include <avr/eeprom.h>
+#include <avr/sleep.h>
 #include <avr/wdt.h>
 #include <util/atomic.h>
 
@@ -74,7 +75,7 @@ bool imuOk = false;
 bool watchdogStopped = true;
 uint16_t rxBadFrames = 0;
 int16_t leftPermille = 0, rightPermille = 0;
-unsigned long lastDriveMs = 0, lastGpsMs = 0, lastStatusMs = 0, nextImuUs = 0, lastImuTryMs = 0;
+unsigned long lastDriveMs = 0, lastGpsMs = 0, lastStatusMs = 0, lastImuTryMs = 0;
 unsigned long busStuckSinceMs = 0;
 bool busStuck = false;
 uint8_t imuTicks = 0;
@@ -105,6 +106,36 @@ volatile uint8_t encLast = 0;
 // Quadrature x4: index (previous AB << 2) | current AB, with AB = (A << 1) | B. Forward (A leads B) is
 // 00 -> 10 -> 11 -> 01 -> 00 and counts up; a skipped state (both lines changed) counts nothing.
 const int8_t QDEC[16] = {0, -1, +1, 0, +1, 0, 0, -1, -1, 0, 0, +1, 0, +1, -1, 0};
+
+// Timer 5 paces the IMU: a compare match every IMU_PERIOD_US (CTC, 16 MHz / 8, 20000 counts: the crystal's own
+// 10 ms) marks a sample due and wakes the idle core (idle() below) just then. Counted, not flagged: a loop pass
+// held up by I2C retries catches up a tick per pass, as the old micros() schedule did.
+const uint8_t IMU_TIMER_PRESCALE = 8;
+volatile uint8_t imuDue = 0;
+
+ISR(TIMER5_COMPA_vect) {
+  if (imuDue < 255) imuDue++;
+}
+
+void startImuTimer() {
+  // init() set timer 5 up for PWM on pins 44..46 (valves here, plain outputs): taken over whole.
+  TCCR5B = 0;
+  TCCR5A = 0;
+  TCNT5 = 0;
+  OCR5A = (uint16_t)(F_CPU / IMU_TIMER_PRESCALE / 1000000UL * IMU_PERIOD_US - 1);
+  TIFR5 = _BV(OCF5A);
+  TIMSK5 = _BV(OCIE5A);
+  TCCR5B = _BV(WGM52) | _BV(CS51);
+}
+
+bool takeImuTick() {
+  bool due;
+  ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+    due = imuDue > 0;
+    if (due) imuDue--;
+  }
+  return due;
+}
 
 ISR(PCINT2_vect) {
   uint8_t now = PINK & ENC_PINS_MASK;
@@ -409,17 +440,34 @@ void setup() {
   startWire();
   imuOk = setupImu();
   lastImuTryMs = millis();
-  nextImuUs = micros();
+  startImuTimer();
   // 250 ms: far above the longest loop pass (a few ms even with every I2C transfer timing out), well inside the
   // 500 ms the drive watchdog promises.
   wdt_enable(WDTO_250MS);
 }
 
+// Nothing to do until the next interrupt: the IMU's tick (timer 5), timer 0's millisecond tick (the watchdogs and
+// valves read millis()), a byte from the host or the GPS, an encoder edge, the UART's transmit buffer emptying.
+// Idle sleep keeps the timers, UARTs and pin-change interrupts running (and saves a little power); in simavr a
+// sleeping core costs nothing, which is most of the firmware-in-the-loop harness's time. Interrupts are off from
+// the test to the SLEEP instruction (sei takes effect one instruction late), so whatever arrives in between wakes
+// the core at once instead of at the next tick.
+static void idle() {
+  set_sleep_mode(SLEEP_MODE_IDLE);
+  cli();
+  if (!imuDue && !Serial.available() && !Serial1.available()) {
+    sleep_enable();
+    sei();
+    sleep_cpu();
+    sleep_disable();
+  }
+  sei();
+}
+
 void loop() {
   wdt_reset();
   unsigned long nowUs = micros(), now = millis();
-  if ((long)(nowUs - nextImuUs) >= 0) {
-    nextImuUs += IMU_PERIOD_US;
+  if (takeImuTick()) {
     if (imuOk) imuOk = sendImu(nowUs);
     if (++imuTicks >= IMU_TICKS_PER_ENCODER) {
       imuTicks = 0;
@@ -447,4 +495,5 @@ void loop() {
     lastStatusMs = now;
     sendStatus(now);
   }
+  idle();
 }

@@ -30,6 +30,7 @@
 #include "avr_twi.h"
 #include "avr_uart.h"
 #include "sim_avr.h"
+#include "sim_cycle_timers.h"
 #include "sim_elf.h"
 #include "sensors.h"
 
@@ -291,6 +292,19 @@ static void encoder_step(int wheel, int dir)
 /* ---- running ---- */
 static avr_cycle_count_t sim_cycles;  /* monotonic over board resets */
 
+/* A sleeping core jumps to the next cycle timer: this one ends the jump at the step's end, not beyond it. */
+static avr_cycle_count_t wake_at_step_end(struct avr_t *core, avr_cycle_count_t when, void *param)
+{
+	(void)core; (void)when; (void)param;
+	return 0;
+}
+
+/* simavr's default paces a sleeping core to the wall clock (usleep); the harness's time is the controller's. */
+static void sleep_not(struct avr_t *core, avr_cycle_count_t how_long)
+{
+	(void)core; (void)how_long;
+}
+
 static void run_cycles(avr_cycle_count_t n)
 {
 	avr_cycle_count_t end = sim_cycles + n;
@@ -302,7 +316,12 @@ static void run_cycles(avr_cycle_count_t n)
 		avr_cycle_count_t before = avr->cycle;
 		if (avr->pc == 0 && before > 0)
 			resets++;
+		int sleeping = avr->state == cpu_Sleeping;
+		if (sleeping)
+			avr_cycle_timer_register(avr, end - sim_cycles, wake_at_step_end, NULL);
 		int state = avr_run(avr);
+		if (sleeping)
+			avr_cycle_timer_cancel(avr, wake_at_step_end, NULL);
 		if (state == cpu_Done || state == cpu_Crashed)
 			die("the AVR stopped (state %d, pc 0x%x)", state, avr->pc);
 		sim_cycles += avr->cycle >= before ? avr->cycle - before : avr->cycle;
@@ -386,6 +405,7 @@ int main(int argc, char **argv)
 		die("simavr has no %s", MCU);
 	avr_init(avr);
 	avr->frequency = F_CPU_HZ;
+	avr->sleep = sleep_not;
 	avr->log = LOG_ERROR;
 	avr_load_firmware(avr, &fw);
 

@@ -159,8 +159,10 @@ def test_wheel_encoders_counted_on_interrupts_sent_at_50_hz(session):
     assert abs(statistics.mean(periods) - 20_000) < 100
     lefts, rights = [f[1] for f in frames], [f[2] for f in frames]
     assert lefts == sorted(lefts) and rights == sorted(rights, reverse=True)
-    # the last frame is sent inside the last two steps: within their ticks of what was fed
-    assert fed[0] - 14 <= lefts[-1] <= fed[0] and fed[1] <= rights[-1] <= fed[1] + 6
+    # the newest frame received was sent in the last encoder period (two steps) or, when that one is still on the
+    # wire at the end (about 1.4 ms at 115200 baud; whether it is depends on the phase of the board's 100 Hz timer),
+    # just before it: within three steps' ticks of what was fed
+    assert fed[0] - 21 <= lefts[-1] <= fed[0] and fed[1] <= rights[-1] <= fed[1] + 9
     assert after_reverse[1] < lefts[-1] and after_reverse[2] > rights[-1]
 
 
