@@ -83,8 +83,9 @@ def main() -> None:
         cte = np.array([r[2] for r in leg["rows"] if r[2] is not None])
         if len(cte) == 0:
             continue
-        print(f"  row {leg['row']} from {leg['t0_s']:.2f} s: {len(cte)} samples, rms {100 * math.sqrt(np.mean(cte**2)):.2f}"
-              f" cm, max {100 * np.max(np.abs(cte)):.2f} cm, share of the run's sum of squares "
+        rms_cm = 100 * math.sqrt(np.mean(cte**2))
+        print(f"  row {leg['row']} from {leg['t0_s']:.2f} s: {len(cte)} samples, rms {rms_cm:.2f} cm, "
+              f"max {100 * np.max(np.abs(cte)):.2f} cm, share of the run's sum of squares "
               f"{100 * np.sum(cte**2) / total_sq:.1f} %")
         for st in stretches(leg, args.above_cm / 100.0):
             st["sq_share"] = f"{100 * st['sq_share'] / total_sq:.1f} %"
