@@ -55,6 +55,9 @@ KNOBS: dict[str, tuple[float, float, tuple[float, float], str]] = {
     "white_balance_shift": (-0.5, 0.5, (-0.12, 0.06), "error of the camera's white balance: red gain 1 + s, "
                                                        "blue gain 1 - s at equal brightness (negative: a cold, "
                                                        "blue cast; positive: warm)"),
+    # Added by i16e, last for the same reason.
+    "sharpening": (0, 3, (0.0, 0.0), "the camera's unsharp mask after the sensor (as IP cameras sharpen before "
+                                     "JPEG): share of fine detail added back; 0: none"),
 }
 
 
@@ -88,6 +91,7 @@ class AppearanceSpec(StrictModel):
     tyre_tracks: float | None = None
     rolling_shutter_ms: float | None = None
     white_balance_shift: float | None = None
+    sharpening: float | None = None
 
 
 # Bounds and descriptions live once, in KNOBS; pydantic gets them field by field here.
@@ -127,6 +131,7 @@ class Appearance:
     tyre_tracks: float
     rolling_shutter_ms: float
     white_balance_shift: float = 0.0
+    sharpening: float = 0.0
     seed: int = 0
 
     # Chromaticity of soil (channel / mean) at the two ends of soil_warmth, from the photos' soil medians: grey

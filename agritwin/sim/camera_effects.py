@@ -31,6 +31,8 @@ class CameraEffects:
     jpeg_quality: int = 100  # 100: no compression
     rolling_shutter_ms: float = 0.0  # readout time, top row to bottom row; 0: global shutter
     white_balance_shift: float = 0.0  # red gain 1 + s, blue 1 - s (normalised to keep the luma)
+    sharpening: float = 0.0  # the camera's unsharp mask: amount of (image - blurred image) added back; 0: none
+    sharpen_sigma_px: float = 1.0  # scale of the unsharp mask's blur (an IP camera's sharpens 1-2 px detail)
     # A pose change faster than this between frames is a jump (a new scene), not motion.
     max_speed_mps: float = 3.0
     min_blur_px: float = 0.5  # motion shorter than this is not worth a filter pass
@@ -40,7 +42,7 @@ def effects_from_appearance(look) -> CameraEffects:
     return CameraEffects(shot_noise_gain=look.shot_noise_gain, defocus_sigma_px=look.defocus_sigma_px,
                          exposure_time_ms=look.exposure_time_ms, vignetting=look.vignetting,
                          jpeg_quality=int(round(look.jpeg_quality)), rolling_shutter_ms=look.rolling_shutter_ms,
-                         white_balance_shift=look.white_balance_shift)
+                         white_balance_shift=look.white_balance_shift, sharpening=look.sharpening)
 
 
 # Rec. 601 luma weights (R, G, B): white balance moves the colour, not the brightness auto-exposure aimed at.
@@ -108,7 +110,7 @@ class EffectsState:
     def apply(self, img: np.ndarray, gain_rgb: np.ndarray, motion_px: np.ndarray, *,
               read_noise_std: float, frame_rng: np.random.Generator | None = None) -> np.ndarray:
         """H×W×3 uint8 scene radiance (0-255 scale) and the exposure gain per channel -> the camera's uint8 RGB
-        frame: vignetting, distortion, blur, exposure with clipping, noise, JPEG. frame_rng: the frame's own
+        frame: vignetting, distortion, blur, exposure with clipping, noise, sharpening, JPEG. frame_rng: the frame's own
         generator (SimCamera seeds one per frame stamp); None uses the state's rng."""
         e = self.effects
         out = img
@@ -133,6 +135,10 @@ class EffectsState:
             h, w = out.shape[:2]
             sigma = cv2.multiply(sigma, self._noise(h, w, self.rng if frame_rng is None else frame_rng))
             out = cv2.add(out, sigma, dtype=cv2.CV_8U)
+        if e.sharpening > 0:
+            # The camera's processor sharpens after the sensor (so its noise is sharpened too), before JPEG.
+            soft = cv2.GaussianBlur(out, (0, 0), e.sharpen_sigma_px)
+            out = cv2.addWeighted(out, 1.0 + e.sharpening, soft, -e.sharpening, 0.0)
         if e.jpeg_quality < 100:
             # OpenCV's JPEG takes BGR: its luma weights must fall on the right channels.
             ok, buf = cv2.imencode(".jpg", cv2.cvtColor(out, cv2.COLOR_RGB2BGR),

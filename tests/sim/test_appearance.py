@@ -158,3 +158,14 @@ def test_soil_tiles_are_deterministic_and_seamless_enough():
     right = GroundRenderer(field, LightingSpec(), look)._make_tile(3, 1)
     # Neighbouring tiles overlap by two pixels (the pad): objects drawn across the border match there.
     assert np.abs(tiles[0][:, -2:].astype(int) - right[:, :2].astype(int)).mean() < 12
+
+
+def test_camera_sharpening_steepens_edges_and_leaves_flat_areas_alone():
+    img = np.full((300, 400, 3), 100, np.uint8)
+    img[:, 200:] = 160
+    img = cv2.GaussianBlur(img, (0, 0), 0.8)
+    soft, sharp = _apply(CameraEffects(), img), _apply(CameraEffects(sharpening=1.0), img)
+    step = lambda a: float(np.abs(np.diff(a[150, 190:210, 1].astype(float))).max())
+    assert step(sharp) > 1.3 * step(soft)
+    assert sharp[150, 198, 1] < soft[150, 198, 1] and sharp[150, 201, 1] > soft[150, 201, 1]  # over/undershoot
+    assert np.array_equal(sharp[:, :150], soft[:, :150]) and np.array_equal(sharp[:, 260:], soft[:, 260:])

@@ -1,0 +1,189 @@
+"""Choose the camera's knobs of a photo-set profile cheaply: render a realism set once, then replay only the camera.
+
+    python benchmarks/realism_camera_sweep.py capture --out DIR --profile crdld --scenarios 20 --frames 2 --min-growth 0.25
+    python benchmarks/realism_camera_sweep.py sweep --captured DIR --real FIT_HALF --profile crdld [--grid NAME]
+
+`capture` renders the same set as benchmarks/realism_set.py (same scenarios, frames written by `agritwin render`'s
+own code, run in-process) and also records, per frame, what the camera's effects got: the scene radiance before
+the camera, the exposure gain, the image motion, the frame's noise generator, the camera's noise bank. `sweep`
+replays agritwin.sim.camera_effects on those records with candidate ranges for the camera knobs (lens blur, JPEG,
+white balance, noise, sharpening), each drawn per scenario as realism_set draws a profile, and scores every
+candidate with ../shared/tools/realism.py's own statistics against the photos given (use the FIT half only: the
+held-out half is for the final, freshly rendered set). The replay of the captured knobs reproduces the captured
+frames byte for byte (checked at the start of every sweep), so a candidate's figures are what `agritwin render`
+would give for the same scenes with those camera knobs. Knobs of the scene (soil, plants, light) are not replayed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import pickle
+import sys
+import tempfile
+from pathlib import Path
+
+import cv2
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from realism_diagnose import DEFAULT_TOOL, load_tool  # noqa: E402
+from realism_set import PROFILES, scenario_variants  # noqa: E402
+
+# Camera knobs a sweep may move (post-scene: replaying them needs no new render).
+CAMERA_KNOBS = ("defocus_sigma_px", "jpeg_quality", "white_balance_shift", "read_noise_std", "shot_noise_gain",
+                "sharpening")
+
+# Candidate ranges per profile, named; each replaces the profile's ranges for the knobs it names.
+GRIDS: dict[str, dict[str, dict[str, tuple[float, float]]]] = {
+    "crdld": {
+        "as_captured": {},
+        "blur_0.3_0.8": {"defocus_sigma_px": (0.3, 0.8)},
+        "blur_0.5_1.0": {"defocus_sigma_px": (0.5, 1.0)},
+        "jpeg_50_80": {"jpeg_quality": (50.0, 80.0)},
+        "blur_0.3_0.8_jpeg_50_80": {"defocus_sigma_px": (0.3, 0.8), "jpeg_quality": (50.0, 80.0)},
+        "wb_-0.03_0.05": {"white_balance_shift": (-0.03, 0.05)},
+        "wb_-0.02_0.04_blur_0.3_0.8": {"white_balance_shift": (-0.02, 0.04), "defocus_sigma_px": (0.3, 0.8)},
+        "wb_-0.02_0.04_blur_0.4_0.9_noise": {"white_balance_shift": (-0.02, 0.04), "defocus_sigma_px": (0.4, 0.9),
+                                             "read_noise_std": (7.0, 12.0)},
+        "wb_-0.02_0.04_blur_0.3_0.8_jpeg_60_85": {"white_balance_shift": (-0.02, 0.04),
+                                                  "defocus_sigma_px": (0.3, 0.8), "jpeg_quality": (60.0, 85.0)},
+    },
+    "crbd": {
+        "as_captured": {},
+        "sharpen_0_0.6": {"sharpening": (0.0, 0.6)},
+        "sharpen_0.2_0.8": {"sharpening": (0.2, 0.8)},
+        "sharpen_0.3_1.2": {"sharpening": (0.3, 1.2)},
+        "blur_0_0.2": {"defocus_sigma_px": (0.0, 0.2)},
+        "blur_0_0.2_sharpen_0.2_0.8": {"defocus_sigma_px": (0.0, 0.2), "sharpening": (0.2, 0.8)},
+        "blur_0_0.2_jpeg_85_98": {"defocus_sigma_px": (0.0, 0.2), "jpeg_quality": (85.0, 98.0)},
+        "sharpen_0.2_0.8_noise_3_6": {"sharpening": (0.2, 0.8), "read_noise_std": (3.0, 6.0)},
+    },
+}
+
+
+def _scenarios(args) -> list[dict]:
+    fields = Path(__file__).resolve().parents[1] / "assets" / "fields"
+    out = []
+    for sc in scenario_variants(args.scenarios, args.seed, profile=args.profile, min_growth=args.min_growth):
+        sc["field"]["file"] = str(fields / sc["field"]["file"])
+        out.append(sc)
+    return out
+
+
+def capture(args) -> int:
+    from agritwin import cli
+    from agritwin.sim import camera_effects
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    records: list[dict] = []
+    original = camera_effects.EffectsState.apply
+
+    def recording_apply(self, img, gain_rgb, motion_px, *, read_noise_std, frame_rng=None):
+        rng_state = None if frame_rng is None else dict(frame_rng.bit_generator.state)
+        out = original(self, img, gain_rgb, motion_px, read_noise_std=read_noise_std, frame_rng=frame_rng)
+        records.append({"img": np.array(img), "gain_rgb": np.array(gain_rgb, dtype=np.float64),
+                        "motion_px": np.array(motion_px, dtype=float), "read_noise_std": float(read_noise_std),
+                        "frame_rng_state": rng_state, "effects": dataclasses.asdict(self.effects),
+                        "model": self.model, "bank": self._bank, "out": out})
+        return out
+
+    camera_effects.EffectsState.apply = recording_apply
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            for sc in _scenarios(args):
+                path = Path(tmp) / f"{sc['name']}.yaml"
+                path.write_text(yaml.safe_dump(sc, sort_keys=False))
+                records.clear()
+                rc = cli.main(["render", str(path), "--frames", str(args.frames), "--camera", "oblique",
+                               "--out", str(args.out)])
+                if rc != 0:
+                    return rc
+                frames = sorted(args.out.glob(f"{sc['name']}_s{sc['seed']}_*.png"))
+                for rec, f in zip(records, frames):
+                    rec["file"] = f.name
+                with open(args.out / f"{sc['name']}.capture.pkl", "wb") as fh:
+                    pickle.dump({"scenario": sc, "records": list(records)}, fh)
+    finally:
+        camera_effects.EffectsState.apply = original
+    return 0
+
+
+def replay(rec: dict, knobs: dict[str, float]) -> np.ndarray:
+    """The captured frame's camera effects again with some knobs replaced (uint8 RGB)."""
+    from agritwin.sim.camera_effects import CameraEffects, EffectsState
+
+    fields = dict(rec["effects"])
+    read_noise = knobs.get("read_noise_std", rec["read_noise_std"])
+    for k, v in knobs.items():
+        if k == "jpeg_quality":
+            fields[k] = int(round(v))
+        elif k != "read_noise_std" and k in fields:
+            fields[k] = float(v)
+    state = EffectsState(rec["model"], CameraEffects(**fields), np.random.default_rng(0))
+    state._bank = rec["bank"]
+    frame_rng = np.random.default_rng()
+    frame_rng.bit_generator.state = rec["frame_rng_state"]
+    return state.apply(rec["img"], rec["gain_rgb"], rec["motion_px"], read_noise_std=read_noise, frame_rng=frame_rng)
+
+
+def sweep(args) -> int:
+    tool = load_tool(args.tool)
+    real = np.array([tool.features(tool.load(p)) for p in tool.image_paths(args.real)])
+    captures = [pickle.loads(p.read_bytes()) for p in sorted(args.captured.glob("*.capture.pkl"))]
+    if not captures:
+        raise SystemExit(f"no captures in {args.captured}")
+    first = captures[0]["records"][0]
+    if not np.array_equal(replay(first, {}), first["out"]):
+        raise SystemExit("replay does not reproduce the captured frame: camera_effects changed since the capture")
+    grid = GRIDS[args.profile] if not args.grid else {g: GRIDS[args.profile][g] for g in args.grid}
+    base = PROFILES[args.profile]
+    print(f"| candidate | accuracy | precision | recall | sharpness | soil r-b | noise | block contrast |")
+    print("|---|---|---|---|---|---|---|---|")
+    idx = {n: tool.FEATURES.index(n) for n in ("sharpness", "soil_r_minus_b", "noise", "block_contrast")}
+    for name, ranges in grid.items():
+        feats = []
+        for ci, cap in enumerate(captures):
+            # Per scenario, one draw per knob from a stream of the candidate's own (as realism_set draws profiles).
+            rng = np.random.default_rng([args.seed, ci, 0xCA3])
+            knobs = {k: float(rng.uniform(*r)) for k, r in sorted(ranges.items())}
+            for rec in cap["records"]:
+                rgb = replay(rec, knobs) if knobs else rec["out"]
+                bgr = cv2.resize(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), tool.SIZE, interpolation=cv2.INTER_AREA)
+                feats.append(tool.features(bgr))
+        rend = np.array(feats)
+        acc = tool.two_sample_accuracy(real, rend)[0]
+        prec, rec_ = tool.precision_recall(real, rend)
+        med = {n: float(np.median(rend[:, i])) for n, i in idx.items()}
+        print(f"| {name} | {acc:.3f} | {prec:.2f} | {rec_:.2f} | {med['sharpness']:.3f} | "
+              f"{med['soil_r_minus_b']:.1f} | {med['noise']:.1f} | {med['block_contrast']:.1f} |", flush=True)
+    rm = {n: float(np.median(real[:, i])) for n, i in idx.items()}
+    print(f"real ({len(real)}): sharpness {rm['sharpness']:.3f}, soil r-b {rm['soil_r_minus_b']:.1f}, noise "
+          f"{rm['noise']:.1f}, block contrast {rm['block_contrast']:.1f}; profile {args.profile} ranges {base}")
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("capture")
+    c.add_argument("--out", type=Path, required=True)
+    c.add_argument("--profile", choices=sorted(PROFILES), required=True)
+    c.add_argument("--scenarios", type=int, default=20)
+    c.add_argument("--frames", type=int, default=2)
+    c.add_argument("--seed", type=int, default=16)
+    c.add_argument("--min-growth", type=float, default=0.25)
+    s = sub.add_parser("sweep")
+    s.add_argument("--captured", type=Path, required=True)
+    s.add_argument("--real", type=Path, required=True, help="the photo set's FIT half")
+    s.add_argument("--profile", choices=sorted(PROFILES), required=True)
+    s.add_argument("--grid", nargs="*", help="candidate names (default: all of the profile's)")
+    s.add_argument("--seed", type=int, default=16)
+    s.add_argument("--tool", type=Path, default=DEFAULT_TOOL)
+    args = ap.parse_args(argv)
+    return capture(args) if args.cmd == "capture" else sweep(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
