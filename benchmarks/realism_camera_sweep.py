@@ -1,7 +1,7 @@
 """Choose the camera's knobs of a photo-set profile cheaply: render a realism set once, then replay only the camera.
 
     python benchmarks/realism_camera_sweep.py capture --out DIR --profile crdld --scenarios 20 --frames 2 --min-growth 0.25
-    python benchmarks/realism_camera_sweep.py sweep --captured DIR --real FIT_HALF --profile crdld [--grid NAME]
+    python benchmarks/realism_camera_sweep.py sweep --captured DIR --real FIT_HALF --profile crdld [--top 12]
 
 `capture` renders the same set as benchmarks/realism_set.py (same scenarios, frames written by `agritwin render`'s
 own code, run in-process) and also records, per frame, what the camera's effects got: the scene radiance before
@@ -32,35 +32,42 @@ from realism_diagnose import DEFAULT_TOOL, load_tool  # noqa: E402
 from realism_set import PROFILES, scenario_variants  # noqa: E402
 
 # Camera knobs a sweep may move (post-scene: replaying them needs no new render).
-CAMERA_KNOBS = ("defocus_sigma_px", "jpeg_quality", "white_balance_shift", "read_noise_std", "shot_noise_gain",
-                "sharpening")
+CAMERA_KNOBS = ("defocus_sigma_px", "jpeg_quality", "white_balance_shift", "white_balance_tint", "read_noise_std",
+                "shot_noise_gain", "sharpening")
 
-# Candidate ranges per profile, named; each replaces the profile's ranges for the knobs it names.
-GRIDS: dict[str, dict[str, dict[str, tuple[float, float]]]] = {
+# Candidate ranges per profile: every combination of one choice per knob (None: the profile's or the default
+# range, as captured). Chosen by looking at the fit halves' per-statistic gaps (docs/realism.md, round i16e).
+AXES: dict[str, dict[str, list[tuple[float, float] | None]]] = {
     "crdld": {
-        "as_captured": {},
-        "blur_0.3_0.8": {"defocus_sigma_px": (0.3, 0.8)},
-        "blur_0.5_1.0": {"defocus_sigma_px": (0.5, 1.0)},
-        "jpeg_50_80": {"jpeg_quality": (50.0, 80.0)},
-        "blur_0.3_0.8_jpeg_50_80": {"defocus_sigma_px": (0.3, 0.8), "jpeg_quality": (50.0, 80.0)},
-        "wb_-0.03_0.05": {"white_balance_shift": (-0.03, 0.05)},
-        "wb_-0.02_0.04_blur_0.3_0.8": {"white_balance_shift": (-0.02, 0.04), "defocus_sigma_px": (0.3, 0.8)},
-        "wb_-0.02_0.04_blur_0.4_0.9_noise": {"white_balance_shift": (-0.02, 0.04), "defocus_sigma_px": (0.4, 0.9),
-                                             "read_noise_std": (7.0, 12.0)},
-        "wb_-0.02_0.04_blur_0.3_0.8_jpeg_60_85": {"white_balance_shift": (-0.02, 0.04),
-                                                  "defocus_sigma_px": (0.3, 0.8), "jpeg_quality": (60.0, 85.0)},
+        "defocus_sigma_px": [None, (0.3, 0.8), (0.5, 1.0)],
+        "jpeg_quality": [None, (50.0, 80.0)],
+        "white_balance_shift": [None, (-0.03, 0.05), (0.0, 0.08)],
+        "white_balance_tint": [None, (-0.08, 0.0), (-0.12, -0.02)],
     },
     "crbd": {
-        "as_captured": {},
-        "sharpen_0_0.6": {"sharpening": (0.0, 0.6)},
-        "sharpen_0.2_0.8": {"sharpening": (0.2, 0.8)},
-        "sharpen_0.3_1.2": {"sharpening": (0.3, 1.2)},
-        "blur_0_0.2": {"defocus_sigma_px": (0.0, 0.2)},
-        "blur_0_0.2_sharpen_0.2_0.8": {"defocus_sigma_px": (0.0, 0.2), "sharpening": (0.2, 0.8)},
-        "blur_0_0.2_jpeg_85_98": {"defocus_sigma_px": (0.0, 0.2), "jpeg_quality": (85.0, 98.0)},
-        "sharpen_0.2_0.8_noise_3_6": {"sharpening": (0.2, 0.8), "read_noise_std": (3.0, 6.0)},
+        "defocus_sigma_px": [None, (0.0, 0.2)],
+        "sharpening": [None, (0.0, 0.6), (0.2, 0.8), (0.4, 1.2)],
+        "white_balance_tint": [None, (0.0, 0.06), (0.03, 0.10)],
+        "white_balance_shift": [None, (-0.08, 0.02)],
     },
 }
+
+
+def candidates(profile: str) -> dict[str, dict[str, tuple[float, float]]]:
+    import itertools
+
+    axes = AXES[profile]
+    out = {}
+    for combo in itertools.product(*axes.values()):
+        ranges = {k: r for k, r in zip(axes, combo) if r is not None}
+        name = ", ".join(f"{k} {r[0]:g}-{r[1]:g}" for k, r in ranges.items()) or "as captured"
+        out[name] = ranges
+    return out
+
+
+def shortfall(acc: float, precision: float, recall: float) -> float:
+    """How far a candidate is from the acceptance (two-sample accuracy <= 0.85, precision >= 0.8, recall >= 0.6)."""
+    return max(0.0, acc - 0.85) + max(0.0, 0.8 - precision) + max(0.0, 0.6 - recall)
 
 
 def _scenarios(args) -> list[dict]:
@@ -119,7 +126,7 @@ def replay(rec: dict, knobs: dict[str, float]) -> np.ndarray:
     for k, v in knobs.items():
         if k == "jpeg_quality":
             fields[k] = int(round(v))
-        elif k != "read_noise_std" and k in fields:
+        elif k in CameraEffects.__dataclass_fields__:
             fields[k] = float(v)
     state = EffectsState(rec["model"], CameraEffects(**fields), np.random.default_rng(0))
     state._bank = rec["bank"]
@@ -137,11 +144,9 @@ def sweep(args) -> int:
     first = captures[0]["records"][0]
     if not np.array_equal(replay(first, {}), first["out"]):
         raise SystemExit("replay does not reproduce the captured frame: camera_effects changed since the capture")
-    grid = GRIDS[args.profile] if not args.grid else {g: GRIDS[args.profile][g] for g in args.grid}
-    base = PROFILES[args.profile]
-    print(f"| candidate | accuracy | precision | recall | sharpness | soil r-b | noise | block contrast |")
-    print("|---|---|---|---|---|---|---|---|")
-    idx = {n: tool.FEATURES.index(n) for n in ("sharpness", "soil_r_minus_b", "noise", "block_contrast")}
+    grid = candidates(args.profile)
+    idx = {n: tool.FEATURES.index(n) for n in ("sharpness", "soil_r_minus_b", "soil_hue", "plant_val", "noise")}
+    rows = []
     for name, ranges in grid.items():
         feats = []
         for ci, cap in enumerate(captures):
@@ -156,11 +161,16 @@ def sweep(args) -> int:
         acc = tool.two_sample_accuracy(real, rend)[0]
         prec, rec_ = tool.precision_recall(real, rend)
         med = {n: float(np.median(rend[:, i])) for n, i in idx.items()}
-        print(f"| {name} | {acc:.3f} | {prec:.2f} | {rec_:.2f} | {med['sharpness']:.3f} | "
-              f"{med['soil_r_minus_b']:.1f} | {med['noise']:.1f} | {med['block_contrast']:.1f} |", flush=True)
+        rows.append((shortfall(acc, prec, rec_), acc, prec, rec_, name, med))
+        print(f"{name}: {acc:.3f} / {prec:.2f} / {rec_:.2f}", file=sys.stderr, flush=True)
+    print("| candidate | shortfall | accuracy | precision | recall | " + " | ".join(idx) + " |")
+    print("|---|---|---|---|---|" + "---|" * len(idx))
+    for sf, acc, prec, rec_, name, med in sorted(rows, key=lambda r: (r[0], r[1]))[:args.top]:
+        print(f"| {name} | {sf:.3f} | {acc:.3f} | {prec:.2f} | {rec_:.2f} | "
+              + " | ".join(f"{med[n]:.3g}" for n in idx) + " |")
     rm = {n: float(np.median(real[:, i])) for n, i in idx.items()}
-    print(f"real ({len(real)}): sharpness {rm['sharpness']:.3f}, soil r-b {rm['soil_r_minus_b']:.1f}, noise "
-          f"{rm['noise']:.1f}, block contrast {rm['block_contrast']:.1f}; profile {args.profile} ranges {base}")
+    print(f"real ({len(real)} photos): " + ", ".join(f"{n} {v:.3g}" for n, v in rm.items())
+          + f"; {len(grid)} candidates; profile {args.profile}: {PROFILES[args.profile]}")
     return 0
 
 
@@ -178,7 +188,7 @@ def main(argv=None) -> int:
     s.add_argument("--captured", type=Path, required=True)
     s.add_argument("--real", type=Path, required=True, help="the photo set's FIT half")
     s.add_argument("--profile", choices=sorted(PROFILES), required=True)
-    s.add_argument("--grid", nargs="*", help="candidate names (default: all of the profile's)")
+    s.add_argument("--top", type=int, default=12, help="candidates to list, best first")
     s.add_argument("--seed", type=int, default=16)
     s.add_argument("--tool", type=Path, default=DEFAULT_TOOL)
     args = ap.parse_args(argv)

@@ -55,7 +55,11 @@ KNOBS: dict[str, tuple[float, float, tuple[float, float], str]] = {
     "white_balance_shift": (-0.5, 0.5, (-0.12, 0.06), "error of the camera's white balance: red gain 1 + s, "
                                                        "blue gain 1 - s at equal brightness (negative: a cold, "
                                                        "blue cast; positive: warm)"),
-    # Added by i16e, last for the same reason.
+    # Added by i16e, last for the same reason. Auto white balance misses across the temperature axis too (a
+    # green or magenta tint): crdld's soils run to violet, crbd's to olive (soil hue, fit halves).
+    "white_balance_tint": (-0.3, 0.3, (0.0, 0.0), "error of the camera's white balance across the colour "
+                                                  "temperature: green gain 1 + t at equal brightness (negative: "
+                                                  "magenta cast; positive: green)"),
     "sharpening": (0, 3, (0.0, 0.0), "the camera's unsharp mask after the sensor (as IP cameras sharpen before "
                                      "JPEG): share of fine detail added back; 0: none"),
 }
@@ -91,6 +95,7 @@ class AppearanceSpec(StrictModel):
     tyre_tracks: float | None = None
     rolling_shutter_ms: float | None = None
     white_balance_shift: float | None = None
+    white_balance_tint: float | None = None
     sharpening: float | None = None
 
 
@@ -131,6 +136,7 @@ class Appearance:
     tyre_tracks: float
     rolling_shutter_ms: float
     white_balance_shift: float = 0.0
+    white_balance_tint: float = 0.0
     sharpening: float = 0.0
     seed: int = 0
 

@@ -31,8 +31,9 @@ class CameraEffects:
     jpeg_quality: int = 100  # 100: no compression
     rolling_shutter_ms: float = 0.0  # readout time, top row to bottom row; 0: global shutter
     white_balance_shift: float = 0.0  # red gain 1 + s, blue 1 - s (normalised to keep the luma)
+    white_balance_tint: float = 0.0  # green gain 1 + t (normalised to keep the luma): a green or magenta cast
     sharpening: float = 0.0  # the camera's unsharp mask: amount of (image - blurred image) added back; 0: none
-    sharpen_sigma_px: float = 1.0  # scale of the unsharp mask's blur (an IP camera's sharpens 1-2 px detail)
+    sharpen_sigma_px: float = 0.8  # the unsharp mask's blur, 3x3 (an IP camera's processor sharpens 1-2 px detail)
     # A pose change faster than this between frames is a jump (a new scene), not motion.
     max_speed_mps: float = 3.0
     min_blur_px: float = 0.5  # motion shorter than this is not worth a filter pass
@@ -42,17 +43,28 @@ def effects_from_appearance(look) -> CameraEffects:
     return CameraEffects(shot_noise_gain=look.shot_noise_gain, defocus_sigma_px=look.defocus_sigma_px,
                          exposure_time_ms=look.exposure_time_ms, vignetting=look.vignetting,
                          jpeg_quality=int(round(look.jpeg_quality)), rolling_shutter_ms=look.rolling_shutter_ms,
-                         white_balance_shift=look.white_balance_shift, sharpening=look.sharpening)
+                         white_balance_shift=look.white_balance_shift,
+                         white_balance_tint=look.white_balance_tint, sharpening=look.sharpening)
 
 
 # Rec. 601 luma weights (R, G, B): white balance moves the colour, not the brightness auto-exposure aimed at.
 LUMA_RGB = (0.299, 0.587, 0.114)
 
 
-def white_balance_gains(shift: float) -> np.ndarray:
-    """Per-channel gains of a white balance off by `shift` (red 1 + s, blue 1 - s), scaled to luma 1."""
-    g = np.array([1.0 + shift, 1.0, 1.0 - shift], dtype=np.float32)
+def white_balance_gains(shift: float, tint: float = 0.0) -> np.ndarray:
+    """Per-channel gains of a white balance off by `shift` along the colour temperature (red 1 + s, blue 1 - s)
+    and by `tint` across it (green 1 + t), scaled to luma 1."""
+    g = np.array([1.0 + shift, 1.0 + tint, 1.0 - shift], dtype=np.float32)
     return g / float(np.dot(LUMA_RGB, g))
+
+
+def sharpen_kernel(amount: float, sigma_px: float) -> np.ndarray:
+    """A 3x3 unsharp mask, image + amount x (image - Gaussian-blurred image), as one filter: half the cost of a
+    blur and a weighted sum."""
+    g = cv2.getGaussianKernel(3, sigma_px).astype(np.float32)
+    k = -amount * (g @ g.T)
+    k[1, 1] += 1.0 + amount
+    return k
 
 
 def vignetting_map(model: CameraModel, strength: float) -> np.ndarray:
@@ -98,7 +110,8 @@ class EffectsState:
         self._maps = distortion_maps(model)
         self._bank: np.ndarray | None = None
         self._levels = np.arange(256, dtype=np.float32)
-        self._wb = white_balance_gains(effects.white_balance_shift)
+        self._wb = white_balance_gains(effects.white_balance_shift, effects.white_balance_tint)
+        self._sharpen = sharpen_kernel(effects.sharpening, effects.sharpen_sigma_px) if effects.sharpening > 0 else None
 
     def _noise(self, h: int, w: int, frame_rng: np.random.Generator) -> np.ndarray:
         if self._bank is None:
@@ -110,8 +123,8 @@ class EffectsState:
     def apply(self, img: np.ndarray, gain_rgb: np.ndarray, motion_px: np.ndarray, *,
               read_noise_std: float, frame_rng: np.random.Generator | None = None) -> np.ndarray:
         """H×W×3 uint8 scene radiance (0-255 scale) and the exposure gain per channel -> the camera's uint8 RGB
-        frame: vignetting, distortion, blur, exposure with clipping, noise, sharpening, JPEG. frame_rng: the frame's own
-        generator (SimCamera seeds one per frame stamp); None uses the state's rng."""
+        frame: vignetting, distortion, blur, exposure with clipping, noise, sharpening, JPEG. frame_rng: the
+        frame's own generator (SimCamera seeds one per frame stamp); None uses the state's rng."""
         e = self.effects
         out = img
         if self._vig is not None:
@@ -135,10 +148,9 @@ class EffectsState:
             h, w = out.shape[:2]
             sigma = cv2.multiply(sigma, self._noise(h, w, self.rng if frame_rng is None else frame_rng))
             out = cv2.add(out, sigma, dtype=cv2.CV_8U)
-        if e.sharpening > 0:
+        if self._sharpen is not None:
             # The camera's processor sharpens after the sensor (so its noise is sharpened too), before JPEG.
-            soft = cv2.GaussianBlur(out, (0, 0), e.sharpen_sigma_px)
-            out = cv2.addWeighted(out, 1.0 + e.sharpening, soft, -e.sharpening, 0.0)
+            out = cv2.filter2D(out, -1, self._sharpen)
         if e.jpeg_quality < 100:
             # OpenCV's JPEG takes BGR: its luma weights must fall on the right channels.
             ok, buf = cv2.imencode(".jpg", cv2.cvtColor(out, cv2.COLOR_RGB2BGR),

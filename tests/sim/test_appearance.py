@@ -132,6 +132,9 @@ def test_white_balance_moves_colour_not_brightness():
     grey = np.full((300, 400, 3), 120, np.uint8)
     out = _apply(CameraEffects(white_balance_shift=-0.1), grey).astype(float).mean(axis=(0, 1))
     assert out[2] > out[0] + 15  # a cold cast: blue above red
+    green, magenta = white_balance_gains(0.0, 0.1), white_balance_gains(0.0, -0.1)
+    assert green[1] > green[0] == green[2] and magenta[1] < magenta[0] == magenta[2]
+    assert abs(float(np.dot(LUMA_RGB, green)) - 1.0) < 1e-6
 
 
 def test_fast_soil_noise_is_the_classic_noise():
@@ -166,6 +169,6 @@ def test_camera_sharpening_steepens_edges_and_leaves_flat_areas_alone():
     img = cv2.GaussianBlur(img, (0, 0), 0.8)
     soft, sharp = _apply(CameraEffects(), img), _apply(CameraEffects(sharpening=1.0), img)
     step = lambda a: float(np.abs(np.diff(a[150, 190:210, 1].astype(float))).max())
-    assert step(sharp) > 1.3 * step(soft)
+    assert step(sharp) > 1.2 * step(soft)
     assert sharp[150, 198, 1] < soft[150, 198, 1] and sharp[150, 201, 1] > soft[150, 201, 1]  # over/undershoot
     assert np.array_equal(sharp[:, :150], soft[:, :150]) and np.array_equal(sharp[:, 260:], soft[:, 260:])
