@@ -38,7 +38,14 @@ CAMERA_KNOBS = ("defocus_sigma_px", "jpeg_quality", "white_balance_shift", "whit
 # Candidate ranges per profile: every combination of one choice per knob (None: the profile's or the default
 # range, as captured). Chosen by looking at the fit halves' per-statistic gaps (docs/realism.md, round i16e).
 AXES: dict[str, dict[str, list[tuple[float, float] | None]]] = {
+    # First pass (round i16e): lens blur, JPEG, white balance shift and tint; every candidate kept crdld's
+    # precision at 0.00-0.12, and soil red - blue spread 2.2x the photos': the second pass narrows the shift.
     "crdld": {
+        "defocus_sigma_px": [None, (0.3, 0.8), (0.5, 1.0)],
+        "white_balance_shift": [None, (-0.01, 0.02), (0.0, 0.03), (0.01, 0.04)],
+        "read_noise_std": [None, (4.0, 8.0)],
+    },
+    "crdld-first": {
         "defocus_sigma_px": [None, (0.3, 0.8), (0.5, 1.0)],
         "jpeg_quality": [None, (50.0, 80.0)],
         "white_balance_shift": [None, (-0.03, 0.05), (0.0, 0.08)],
@@ -144,8 +151,8 @@ def sweep(args) -> int:
     first = captures[0]["records"][0]
     if not np.array_equal(replay(first, {}), first["out"]):
         raise SystemExit("replay does not reproduce the captured frame: camera_effects changed since the capture")
-    grid = candidates(args.profile)
-    idx = {n: tool.FEATURES.index(n) for n in ("sharpness", "soil_r_minus_b", "soil_hue", "plant_val", "noise")}
+    grid = candidates(args.axes or args.profile)
+    idx = {n: tool.FEATURES.index(n) for n in ("sharpness", "soil_r_minus_b", "soil_hue", "plant_val", "plant_exg_iqr", "noise")}
     rows = []
     for name, ranges in grid.items():
         feats = []
@@ -188,6 +195,7 @@ def main(argv=None) -> int:
     s.add_argument("--captured", type=Path, required=True)
     s.add_argument("--real", type=Path, required=True, help="the photo set's FIT half")
     s.add_argument("--profile", choices=sorted(PROFILES), required=True)
+    s.add_argument("--axes", choices=sorted(AXES), help="candidate axes (default: the profile's)")
     s.add_argument("--top", type=int, default=12, help="candidates to list, best first")
     s.add_argument("--seed", type=int, default=16)
     s.add_argument("--tool", type=Path, default=DEFAULT_TOOL)

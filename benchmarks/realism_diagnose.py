@@ -1,6 +1,7 @@
 """Which statistics give rendered frames away: realism.py's statistics one by one.
 
     python benchmarks/realism_diagnose.py --real PHOTOS --rendered FRAMES [--tool ../shared/tools/realism.py]
+    python benchmarks/realism_diagnose.py --real PHOTOS --rendered AFTER --before BEFORE    # before/after table
 
 Per statistic: the real and rendered medians and IQRs, the median gap and the spread ratio (rendered IQR / real
 IQR), the two-sample accuracy of that statistic alone, and the accuracy of all the others without it (how much the
@@ -43,15 +44,34 @@ def table(tool, real: np.ndarray, rend: np.ndarray) -> list[dict]:
     return rows
 
 
+def before_after(tool, real: np.ndarray, before: np.ndarray, after: np.ndarray) -> int:
+    rows_b, rows_a = table(tool, real, before), table(tool, real, after)
+    print("| statistic | real | before (gap, spread ratio) | after (gap, spread ratio) |")
+    print("|---|---|---|---|")
+    for b, a in zip(rows_b, rows_a):
+        print(f"| {b['feature']} | {b['real']:.3g} | {b['rendered']:.3g} ({b['gap_iqr']:+.2f}, {b['spread_ratio']:.2f}) | "
+              f"{a['rendered']:.3g} ({a['gap_iqr']:+.2f}, {a['spread_ratio']:.2f}) |")
+    for name, rend in (("before", before), ("after", after)):
+        acc = tool.two_sample_accuracy(real, rend)[0]
+        precision, recall = tool.precision_recall(real, rend)
+        print(f"{name}: {len(real)} real, {len(rend)} rendered: two-sample accuracy {acc:.3f}, precision "
+              f"{precision:.2f}, recall {recall:.2f}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--real", type=Path, required=True)
     ap.add_argument("--rendered", type=Path, required=True)
     ap.add_argument("--tool", type=Path, default=DEFAULT_TOOL)
+    ap.add_argument("--before", type=Path, help="frames of the previous look: print a before/after table instead")
     args = ap.parse_args(argv)
     tool = load_tool(args.tool)
     real = np.array([tool.features(tool.load(p)) for p in tool.image_paths(args.real)])
     rend = np.array([tool.features(tool.load(p)) for p in tool.image_paths(args.rendered)])
+    if args.before is not None:
+        before = np.array([tool.features(tool.load(p)) for p in tool.image_paths(args.before)])
+        return before_after(tool, real, before, rend)
     acc = tool.two_sample_accuracy(real, rend)[0]
     precision, recall = tool.precision_recall(real, rend)
     print(f"| statistic | real | rendered | gap (IQRs) | spread ratio | accuracy alone | all but it |")

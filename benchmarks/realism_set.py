@@ -40,15 +40,24 @@ PROFILES: dict[str, dict[str, tuple[float, float]]] = {
     # with white balance -0.14..0.03, defocus 0.4-1.0 px, read noise 4-8): red - blue -13.5 (too blue), sharpness
     # 0.26, gradient 58, block contrast 15, noise 14 (the blur took the texture and the noise): white balance
     # narrower, defocus back to the default, more clods and stones, more read noise.
-    "crdld": {"soil_warmth": (-0.4, 0.15), "white_balance_shift": (-0.06, 0.02), "soil_texture": (0.15, 0.4),
-              "soil_grain_std": (28.0, 48.0), "soil_moisture": (0.0, 1.0), "clod_density_per_m2": (300.0, 1500.0),
-              "stone_density_per_m2": (40.0, 200.0), "read_noise_std": (6.0, 11.0), "leaf_texture": (12.0, 24.0),
-              "plant_hue_deg": (76.0, 116.0)},
+    # Round i16e (fit half, main's code: 0.938 / 0.05 / 0.15; frames too sharp, 0.46 vs 0.31, leaf green spread
+    # 25.5 vs 18, soil red - blue spread 2.2x the photos'): benchmarks/realism_camera_sweep.py found the camera
+    # alone moves little (best: lens blur 0.3-0.8 px, white balance -0.01-0.02, read noise 4-8: 0.938 / 0.07 /
+    # 0.48; sharpness only 0.46 -> 0.44), so the pixel-scale detail comes from the scene: finer soil grain
+    # (28-48 -> 16-30) with stronger coarse shading (0.15-0.4 -> 0.25-0.5) to keep the block contrast, less leaf
+    # texture (12-24 -> 6-14).
+    "crdld": {"soil_warmth": (-0.4, 0.15), "white_balance_shift": (-0.01, 0.02), "soil_texture": (0.25, 0.5),
+              "soil_grain_std": (16.0, 30.0), "soil_moisture": (0.0, 1.0), "clod_density_per_m2": (300.0, 1500.0),
+              "stone_density_per_m2": (40.0, 200.0), "read_noise_std": (4.0, 8.0), "leaf_texture": (6.0, 14.0),
+              "plant_hue_deg": (76.0, 116.0), "defocus_sigma_px": (0.3, 0.8)},
     # Warm brown, brighter soil (soil brightness 143 vs 126, red-blue 19-47), saturated leaves (plant saturation
-    # 92 vs 64), sharper and noisier frames (sharpness 0.49 vs 0.36, noise 24 vs 18).
+    # 92 vs 64), sharper and noisier frames (sharpness 0.49 vs 0.36, noise 24 vs 18). Round i16e: a green white
+    # balance tint 0-0.06 (soil hue 20 vs 23.5, leaves darker and less green than the fit half's), chosen by
+    # benchmarks/realism_camera_sweep.py on the fit half: 0.786 / 0.82 / 0.64 -> 0.803 / 0.82 / 0.79; the
+    # camera's sharpening (0-1.2) and less lens blur did not help there (precision 0.42-0.75).
     "crbd": {"soil_warmth": (0.5, 1.4), "soil_value": (120.0, 170.0), "plant_saturation": (0.32, 0.55),
              "white_balance_shift": (-0.04, 0.06), "read_noise_std": (4.5, 8.0), "leaf_texture": (10.0, 22.0),
-             "defocus_sigma_px": (0.05, 0.4)},
+             "defocus_sigma_px": (0.05, 0.4), "white_balance_tint": (0.0, 0.06)},
 }
 
 
