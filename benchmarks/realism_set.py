@@ -51,13 +51,13 @@ PROFILES: dict[str, dict[str, tuple[float, float]]] = {
               "stone_density_per_m2": (40.0, 200.0), "read_noise_std": (4.0, 8.0), "leaf_texture": (6.0, 14.0),
               "plant_hue_deg": (76.0, 116.0), "defocus_sigma_px": (0.3, 0.8)},
     # Warm brown, brighter soil (soil brightness 143 vs 126, red-blue 19-47), saturated leaves (plant saturation
-    # 92 vs 64), sharper and noisier frames (sharpness 0.49 vs 0.36, noise 24 vs 18). Round i16e: a green white
-    # balance tint 0-0.06 (soil hue 20 vs 23.5, leaves darker and less green than the fit half's), chosen by
-    # benchmarks/realism_camera_sweep.py on the fit half: 0.786 / 0.82 / 0.64 -> 0.803 / 0.82 / 0.79; the
-    # camera's sharpening (0-1.2) and less lens blur did not help there (precision 0.42-0.75).
+    # 92 vs 64), sharper and noisier frames (sharpness 0.49 vs 0.36, noise 24 vs 18). Round i16e tried a green
+    # white-balance tint 0-0.06 (benchmarks/realism_camera_sweep.py, fit half 0.786 / 0.82 / 0.64 -> 0.803 / 0.82
+    # / 0.79); a fresh render with it scored worse on the held-out half (0.856 / 0.68 / 0.50 against 0.821 / 0.82
+    # / 0.54), so it is not in the profile. Camera sharpening and less lens blur did not help on the fit half.
     "crbd": {"soil_warmth": (0.5, 1.4), "soil_value": (120.0, 170.0), "plant_saturation": (0.32, 0.55),
              "white_balance_shift": (-0.04, 0.06), "read_noise_std": (4.5, 8.0), "leaf_texture": (10.0, 22.0),
-             "defocus_sigma_px": (0.05, 0.4), "white_balance_tint": (0.0, 0.06)},
+             "defocus_sigma_px": (0.05, 0.4)},
 }
 
 
