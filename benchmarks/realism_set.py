@@ -46,10 +46,11 @@ PROFILES: dict[str, dict[str, tuple[float, float]]] = {
     # 0.48; sharpness only 0.46 -> 0.44), so the pixel-scale detail comes from the scene: finer soil grain
     # (28-48 -> 16-30) with stronger coarse shading (0.15-0.4 -> 0.25-0.5) to keep the block contrast, less leaf
     # texture (12-24 -> 6-14).
-    "crdld": {"soil_warmth": (-0.4, 0.15), "white_balance_shift": (-0.01, 0.02), "soil_texture": (0.25, 0.5),
+    "crdld": {"soil_warmth": (-0.4, 0.15), "white_balance_shift": (-0.01, 0.02),
               "soil_grain_std": (16.0, 30.0), "soil_moisture": (0.0, 1.0), "clod_density_per_m2": (300.0, 1500.0),
               "stone_density_per_m2": (40.0, 200.0), "read_noise_std": (4.0, 8.0), "leaf_texture": (6.0, 14.0),
-              "plant_hue_deg": (76.0, 116.0), "defocus_sigma_px": (0.3, 0.8)},
+              "plant_hue_deg": (76.0, 116.0), "defocus_sigma_px": (0.3, 0.8),
+              "plant_colour_variation": (0.0, 0.03), "soil_texture": (0.35, 0.65)},
     # Warm brown, brighter soil (soil brightness 143 vs 126, red-blue 19-47), saturated leaves (plant saturation
     # 92 vs 64), sharper and noisier frames (sharpness 0.49 vs 0.36, noise 24 vs 18). Round i16e tried a green
     # white-balance tint 0-0.06 (benchmarks/realism_camera_sweep.py, fit half 0.786 / 0.82 / 0.64 -> 0.803 / 0.82
