@@ -1,6 +1,6 @@
 """Choose the camera's knobs of a photo-set profile cheaply: render a realism set once, then replay only the camera.
 
-    python benchmarks/realism_camera_sweep.py capture --out DIR --profile crdld --scenarios 20 --frames 2 --min-growth 0.25
+    python benchmarks/realism_camera_sweep.py capture --out DIR --profile crdld --scenarios 20 --frames 2
     python benchmarks/realism_camera_sweep.py sweep --captured DIR --real FIT_HALF --profile crdld [--top 12]
 
 `capture` renders the same set as benchmarks/realism_set.py (same scenarios, frames written by `agritwin render`'s
@@ -152,7 +152,8 @@ def sweep(args) -> int:
     if not np.array_equal(replay(first, {}), first["out"]):
         raise SystemExit("replay does not reproduce the captured frame: camera_effects changed since the capture")
     grid = candidates(args.axes or args.profile)
-    idx = {n: tool.FEATURES.index(n) for n in ("sharpness", "soil_r_minus_b", "soil_hue", "plant_val", "plant_exg_iqr", "noise")}
+    shown = ("sharpness", "soil_r_minus_b", "soil_hue", "plant_val", "plant_exg_iqr", "noise")
+    idx = {n: tool.FEATURES.index(n) for n in shown}
     rows = []
     for name, ranges in grid.items():
         feats = []

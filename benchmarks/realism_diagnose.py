@@ -49,7 +49,8 @@ def before_after(tool, real: np.ndarray, before: np.ndarray, after: np.ndarray) 
     print("| statistic | real | before (gap, spread ratio) | after (gap, spread ratio) |")
     print("|---|---|---|---|")
     for b, a in zip(rows_b, rows_a):
-        print(f"| {b['feature']} | {b['real']:.3g} | {b['rendered']:.3g} ({b['gap_iqr']:+.2f}, {b['spread_ratio']:.2f}) | "
+        print(f"| {b['feature']} | {b['real']:.3g} | "
+              f"{b['rendered']:.3g} ({b['gap_iqr']:+.2f}, {b['spread_ratio']:.2f}) | "
               f"{a['rendered']:.3g} ({a['gap_iqr']:+.2f}, {a['spread_ratio']:.2f}) |")
     for name, rend in (("before", before), ("after", after)):
         acc = tool.two_sample_accuracy(real, rend)[0]
