@@ -45,7 +45,9 @@ PROFILES: dict[str, dict[str, tuple[float, float]]] = {
     # alone moves little (best: lens blur 0.3-0.8 px, white balance -0.01-0.02, read noise 4-8: 0.938 / 0.07 /
     # 0.48; sharpness only 0.46 -> 0.44), so the pixel-scale detail comes from the scene: finer soil grain
     # (28-48 -> 16-30) with stronger coarse shading (0.15-0.4 -> 0.25-0.5) to keep the block contrast, less leaf
-    # texture (12-24 -> 6-14).
+    # texture (12-24 -> 6-14): fit half 0.925 / 0.12 / 0.17. Pass 2 (this): coarse shading 0.35-0.65, leaf colour
+    # variation between plants 0-0.03 (block contrast -0.89 IQR, leaf green spread +1.58 after pass 1): fit half
+    # 0.900 / 0.05 / 0.41.
     "crdld": {"soil_warmth": (-0.4, 0.15), "white_balance_shift": (-0.01, 0.02),
               "soil_grain_std": (16.0, 30.0), "soil_moisture": (0.0, 1.0), "clod_density_per_m2": (300.0, 1500.0),
               "stone_density_per_m2": (40.0, 200.0), "read_noise_std": (4.0, 8.0), "leaf_texture": (6.0, 14.0),
