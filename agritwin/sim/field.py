@@ -158,13 +158,31 @@ def sowing_errors(spec: FieldSpec, rng: np.random.Generator) -> tuple[SowingErro
     return tuple(SowingErrors(float(o), float(h), float(p)) for o, h, p in zip(offset, heading, phase))
 
 
-def planted_centerline(spec: FieldSpec, planned: np.ndarray, s: np.ndarray, errors: SowingErrors) -> np.ndarray:
-    """The row as planted: the planned centre-line moved to its left by the pass's offset, its heading error
-    (growing from the row start) and the wobble, at each point's distance s along the plan."""
+def planted_lateral_m(spec: FieldSpec, s: np.ndarray, errors: SowingErrors) -> np.ndarray:
+    """How far to the left of its plan the pass put a row at distances s along the plan: the pass's offset, its
+    heading error (growing from the row start) and the wobble."""
     sw = spec.sowing
-    lateral = (errors.offset_m + s * math.tan(errors.heading_rad)
-               + sw.wobble_amplitude_m * np.sin(2 * math.pi * s / sw.wobble_wavelength_m + errors.wobble_phase_rad))
-    return planned + _left_normals(planned) * lateral[:, None]
+    return (errors.offset_m + s * math.tan(errors.heading_rad)
+            + sw.wobble_amplitude_m * np.sin(2 * math.pi * s / sw.wobble_wavelength_m + errors.wobble_phase_rad))
+
+
+def planted_centerline(spec: FieldSpec, planned: np.ndarray, s: np.ndarray, errors: SowingErrors) -> np.ndarray:
+    """The row as planted: the planned centre-line moved to its left by planted_lateral_m."""
+    return planned + _left_normals(planned) * planted_lateral_m(spec, s, errors)[:, None]
+
+
+def _planted_shift(spec: FieldSpec, errors: tuple[SowingErrors, ...]):
+    """planted_lateral_m for grids of (u along the rows, row index k): what the terrain's beds follow."""
+    offset = np.array([e.offset_m for e in errors])
+    tan_heading = np.tan(np.array([e.heading_rad for e in errors]))
+    phase = np.array([e.wobble_phase_rad for e in errors])
+    sw = spec.sowing
+
+    def shift(u: np.ndarray, k: np.ndarray) -> np.ndarray:
+        pas = k // sw.rows_per_pass
+        return (offset[pas] + u * tan_heading[pas]
+                + sw.wobble_amplitude_m * np.sin(2 * math.pi * u / sw.wobble_wavelength_m + phase[pas]))
+    return shift
 
 
 def _crop_row(spec: FieldSpec, i: int, rng: np.random.Generator, line: np.ndarray) -> tuple[RowTruth, dict]:
@@ -271,7 +289,8 @@ def build_field(spec: FieldSpec, *, rng: np.random.Generator, seed: int = 0) -> 
         terrain = build_terrain(spec.terrain, perimeter=np.asarray(spec.perimeter, dtype=float),
                                 rows_start=spec.rows.start, rows_direction_deg=spec.rows.direction_deg,
                                 row_spacing_m=spec.rows.spacing_m, bed_rows=spec.rows.shape == "straight",
-                                rng=rng.spawn(1)[0])
+                                rng=rng.spawn(1)[0], row_count=spec.rows.count,
+                                planted_shift=_planted_shift(spec, errors))
     return FieldModel(spec=spec, seed=seed, rows=tuple(rows), plants=plants, index=GridIndex.build(plants.xy),
                       planned_rows=tuple(planned), terrain=terrain)
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Optional
+from typing import Callable, Literal, Optional
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -25,10 +25,17 @@ MAX_SLOPE_DEG = 10.0
 
 
 class BedsSpec(StrictModel):
-    """Raised beds (ridges) along the planned rows, furrows half way between: a raised-cosine profile across the
-    rows, its crest on each row line, `height_m` from furrow bottom to crest."""
+    """Raised beds (ridges) along the rows, furrows half way between: a raised-cosine profile across the rows,
+    its crest on each row line, `height_m` from furrow bottom to crest.
+
+    formed_on: "planted" (default): the bed former and the planter are one pass (or the planter is guided by the
+    beds), so the crest lies where the planting pass went, its offset, heading error and wobble included (the
+    plants stand on the crest). "planned": the beds were shaped in a separate pass that followed the farm's map
+    exactly (an RTK bed former) and the planter sowed on its own unguided RTK line, so the plants stand off the
+    crest by the planter's error."""
 
     height_m: float = Field(0.10, ge=0, le=0.4)
+    formed_on: Literal["planted", "planned"] = "planted"
 
 
 class RoughnessSpec(StrictModel):
@@ -195,11 +202,30 @@ def _band_noise(shape: tuple[int, int], resolution_m: float, spec: RoughnessSpec
     return relief * (spec.rms_m / rms) if rms > 0 else relief
 
 
+# The planting pass's lateral offset (m, to the rows' left) at distances u along the rows (m from their start)
+# for row indices k (same shape as u): where the planter put row k.
+PlantedShift = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _bed_shift_m(v: np.ndarray, u: np.ndarray, *, row_spacing_m: float, row_count: int,
+                 planted_shift: PlantedShift) -> np.ndarray:
+    """The beds' lateral shift at each grid point: the planted shift of the row on either side, blended linearly
+    across the furrow between them so the surface stays continuous where two planter passes meet (within one pass
+    both rows share the shift and the crest is exactly on the planted line)."""
+    w = v / row_spacing_m
+    k0 = np.clip(np.floor(w), 0, max(row_count - 1, 0)).astype(int)
+    k1 = np.clip(k0 + 1, 0, max(row_count - 1, 0))
+    t = np.clip(w - k0, 0.0, 1.0)
+    return (1.0 - t) * planted_shift(u, k0) + t * planted_shift(u, k1)
+
+
 def build_terrain(spec: TerrainSpec, *, perimeter: np.ndarray, rows_start: tuple[float, float],
                   rows_direction_deg: float, row_spacing_m: float, bed_rows: bool,
-                  rng: np.random.Generator) -> Terrain:
+                  rng: np.random.Generator, row_count: int = 1,
+                  planted_shift: Optional[PlantedShift] = None) -> Terrain:
     """The heightmap of a field: its perimeter's bounding box plus the margin, at the spec's resolution.
-    bed_rows: whether beds can follow the rows (straight rows only); beds on other shapes are refused."""
+    bed_rows: whether beds can follow the rows (straight rows only); beds on other shapes are refused.
+    planted_shift: where the planting pass put each row (beds `formed_on: planted` follow it); None: as planned."""
     from agritwin.errors import ScenarioError
 
     lo = perimeter.min(axis=0) - spec.margin_m
@@ -221,7 +247,10 @@ def build_terrain(spec: TerrainSpec, *, perimeter: np.ndarray, rows_start: tuple
     if spec.beds is not None and spec.beds.height_m > 0:
         if not bed_rows:
             raise ScenarioError("field.terrain.beds: beds follow straight rows only (rows.shape: straight)")
-        z = z + spec.beds.height_m * 0.5 * (1.0 + np.cos(2 * math.pi * v / row_spacing_m))
+        shift = 0.0
+        if spec.beds.formed_on == "planted" and planted_shift is not None:
+            shift = _bed_shift_m(v, u, row_spacing_m=row_spacing_m, row_count=row_count, planted_shift=planted_shift)
+        z = z + spec.beds.height_m * 0.5 * (1.0 + np.cos(2 * math.pi * (v - shift) / row_spacing_m))
     for track in spec.tracks:
         b = math.radians(track.direction_deg)
         across = -math.sin(b) * (gx - track.through[0]) + math.cos(b) * (gy - track.through[1])

@@ -46,12 +46,29 @@ def test_roughness_has_the_set_rms_in_its_band_and_follows_the_seed():
     assert np.std(means) < 0.2 * 0.02
 
 
-def test_beds_crest_on_the_rows_and_furrows_between():
-    t = _terrain({"beds": {"height_m": 0.1}})
-    on_rows = t.height_at(np.array([[4.0, 0.0], [4.0, 0.75], [4.0, 1.5]]))
-    furrows = t.height_at(np.array([[4.0, 0.375], [4.0, 1.125]]))
-    np.testing.assert_allclose(on_rows, 0.1, atol=2e-3)
-    np.testing.assert_allclose(furrows, 0.0, atol=2e-3)
+def _bed_field(formed_on: str, seed: int = 186):
+    # Large planter errors, two rows a pass: every pass puts its rows somewhere else.
+    spec = FieldSpec(name="t", perimeter=PERIMETER, rows={"count": 4, "length_m": 8.0},
+                     sowing={"pass_offset_sd_m": 0.05, "pass_heading_sd_deg": 0.3, "rows_per_pass": 2},
+                     terrain={"beds": {"height_m": 0.1, "formed_on": formed_on}})
+    return build_field(spec, rng=np.random.default_rng(seed), seed=seed)
+
+
+def test_beds_crest_where_the_planter_went_and_furrows_between():
+    field = _bed_field("planted")
+    t = field.terrain
+    for row in field.rows:
+        # On the planted line the crest (up to the bilinear sag of a 4 cm grid); half a row to either side, furrows.
+        np.testing.assert_allclose(t.height_at(row.centerline), 0.1, atol=2.5e-3)
+    crop = field.plants.row >= 0
+    assert t.height_at(field.plants.xy[crop]).min() > 0.095  # plants (1 cm across-row scatter) on the crest
+    # Between the two passes' rows (1 and 2) the surface stays continuous: no step bigger than the cosine's.
+    assert t.max_step_m < 0.1 * 2 * np.pi / 0.75 * t.resolution_m * 0.6
+    planned = _bed_field("planned").terrain
+    np.testing.assert_allclose(planned.height_at(np.array([[4.0, 0.0], [4.0, 0.75], [4.0, 1.5]])), 0.1, atol=2e-3)
+    np.testing.assert_allclose(planned.height_at(np.array([[4.0, 0.375], [4.0, 1.125]])), 0.0, atol=2e-3)
+    # formed on the plan, the plants stand off the crest by the planter's error (5 cm sd here)
+    assert planned.height_at(field.plants.xy[crop]).min() < 0.09
 
 
 def test_slopes_tracks_and_bumps_shape_the_ground():
