@@ -80,6 +80,10 @@ class SoilPatchSpec(StrictModel):
     polygon: list[tuple[float, float]] = Field(min_length=3)
     slip: float = Field(0.15, ge=0, le=0.6)
     sinkage_m: float = Field(0.02, ge=0, le=0.1)
+    # Wet or loose soil does not end at a line: slip and sinkage grow from nothing at the polygon's edge to their
+    # full value this far inside it (a cosine ramp). 0: a sharp edge, where the sinkage is a step in the ground
+    # that jolts the wheels crossing it (one at a time when the robot crosses the edge at an angle).
+    edge_m: float = Field(0.3, ge=0, le=5)
 
 
 class TerrainSpec(StrictModel):
@@ -100,10 +104,11 @@ class TerrainSpec(StrictModel):
 
 @dataclass(frozen=True)
 class SoilContact:
-    """The wheel-soil parameters at one point (the patch it lies in, or firm ground)."""
+    """The wheel-soil parameters at one point (the patch it lies in, or firm ground); edge_m: the patch's ramp."""
 
     slip: float = 0.0
     sinkage_m: float = 0.0
+    edge_m: float = 0.0
 
 
 FIRM = SoilContact()
@@ -159,11 +164,13 @@ class Terrain:
         return np.stack([gx, gy], axis=1)
 
     def soil_at(self, xy: tuple[float, float]) -> SoilContact:
-        """The soil under one point: the last listed patch containing it, else firm ground."""
+        """The soil under one point: the last listed patch containing it (its slip and sinkage scaled by the edge
+        ramp there), else firm ground."""
         pt = np.asarray([xy], dtype=float)
         for polygon, contact in reversed(self.patches):
             if inside_polygon(pt, polygon)[0]:
-                return contact
+                ramp = float(edge_ramp(pt, polygon, edge_m=contact.edge_m)[0])
+                return SoilContact(slip=contact.slip * ramp, sinkage_m=contact.sinkage_m * ramp, edge_m=contact.edge_m)
         return FIRM
 
     def local_plane(self, xy: np.ndarray) -> tuple[float, float, float]:
@@ -187,6 +194,26 @@ def inside_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
             x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
         inside ^= crosses & (x < x_at)
     return inside
+
+
+def distance_to_edges(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Distance (m) from each of N×2 points to the polygon's nearest edge."""
+    best = np.full(len(points), np.inf)
+    for j in range(len(polygon)):
+        a, b = polygon[j - 1], polygon[j]
+        ab = b - a
+        t = np.clip(((points - a) @ ab) / max(float(ab @ ab), 1e-18), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - (a + t[:, None] * ab), axis=1))
+    return best
+
+
+def edge_ramp(points: np.ndarray, polygon: np.ndarray, *, edge_m: float) -> np.ndarray:
+    """0 at the polygon's edge rising to 1 at edge_m inside it (raised cosine; 1 everywhere when edge_m is 0).
+    Meant for points inside the polygon."""
+    if edge_m <= 0:
+        return np.ones(len(points))
+    d = np.clip(distance_to_edges(points, polygon) / edge_m, 0.0, 1.0)
+    return 0.5 * (1.0 - np.cos(math.pi * d))
 
 
 def _band_noise(shape: tuple[int, int], resolution_m: float, spec: RoughnessSpec, rng: np.random.Generator) -> np.ndarray:
@@ -263,13 +290,17 @@ def build_terrain(spec: TerrainSpec, *, perimeter: np.ndarray, rows_start: tuple
     if spec.roughness is not None and spec.roughness.rms_m > 0:
         z = z + _band_noise((ny, nx), res, spec.roughness, rng)
     patches = tuple((np.asarray(pt.polygon, dtype=float),
-                     SoilContact(slip=pt.slip, sinkage_m=pt.sinkage_m))
+                     SoilContact(slip=pt.slip, sinkage_m=pt.sinkage_m, edge_m=pt.edge_m))
                     for pt in spec.soil_patches)
-    # Sinkage: the soil of a patch is lower where wheels pass (they sink in): modelled as a lowered surface.
+    # Sinkage: the soil of a patch is lower where wheels pass (they sink in): modelled as a lowered surface,
+    # sloping down over the patch's edge ramp.
     for polygon, contact in patches:
         if contact.sinkage_m > 0:
             pts = np.column_stack([gx.ravel(), gy.ravel()])
-            z = z - contact.sinkage_m * inside_polygon(pts, polygon).reshape(z.shape)
+            inside = inside_polygon(pts, polygon)
+            depth = np.zeros(len(pts))
+            depth[inside] = contact.sinkage_m * edge_ramp(pts[inside], polygon, edge_m=contact.edge_m)
+            z = z - depth.reshape(z.shape)
     return Terrain(x0_m=float(lo[0]), y0_m=float(lo[1]), resolution_m=res, heights_m=np.ascontiguousarray(z),
                    patches=patches)
 

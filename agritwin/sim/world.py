@@ -23,6 +23,12 @@ class WorldParams:
     solver_iterations: int = 10
     gravity_mps2: float = 9.81
     ground_friction: float = 1.0
+    # Bullet's friction anchors on the terrain's contacts: static friction holds the contact point where it first
+    # touched instead of re-solving it every step from the new (per-triangle) contact point, so a wheel standing
+    # on a slope within its grip does not creep down it. Without them the body slid 2-4 cm sideways within
+    # 0.3 s at bed flanks and ruts (benchmarks/terrain_slides.py, docs/terrain.md). The flat plane keeps Bullet's
+    # default (its robot tuning and baselines were made without).
+    terrain_friction_anchor: bool = True
     gui: bool = False
 
 
@@ -51,6 +57,8 @@ class World:
             self.ground_body = p.createMultiBody(0, plane, -1, physicsClientId=self.client)
         else:
             self.ground_body = terrain_body(self.client, self.terrain)
+            if params.terrain_friction_anchor:
+                p.changeDynamics(self.ground_body, -1, frictionAnchor=1, physicsClientId=self.client)
         p.changeDynamics(self.ground_body, -1, lateralFriction=params.ground_friction, physicsClientId=self.client)
         # PyBullet draws a body without a visual shape from its collision shape; a transparent colour hides it.
         p.changeVisualShape(self.ground_body, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=self.client)
