@@ -104,6 +104,20 @@ def test_soil_patches_are_found_and_sink():
     assert float(t.height_at(np.array([3.0, 0.0]))) == pytest.approx(-0.03)
 
 
+def test_soil_patches_soften_over_their_edge():
+    patch = {"polygon": [[2, -1], [4, -1], [4, 1], [2, 1]], "slip": 0.2, "sinkage_m": 0.03}
+    t = _terrain({"resolution_m": 0.05, "soil_patches": [{**patch, "edge_m": 0.4}]})
+    # 0 at the edge, half at half the ramp (raised cosine), full beyond it; slip the same way
+    z = t.height_at(np.array([[2.0, 0.0], [2.2, 0.0], [2.4, 0.0], [3.0, 0.0]]))
+    np.testing.assert_allclose(z, [0.0, -0.015, -0.03, -0.03], atol=1e-9)
+    assert t.soil_at((2.2, 0.0)).slip == pytest.approx(0.1)
+    assert t.soil_at((3.0, 0.0)).slip == pytest.approx(0.2)
+    # no step left for a wheel to drop off: the steepest grid step is the ramp's, not the sinkage
+    assert t.max_step_m < 0.03 * np.pi / 2 * 0.05 / 0.4 * 1.01
+    sharp = _terrain({"resolution_m": 0.05, "soil_patches": [{**patch, "edge_m": 0.0}]})
+    assert sharp.max_step_m == pytest.approx(0.03)
+
+
 def test_resting_attitude_lies_on_a_slope():
     t = _terrain({"side_slope_deg": 6})
     offsets = np.array([[0.25, 0.375], [0.25, -0.375], [-0.25, 0.375], [-0.25, -0.375]])
