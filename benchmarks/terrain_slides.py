@@ -36,7 +36,9 @@ def _set(data: dict, dotted: str, value: str) -> None:
     node[keys[-1]] = yaml.safe_load(value)
 
 
-def probe(path: Path, seed: int, sets: list[str], *, friction_anchor: bool = True) -> dict:
+def probe(path: Path, seed: int, sets: list[str], *, friction_anchor: bool = True,
+          until_m: float | None = None) -> dict:
+    """The truth-steered drive along the first robot's row (to its end, or `until_m` along it) and its figures."""
     from functools import partial
 
     import agritwin.sim.setup as sim_setup
@@ -71,7 +73,7 @@ def probe(path: Path, seed: int, sets: list[str], *, friction_anchor: bool = Tru
             d = seg_dir[k]
             e = float((xy - line[k]) @ np.array([-d[1], d[0]]))
             s = float((xy - line[0]) @ direction)
-            if s > row.length_m:
+            if s > (row.length_m if until_m is None else until_m):
                 break
             psi = math.remainder(pose.yaw_rad - math.atan2(d[1], d[0]), math.tau)
             yaw_rate = float(np.clip(-GAIN_OFFSET_PER_M * e - GAIN_HEADING_PER_RAD * psi,
