@@ -14,7 +14,7 @@ from agritwin.sim.ground import GroundParams, GroundRenderer
 from agritwin.sim.lighting import LightingSpec
 from agritwin.sim.plant_pool import PlantPool
 from agritwin.sim.robot import RobotParams, SimRobot, SolverSettings
-from agritwin.sim.terrain import Terrain
+from agritwin.sim.terrain import Terrain, resting_attitude
 
 
 @dataclass(frozen=True)
@@ -85,6 +85,13 @@ class World:
             ground_z = float(self.terrain.height_at(ring).max())
         robot = SimRobot(self.client, pose, params=params, robot_id=robot_id, ground_z_m=ground_z)
         if self.terrain is not None:
+            # A real robot starts standing on the ground; dropped level onto a side slope, the uphill wheels touched
+            # first and the body slid up to 8 cm downhill while it settled (benchmarks/terrain_slides.py, 7° slope).
+            base, quat = resting_attitude(self.terrain, pose.x_m, pose.y_m, pose.yaw_rad,
+                                          wheel_offsets_m=np.asarray(robot.geometry.wheel_offsets_m()),
+                                          base_height_m=robot.geometry.chassis_centre_height_m
+                                          + params.spawn_clearance_m)
+            p.resetBasePositionAndOrientation(robot.body_id, base, quat, physicsClientId=self.client)
             # On terrain the IMU feels the body's attitude, rates and bumps (on the plane: the flat-field model).
             robot.imu_truth = ImuTruth(self.client, robot.body_id, dt_s=self.dt_s, gravity_mps2=self.params.gravity_mps2)
             robot.ground_offset_m = robot.geometry.chassis_centre_height_m
