@@ -184,3 +184,24 @@ def test_the_plane_math_reduces_to_the_flat_ground():
     uv = (k @ cam)[:2] / cam[2]
     img = plane_homography(k, eye, r, plane) @ np.array([xy[0], xy[1], 1.0])
     np.testing.assert_allclose(img[:2] / img[2], uv, atol=1e-9)
+
+
+def test_a_robot_starts_resting_on_a_side_slope_and_does_not_slide_while_it_settles():
+    import math as _m
+
+    from agritwin.sim._pybullet import p
+    from agritwin.sim.lighting import LightingSpec
+    from agritwin.sim.world import World
+    from agritwin.types import Pose2D
+
+    field = build_field(_spec({"side_slope_deg": 7, "resolution_m": 0.05}), rng=np.random.default_rng(4), seed=4)
+    with World(field, LightingSpec()) as world:
+        robot = world.add_robot("r1", Pose2D(3.0, 1.5, 0.0))
+        roll = p.getEulerFromQuaternion(robot._base()[1])[0]
+        assert _m.degrees(roll) == pytest.approx(7.0, abs=0.1)  # standing on the slope from the start
+        before = robot.pose()
+        world.step(120)
+        after = robot.pose()
+        # It settles in place (dropped level, as before, the uphill wheels touched first and the body moved 5 mm
+        # downhill here, on a smooth slope; up to 8 cm in side-slope's first metre, benchmarks/terrain_slides.py).
+        assert abs(after.y_m - before.y_m) < 0.005 and abs(after.x_m - before.x_m) < 0.005
