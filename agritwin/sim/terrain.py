@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Optional
+from typing import Callable, Literal, Optional
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -25,10 +25,17 @@ MAX_SLOPE_DEG = 10.0
 
 
 class BedsSpec(StrictModel):
-    """Raised beds (ridges) along the planned rows, furrows half way between: a raised-cosine profile across the
-    rows, its crest on each row line, `height_m` from furrow bottom to crest."""
+    """Raised beds (ridges) along the rows, furrows half way between: a raised-cosine profile across the rows,
+    its crest on each row line, `height_m` from furrow bottom to crest.
+
+    formed_on: "planted" (default): the bed former and the planter are one pass (or the planter is guided by the
+    beds), so the crest lies where the planting pass went, its offset, heading error and wobble included (the
+    plants stand on the crest). "planned": the beds were shaped in a separate pass that followed the farm's map
+    exactly (an RTK bed former) and the planter sowed on its own unguided RTK line, so the plants stand off the
+    crest by the planter's error."""
 
     height_m: float = Field(0.10, ge=0, le=0.4)
+    formed_on: Literal["planted", "planned"] = "planted"
 
 
 class RoughnessSpec(StrictModel):
@@ -73,6 +80,10 @@ class SoilPatchSpec(StrictModel):
     polygon: list[tuple[float, float]] = Field(min_length=3)
     slip: float = Field(0.15, ge=0, le=0.6)
     sinkage_m: float = Field(0.02, ge=0, le=0.1)
+    # Wet or loose soil does not end at a line: slip and sinkage grow from nothing at the polygon's edge to their
+    # full value this far inside it (a cosine ramp). 0: a sharp edge, where the sinkage is a step in the ground
+    # that jolts the wheels crossing it (one at a time when the robot crosses the edge at an angle).
+    edge_m: float = Field(0.3, ge=0, le=5)
 
 
 class TerrainSpec(StrictModel):
@@ -93,10 +104,11 @@ class TerrainSpec(StrictModel):
 
 @dataclass(frozen=True)
 class SoilContact:
-    """The wheel-soil parameters at one point (the patch it lies in, or firm ground)."""
+    """The wheel-soil parameters at one point (the patch it lies in, or firm ground); edge_m: the patch's ramp."""
 
     slip: float = 0.0
     sinkage_m: float = 0.0
+    edge_m: float = 0.0
 
 
 FIRM = SoilContact()
@@ -152,11 +164,13 @@ class Terrain:
         return np.stack([gx, gy], axis=1)
 
     def soil_at(self, xy: tuple[float, float]) -> SoilContact:
-        """The soil under one point: the last listed patch containing it, else firm ground."""
+        """The soil under one point: the last listed patch containing it (its slip and sinkage scaled by the edge
+        ramp there), else firm ground."""
         pt = np.asarray([xy], dtype=float)
         for polygon, contact in reversed(self.patches):
             if inside_polygon(pt, polygon)[0]:
-                return contact
+                ramp = float(edge_ramp(pt, polygon, edge_m=contact.edge_m)[0])
+                return SoilContact(slip=contact.slip * ramp, sinkage_m=contact.sinkage_m * ramp, edge_m=contact.edge_m)
         return FIRM
 
     def local_plane(self, xy: np.ndarray) -> tuple[float, float, float]:
@@ -182,6 +196,26 @@ def inside_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     return inside
 
 
+def distance_to_edges(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Distance (m) from each of N×2 points to the polygon's nearest edge."""
+    best = np.full(len(points), np.inf)
+    for j in range(len(polygon)):
+        a, b = polygon[j - 1], polygon[j]
+        ab = b - a
+        t = np.clip(((points - a) @ ab) / max(float(ab @ ab), 1e-18), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - (a + t[:, None] * ab), axis=1))
+    return best
+
+
+def edge_ramp(points: np.ndarray, polygon: np.ndarray, *, edge_m: float) -> np.ndarray:
+    """0 at the polygon's edge rising to 1 at edge_m inside it (raised cosine; 1 everywhere when edge_m is 0).
+    Meant for points inside the polygon."""
+    if edge_m <= 0:
+        return np.ones(len(points))
+    d = np.clip(distance_to_edges(points, polygon) / edge_m, 0.0, 1.0)
+    return 0.5 * (1.0 - np.cos(math.pi * d))
+
+
 def _band_noise(shape: tuple[int, int], resolution_m: float, spec: RoughnessSpec, rng: np.random.Generator) -> np.ndarray:
     """White noise filtered to the wavelength band in the Fourier domain, scaled to spec.rms_m."""
     ny, nx = shape
@@ -195,11 +229,30 @@ def _band_noise(shape: tuple[int, int], resolution_m: float, spec: RoughnessSpec
     return relief * (spec.rms_m / rms) if rms > 0 else relief
 
 
+# The planting pass's lateral offset (m, to the rows' left) at distances u along the rows (m from their start)
+# for row indices k (same shape as u): where the planter put row k.
+PlantedShift = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _bed_shift_m(v: np.ndarray, u: np.ndarray, *, row_spacing_m: float, row_count: int,
+                 planted_shift: PlantedShift) -> np.ndarray:
+    """The beds' lateral shift at each grid point: the planted shift of the row on either side, blended linearly
+    across the furrow between them so the surface stays continuous where two planter passes meet (within one pass
+    both rows share the shift and the crest is exactly on the planted line)."""
+    w = v / row_spacing_m
+    k0 = np.clip(np.floor(w), 0, max(row_count - 1, 0)).astype(int)
+    k1 = np.clip(k0 + 1, 0, max(row_count - 1, 0))
+    t = np.clip(w - k0, 0.0, 1.0)
+    return (1.0 - t) * planted_shift(u, k0) + t * planted_shift(u, k1)
+
+
 def build_terrain(spec: TerrainSpec, *, perimeter: np.ndarray, rows_start: tuple[float, float],
                   rows_direction_deg: float, row_spacing_m: float, bed_rows: bool,
-                  rng: np.random.Generator) -> Terrain:
+                  rng: np.random.Generator, row_count: int = 1,
+                  planted_shift: Optional[PlantedShift] = None) -> Terrain:
     """The heightmap of a field: its perimeter's bounding box plus the margin, at the spec's resolution.
-    bed_rows: whether beds can follow the rows (straight rows only); beds on other shapes are refused."""
+    bed_rows: whether beds can follow the rows (straight rows only); beds on other shapes are refused.
+    planted_shift: where the planting pass put each row (beds `formed_on: planted` follow it); None: as planned."""
     from agritwin.errors import ScenarioError
 
     lo = perimeter.min(axis=0) - spec.margin_m
@@ -221,7 +274,10 @@ def build_terrain(spec: TerrainSpec, *, perimeter: np.ndarray, rows_start: tuple
     if spec.beds is not None and spec.beds.height_m > 0:
         if not bed_rows:
             raise ScenarioError("field.terrain.beds: beds follow straight rows only (rows.shape: straight)")
-        z = z + spec.beds.height_m * 0.5 * (1.0 + np.cos(2 * math.pi * v / row_spacing_m))
+        shift = 0.0
+        if spec.beds.formed_on == "planted" and planted_shift is not None:
+            shift = _bed_shift_m(v, u, row_spacing_m=row_spacing_m, row_count=row_count, planted_shift=planted_shift)
+        z = z + spec.beds.height_m * 0.5 * (1.0 + np.cos(2 * math.pi * (v - shift) / row_spacing_m))
     for track in spec.tracks:
         b = math.radians(track.direction_deg)
         across = -math.sin(b) * (gx - track.through[0]) + math.cos(b) * (gy - track.through[1])
@@ -234,13 +290,17 @@ def build_terrain(spec: TerrainSpec, *, perimeter: np.ndarray, rows_start: tuple
     if spec.roughness is not None and spec.roughness.rms_m > 0:
         z = z + _band_noise((ny, nx), res, spec.roughness, rng)
     patches = tuple((np.asarray(pt.polygon, dtype=float),
-                     SoilContact(slip=pt.slip, sinkage_m=pt.sinkage_m))
+                     SoilContact(slip=pt.slip, sinkage_m=pt.sinkage_m, edge_m=pt.edge_m))
                     for pt in spec.soil_patches)
-    # Sinkage: the soil of a patch is lower where wheels pass (they sink in): modelled as a lowered surface.
+    # Sinkage: the soil of a patch is lower where wheels pass (they sink in): modelled as a lowered surface,
+    # sloping down over the patch's edge ramp.
     for polygon, contact in patches:
         if contact.sinkage_m > 0:
             pts = np.column_stack([gx.ravel(), gy.ravel()])
-            z = z - contact.sinkage_m * inside_polygon(pts, polygon).reshape(z.shape)
+            inside = inside_polygon(pts, polygon)
+            depth = np.zeros(len(pts))
+            depth[inside] = contact.sinkage_m * edge_ramp(pts[inside], polygon, edge_m=contact.edge_m)
+            z = z - depth.reshape(z.shape)
     return Terrain(x0_m=float(lo[0]), y0_m=float(lo[1]), resolution_m=res, heights_m=np.ascontiguousarray(z),
                    patches=patches)
 

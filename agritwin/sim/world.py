@@ -14,7 +14,7 @@ from agritwin.sim.ground import GroundParams, GroundRenderer
 from agritwin.sim.lighting import LightingSpec
 from agritwin.sim.plant_pool import PlantPool
 from agritwin.sim.robot import RobotParams, SimRobot, SolverSettings
-from agritwin.sim.terrain import Terrain
+from agritwin.sim.terrain import Terrain, resting_attitude
 
 
 @dataclass(frozen=True)
@@ -23,6 +23,12 @@ class WorldParams:
     solver_iterations: int = 10
     gravity_mps2: float = 9.81
     ground_friction: float = 1.0
+    # Bullet's friction anchors on the terrain's contacts: static friction holds the contact point where it first
+    # touched instead of re-solving it every step from the new (per-triangle) contact point, so a wheel standing
+    # on a slope within its grip does not creep down it. Without them the body slid 2-4 cm sideways within
+    # 0.3 s at bed flanks and ruts (benchmarks/terrain_slides.py, docs/terrain.md). The flat plane keeps Bullet's
+    # default (its robot tuning and baselines were made without).
+    terrain_friction_anchor: bool = True
     gui: bool = False
 
 
@@ -51,6 +57,8 @@ class World:
             self.ground_body = p.createMultiBody(0, plane, -1, physicsClientId=self.client)
         else:
             self.ground_body = terrain_body(self.client, self.terrain)
+            if params.terrain_friction_anchor:
+                p.changeDynamics(self.ground_body, -1, frictionAnchor=1, physicsClientId=self.client)
         p.changeDynamics(self.ground_body, -1, lateralFriction=params.ground_friction, physicsClientId=self.client)
         # PyBullet draws a body without a visual shape from its collision shape; a transparent colour hides it.
         p.changeVisualShape(self.ground_body, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=self.client)
@@ -77,6 +85,13 @@ class World:
             ground_z = float(self.terrain.height_at(ring).max())
         robot = SimRobot(self.client, pose, params=params, robot_id=robot_id, ground_z_m=ground_z)
         if self.terrain is not None:
+            # A real robot starts standing on the ground; dropped level onto a side slope, the uphill wheels touched
+            # first and the body slid up to 8 cm downhill while it settled (benchmarks/terrain_slides.py, 7° slope).
+            base, quat = resting_attitude(self.terrain, pose.x_m, pose.y_m, pose.yaw_rad,
+                                          wheel_offsets_m=np.asarray(robot.geometry.wheel_offsets_m()),
+                                          base_height_m=robot.geometry.chassis_centre_height_m
+                                          + params.spawn_clearance_m)
+            p.resetBasePositionAndOrientation(robot.body_id, base, quat, physicsClientId=self.client)
             # On terrain the IMU feels the body's attitude, rates and bumps (on the plane: the flat-field model).
             robot.imu_truth = ImuTruth(self.client, robot.body_id, dt_s=self.dt_s, gravity_mps2=self.params.gravity_mps2)
             robot.ground_offset_m = robot.geometry.chassis_centre_height_m

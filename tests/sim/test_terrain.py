@@ -46,12 +46,29 @@ def test_roughness_has_the_set_rms_in_its_band_and_follows_the_seed():
     assert np.std(means) < 0.2 * 0.02
 
 
-def test_beds_crest_on_the_rows_and_furrows_between():
-    t = _terrain({"beds": {"height_m": 0.1}})
-    on_rows = t.height_at(np.array([[4.0, 0.0], [4.0, 0.75], [4.0, 1.5]]))
-    furrows = t.height_at(np.array([[4.0, 0.375], [4.0, 1.125]]))
-    np.testing.assert_allclose(on_rows, 0.1, atol=2e-3)
-    np.testing.assert_allclose(furrows, 0.0, atol=2e-3)
+def _bed_field(formed_on: str, seed: int = 186):
+    # Large planter errors, two rows a pass: every pass puts its rows somewhere else.
+    spec = FieldSpec(name="t", perimeter=PERIMETER, rows={"count": 4, "length_m": 8.0},
+                     sowing={"pass_offset_sd_m": 0.05, "pass_heading_sd_deg": 0.3, "rows_per_pass": 2},
+                     terrain={"beds": {"height_m": 0.1, "formed_on": formed_on}})
+    return build_field(spec, rng=np.random.default_rng(seed), seed=seed)
+
+
+def test_beds_crest_where_the_planter_went_and_furrows_between():
+    field = _bed_field("planted")
+    t = field.terrain
+    for row in field.rows:
+        # On the planted line the crest (up to the bilinear sag of a 4 cm grid); half a row to either side, furrows.
+        np.testing.assert_allclose(t.height_at(row.centerline), 0.1, atol=2.5e-3)
+    crop = field.plants.row >= 0
+    assert t.height_at(field.plants.xy[crop]).min() > 0.095  # plants (1 cm across-row scatter) on the crest
+    # Between the two passes' rows (1 and 2) the surface stays continuous: no step bigger than the cosine's.
+    assert t.max_step_m < 0.1 * 2 * np.pi / 0.75 * t.resolution_m * 0.6
+    planned = _bed_field("planned").terrain
+    np.testing.assert_allclose(planned.height_at(np.array([[4.0, 0.0], [4.0, 0.75], [4.0, 1.5]])), 0.1, atol=2e-3)
+    np.testing.assert_allclose(planned.height_at(np.array([[4.0, 0.375], [4.0, 1.125]])), 0.0, atol=2e-3)
+    # formed on the plan, the plants stand off the crest by the planter's error (5 cm sd here)
+    assert planned.height_at(field.plants.xy[crop]).min() < 0.09
 
 
 def test_slopes_tracks_and_bumps_shape_the_ground():
@@ -85,6 +102,20 @@ def test_soil_patches_are_found_and_sink():
     assert t.soil_at((3.0, 0.0)).slip == 0.2
     assert t.soil_at((6.0, 0.0)).slip == 0.0
     assert float(t.height_at(np.array([3.0, 0.0]))) == pytest.approx(-0.03)
+
+
+def test_soil_patches_soften_over_their_edge():
+    patch = {"polygon": [[2, -1], [4, -1], [4, 1], [2, 1]], "slip": 0.2, "sinkage_m": 0.03}
+    t = _terrain({"resolution_m": 0.05, "soil_patches": [{**patch, "edge_m": 0.4}]})
+    # 0 at the edge, half at half the ramp (raised cosine), full beyond it; slip the same way
+    z = t.height_at(np.array([[2.0, 0.0], [2.2, 0.0], [2.4, 0.0], [3.0, 0.0]]))
+    np.testing.assert_allclose(z, [0.0, -0.015, -0.03, -0.03], atol=1e-9)
+    assert t.soil_at((2.2, 0.0)).slip == pytest.approx(0.1)
+    assert t.soil_at((3.0, 0.0)).slip == pytest.approx(0.2)
+    # no step left for a wheel to drop off: the steepest grid step is the ramp's, not the sinkage
+    assert t.max_step_m < 0.03 * np.pi / 2 * 0.05 / 0.4 * 1.01
+    sharp = _terrain({"resolution_m": 0.05, "soil_patches": [{**patch, "edge_m": 0.0}]})
+    assert sharp.max_step_m == pytest.approx(0.03)
 
 
 def test_resting_attitude_lies_on_a_slope():
@@ -153,3 +184,24 @@ def test_the_plane_math_reduces_to_the_flat_ground():
     uv = (k @ cam)[:2] / cam[2]
     img = plane_homography(k, eye, r, plane) @ np.array([xy[0], xy[1], 1.0])
     np.testing.assert_allclose(img[:2] / img[2], uv, atol=1e-9)
+
+
+def test_a_robot_starts_resting_on_a_side_slope_and_does_not_slide_while_it_settles():
+    import math as _m
+
+    from agritwin.sim._pybullet import p
+    from agritwin.sim.lighting import LightingSpec
+    from agritwin.sim.world import World
+    from agritwin.types import Pose2D
+
+    field = build_field(_spec({"side_slope_deg": 7, "resolution_m": 0.05}), rng=np.random.default_rng(4), seed=4)
+    with World(field, LightingSpec()) as world:
+        robot = world.add_robot("r1", Pose2D(3.0, 1.5, 0.0))
+        roll = p.getEulerFromQuaternion(robot._base()[1])[0]
+        assert _m.degrees(roll) == pytest.approx(7.0, abs=0.1)  # standing on the slope from the start
+        before = robot.pose()
+        world.step(120)
+        after = robot.pose()
+        # It settles in place (dropped level, as before, the uphill wheels touched first and the body moved 5 mm
+        # downhill here, on a smooth slope; up to 8 cm in side-slope's first metre, benchmarks/terrain_slides.py).
+        assert abs(after.y_m - before.y_m) < 0.005 and abs(after.x_m - before.x_m) < 0.005
