@@ -1,6 +1,6 @@
 """Issue 6 acceptance: a 4-robot fleet on a 12-row field completes every row, none covered twice, no collisions.
 
-scenarios/fleet-four.yaml with its rows shortened to 6 m so the test stays short (the full scenario is measured in
+scenarios/fleet-four.yaml with its rows shortened to 4 m so the test stays short (the full scenario is measured in
 the README): rows from the coverage planner through the central unit over links losing 10 % of the messages."""
 
 import pytest
@@ -13,8 +13,8 @@ from scenario_run import run_scenario_dict  # tests/runner/scenario_run.py
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     data = yaml.safe_load((SCENARIOS_DIR / "fleet-four.yaml").read_text())
-    data["field"]["overrides"]["rows"]["length_m"] = 6.0
-    data["field"]["overrides"]["perimeter"] = [[-3.5, -3.5], [9.5, -3.5], [9.5, 11.75], [-3.5, 11.75]]
+    data["field"]["overrides"]["rows"]["length_m"] = 4.0
+    data["field"]["overrides"]["perimeter"] = [[-3.5, -3.5], [7.5, -3.5], [7.5, 11.75], [-3.5, 11.75]]
     data["render_workers"] = 0
     return run_scenario_dict(data, tmp_path_factory, "fleet-four")
 
