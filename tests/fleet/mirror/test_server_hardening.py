@@ -38,10 +38,13 @@ def test_other_methods_get_405(server, method):
 
 
 def test_head_has_the_headers_of_get_and_no_body(server):
-    status, head, body = raw_http(server, "GET")
-    h_status, h_head, h_body = raw_http(server, "HEAD")
+    # The page, not /api/state: the state's ages change between two requests, and so may its length by a byte.
+    status, head, body = raw_http(server, "GET", "/")
+    h_status, h_head, h_body = raw_http(server, "HEAD", "/")
     assert status == h_status == 200 and h_body == b"" and len(body) > 100
     assert f"Content-Length: {len(body)}" in h_head
+    s_status, s_head, s_body = raw_http(server, "HEAD")
+    assert s_status == 200 and s_body == b"" and "Content-Length: " in s_head
 
 
 def test_rejection_reasons_are_bounded_in_size_and_number(server):
