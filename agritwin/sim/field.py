@@ -161,9 +161,13 @@ def sowing_errors(spec: FieldSpec, rng: np.random.Generator) -> tuple[SowingErro
 def planted_lateral_m(spec: FieldSpec, s: np.ndarray, errors: SowingErrors) -> np.ndarray:
     """How far to the left of its plan the pass put a row at distances s along the plan: the pass's offset, its
     heading error (growing from the row start) and the wobble."""
-    sw = spec.sowing
-    return (errors.offset_m + s * math.tan(errors.heading_rad)
-            + sw.wobble_amplitude_m * np.sin(2 * math.pi * s / sw.wobble_wavelength_m + errors.wobble_phase_rad))
+    return _lateral_m(spec.sowing, s, errors.offset_m, math.tan(errors.heading_rad), errors.wobble_phase_rad)
+
+
+def _lateral_m(sw, s, offset_m, tan_heading, phase_rad):
+    """The one formula of a pass's lateral error at distance s along the row, for scalars or arrays."""
+    return offset_m + s * tan_heading + sw.wobble_amplitude_m * np.sin(2 * math.pi * s / sw.wobble_wavelength_m
+                                                                        + phase_rad)
 
 
 def planted_centerline(spec: FieldSpec, planned: np.ndarray, s: np.ndarray, errors: SowingErrors) -> np.ndarray:
@@ -180,8 +184,7 @@ def _planted_shift(spec: FieldSpec, errors: tuple[SowingErrors, ...]):
 
     def shift(u: np.ndarray, k: np.ndarray) -> np.ndarray:
         pas = k // sw.rows_per_pass
-        return (offset[pas] + u * tan_heading[pas]
-                + sw.wobble_amplitude_m * np.sin(2 * math.pi * u / sw.wobble_wavelength_m + phase[pas]))
+        return _lateral_m(sw, u, offset[pas], tan_heading[pas], phase[pas])
     return shift
 
 

@@ -41,7 +41,7 @@ REPLY_TIMEOUT_S = 60.0
 START_TIMEOUT_S = 300.0
 # How far ahead of a camera's newest pose a worker makes ground tiles while it waits: the footprint 1 m on (the
 # robots drive ≤ 1 m/s), not more, since tiles made ahead of where a run ends are work nobody reads.
-PREFETCH_AHEAD_M = (1.0,)
+PREFETCH_AHEAD_M = 1.0
 READY = "ready"
 # Shared memory as files here where the system has it (Linux); elsewhere the temporary directory's files.
 SHM_DIR = "/dev/shm"
@@ -104,16 +104,13 @@ def _worker(conn, field: FieldModel, lighting: LightingSpec, appearance: Appeara
 def tiles_ahead(camera: SimCamera, t_world_robot: np.ndarray, tile_m: float) -> set[tuple[int, int]]:
     """Ground tiles (grid cells) under the camera's footprint if the robot were PREFETCH_AHEAD_M further along its
     heading (on the plane z = 0: on terrain an approximation, which only makes a tile early or needlessly)."""
-    cells: set[tuple[int, int]] = set()
-    for d in PREFETCH_AHEAD_M:
-        t = t_world_robot.copy()
-        t[:3, 3] += t[:3, 0] * d
-        eye, r_wc = camera.pose_world(t)
-        fp, _ = camera.footprint_world(eye, r_wc)
-        lo = np.floor(fp.min(axis=0) / tile_m).astype(int)
-        hi = np.floor(fp.max(axis=0) / tile_m).astype(int)
-        cells |= {(tx, ty) for tx in range(lo[0], hi[0] + 1) for ty in range(lo[1], hi[1] + 1)}
-    return cells
+    t = t_world_robot.copy()
+    t[:3, 3] += t[:3, 0] * PREFETCH_AHEAD_M
+    eye, r_wc = camera.pose_world(t)
+    fp, _ = camera.footprint_world(eye, r_wc)
+    lo = np.floor(fp.min(axis=0) / tile_m).astype(int)
+    hi = np.floor(fp.max(axis=0) / tile_m).astype(int)
+    return {(tx, ty) for tx in range(lo[0], hi[0] + 1) for ty in range(lo[1], hi[1] + 1)}
 
 
 class RenderPool:
